@@ -1,0 +1,90 @@
+"""Input checks shared by the package.
+
+Every check raises ``ValueError`` whose message names the field, the value
+received and the allowed range, so that a user reading one line knows what to
+fix. Nothing here clamps a value.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def _as_float(name: str, value) -> float:
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    if math.isnan(x):
+        raise ValueError(f"{name} is NaN; it must be a finite real number")
+    return x
+
+
+def check_finite(name: str, value) -> float:
+    """Return ``value`` as a float; raise if it is NaN or infinite."""
+    x = _as_float(name, value)
+    if not math.isfinite(x):
+        raise ValueError(f"{name} must be finite, got {x!r}")
+    return x
+
+
+def check_positive(name: str, value, unit: str = "") -> float:
+    """Return ``value`` as a float; raise unless it is finite and > 0."""
+    x = check_finite(name, value)
+    if not x > 0.0:
+        u = f" {unit}" if unit else ""
+        raise ValueError(f"{name} must be > 0{u}, got {x!r}{u}")
+    return x
+
+
+def check_nonnegative(name: str, value, unit: str = "") -> float:
+    """Return ``value`` as a float; raise unless it is finite and >= 0."""
+    x = check_finite(name, value)
+    if not x >= 0.0:
+        u = f" {unit}" if unit else ""
+        raise ValueError(f"{name} must be >= 0{u}, got {x!r}{u}")
+    return x
+
+
+def check_range(name: str, value, low: float, high: float, unit: str = "",
+                low_inclusive: bool = True, high_inclusive: bool = True) -> float:
+    """Return ``value`` as a float; raise unless ``low <= value <= high``."""
+    x = check_finite(name, value)
+    ok_low = x >= low if low_inclusive else x > low
+    ok_high = x <= high if high_inclusive else x < high
+    if not (ok_low and ok_high):
+        lb = "[" if low_inclusive else "("
+        hb = "]" if high_inclusive else ")"
+        u = f" {unit}" if unit else ""
+        raise ValueError(f"{name} must be in {lb}{low}, {high}{hb}{u}, got {x!r}{u}")
+    return x
+
+
+def check_int_range(name: str, value, low: int, high: int | None = None) -> int:
+    """Return ``value`` as an int; raise unless it is an integer in [low, high]."""
+    if isinstance(value, bool) or not float(value).is_integer():
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    n = int(value)
+    if n < low or (high is not None and n > high):
+        rng = f"[{low}, {high}]" if high is not None else f">= {low}"
+        raise ValueError(f"{name} must be an integer in {rng}, got {n}")
+    return n
+
+
+def check_choice(name: str, value: str, choices) -> str:
+    """Return ``value``; raise unless it is one of ``choices``."""
+    if value not in choices:
+        raise ValueError(f"{name} must be one of {sorted(choices)}, got {value!r}")
+    return value
+
+
+def check_finite_array(name: str, value) -> np.ndarray:
+    """Return ``value`` as a float array; raise if any entry is NaN or infinite."""
+    a = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(a)):
+        bad = np.flatnonzero(~np.isfinite(a.ravel()))
+        raise ValueError(
+            f"{name} has {bad.size} non-finite entries (first at flat index {bad[0]})")
+    return a
