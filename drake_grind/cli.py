@@ -1,0 +1,215 @@
+"""The ``drake-grind`` command line.
+
+::
+
+    drake-grind run                          # main job: both paper scenarios vs the 0.5 s requirement
+    drake-grind simulate SCENARIO [--out DIR] [--set dotted.key=value ...] [--format csv|npz]
+    drake-grind show SCENARIO [--set ...]    # the fully resolved YAML: every key you can --set
+    drake-grind list                         # shipped scenarios
+
+Errors are reported as one line on stderr (exit status 2), not a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+#: The paper's requirement (Section 3.4): back at F_d within 0.5 s after a change.
+REQUIREMENT_S = 0.5
+PAPER_SCENARIOS = ("position-step", "stiffness-step")
+
+
+class _ProgressBar:
+    """A one-line text progress bar on stderr (silent when stderr is not a terminal)."""
+
+    def __init__(self, label: str, width: int = 30, stream=None):
+        self.label, self.width = label, width
+        self.stream = stream or sys.stderr
+        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self._last = -1
+
+    def __call__(self, fraction: float) -> None:
+        pct = int(100 * fraction)
+        if pct == self._last:
+            return
+        self._last = pct
+        n = int(self.width * fraction)
+        line = f"\r{self.label} [{'#' * n}{'.' * (self.width - n)}] {pct:3d}%"
+        if self.tty:
+            self.stream.write(line)
+            if fraction >= 1.0:
+                self.stream.write("\n")
+            self.stream.flush()
+
+
+def _fmt(x, unit="", digits=3):
+    if x is None:
+        return "not settled" if unit == "s" else "n/a"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    return f"{x:.{digits}g}{(' ' + unit) if unit else ''}"
+
+
+def _write_outputs(result, out: Path, fmt: str) -> list[Path]:
+    from drake_grind.plotting import plot_line_result
+    from drake_grind.scenarios import scenario_to_yaml
+
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    fig = plot_line_result(result)
+    png = out / "response.png"
+    fig.savefig(png, dpi=110)
+    written.append(png)
+    if fmt == "npz":
+        import numpy as np
+
+        sig = out / "signals.npz"
+        np.savez(sig, **result.arrays())
+    else:
+        sig = out / "signals.csv"
+        result.save_csv(sig)
+    written.append(sig)
+    (out / "scenario.yaml").write_text(scenario_to_yaml(result.scenario))
+    written.append(out / "scenario.yaml")
+    mj = out / "metrics.json"
+    mj.write_text(json.dumps(result.metrics, indent=2) + "\n")
+    written.append(mj)
+    return written
+
+
+def _summary(name: str, m: dict) -> str:
+    lines = [
+        f"{name}: {'completed' if m.get('completed', True) else 'INCOMPLETE'}",
+        f"  first contact at {_fmt(m.get('t_first_contact_s'), 's')}, "
+        f"impact peak {_fmt(m.get('peak_force_N'), 'N')}",
+        f"  settling (±band of F_d) after contact {_fmt(m.get('settling_time_contact_s'), 's')}, "
+        f"after step {_fmt(m.get('settling_time_step_s'), 's')}",
+        f"  steady-state error {_fmt(m.get('steady_state_error_N'), 'N')}, "
+        f"k^_e = {_fmt(m.get('k_e_hat_final_N_per_m'), 'N/m', 6)}, "
+        f"x^_e = {_fmt(m.get('x_e_hat_final_m'), 'm', 5)}, "
+        f"contact lost: {_fmt(m.get('contact_lost'))}",
+        f"  real-time factor {_fmt(m.get('real_time_factor'), 'x')}",
+    ]
+    return "\n".join(lines)
+
+
+def _simulate(source: str, overrides, out: Path | None, fmt: str, quiet: bool = False):
+    from drake_grind.scenarios import load_scenario
+    from drake_grind.simulation import simulate_line
+
+    scenario = load_scenario(source, overrides)
+    out = out or Path("grind_out") / scenario.name
+    bar = None if quiet else _ProgressBar(scenario.name)
+    result = simulate_line(scenario, progress=bar)
+    written = _write_outputs(result, out, fmt)
+    if not quiet:
+        print(_summary(scenario.name, result.metrics))
+        print(f"  wrote {', '.join(str(p) for p in written)}")
+    if not result.completed:
+        print(f"drake-grind: warning: {result.error}; outputs hold the partial run",
+              file=sys.stderr)
+    return result
+
+
+def cmd_simulate(args) -> int:
+    result = _simulate(args.scenario, args.set, Path(args.out) if args.out else None,
+                       args.format)
+    return 0 if result.completed else 1
+
+
+def cmd_show(args) -> int:
+    from drake_grind.scenarios import load_scenario, scenario_to_yaml
+
+    print(scenario_to_yaml(load_scenario(args.scenario, args.set)), end="")
+    return 0
+
+
+def cmd_list(args) -> int:
+    from drake_grind.scenarios import load_scenario, shipped_scenarios
+
+    for name in shipped_scenarios():
+        print(f"{name:20s} {load_scenario(name).description}")
+    return 0
+
+
+def cmd_run(args) -> int:
+    out = Path(args.out)
+    rows = []
+    for name in PAPER_SCENARIOS:
+        result = _simulate(name, args.set, out / name, args.format, quiet=False)
+        rows.append((name, result.metrics))
+    head = (f"{'scenario':16s} {'peak [N]':>9s} {'settle contact [s]':>19s} "
+            f"{'settle step [s]':>16s} {'e_ss [N]':>10s} {'req 0.5 s':>9s}")
+    print()
+    print(f"Paper Section 3.4 requirement: force back within ±2 % of F_d within "
+          f"{REQUIREMENT_S} s of contact and of the step")
+    print(head)
+    print("-" * len(head))
+    table = []
+    all_ok = True
+    for name, m in rows:
+        sc, ss = m.get("settling_time_contact_s"), m.get("settling_time_step_s")
+        ok = (sc is not None and sc <= REQUIREMENT_S and ss is not None and ss <= REQUIREMENT_S
+              and not m.get("contact_lost") and m.get("completed", True))
+        all_ok &= ok
+        print(f"{name:16s} {_fmt(m['peak_force_N']):>9s} {_fmt(sc, 's'):>19s} "
+              f"{_fmt(ss, 's'):>16s} {m['steady_state_error_N']:>10.2e} "
+              f"{'met' if ok else 'NOT met':>9s}")
+        table.append({"scenario": name, "requirement_met": ok, **m})
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "summary.json").write_text(json.dumps(table, indent=2) + "\n")
+    print(f"\nwrote {out / 'summary.json'} and one folder per scenario in {out}")
+    return 0 if all_ok else 1
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="drake-grind",
+        description="Robotic constant-force grinding with adaptive impedance control (Drake).")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def add_set(sp):
+        sp.add_argument("--set", action="append", default=[], metavar="dotted.key=value",
+                        help="override a scenario key (see `drake-grind show`); repeatable")
+
+    r = sub.add_parser("run", help="main job: the paper's two Section 3.4 scenarios")
+    r.add_argument("--out", default="grind_out", help="output folder (default: grind_out)")
+    r.add_argument("--format", choices=("csv", "npz"), default="csv")
+    add_set(r)
+    r.set_defaults(func=cmd_run)
+
+    s = sub.add_parser("simulate", help="simulate one scenario and write plots, signals, metrics")
+    s.add_argument("scenario", help="shipped scenario name or YAML path")
+    s.add_argument("--out", help="output folder (default: grind_out/<name>)")
+    s.add_argument("--format", choices=("csv", "npz"), default="csv")
+    add_set(s)
+    s.set_defaults(func=cmd_simulate)
+
+    sh = sub.add_parser("show", help="print the fully resolved scenario YAML")
+    sh.add_argument("scenario")
+    add_set(sh)
+    sh.set_defaults(func=cmd_show)
+
+    ls = sub.add_parser("list", help="list the shipped scenarios")
+    ls.set_defaults(func=cmd_list)
+    return p
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except KeyboardInterrupt:
+        print("drake-grind: interrupted", file=sys.stderr)
+        return 130
+    except (ValueError, RuntimeError, OSError) as e:
+        msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        print(f"drake-grind: error: {msg}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,112 @@
+"""Force-tracking metrics of a simulated run (the keys of ``metrics.json``)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["settling_time", "first_contact_index", "line_metrics"]
+
+
+def first_contact_index(force: np.ndarray, threshold: float = 0.0) -> int | None:
+    """Index of the first sample with ``force > threshold``, or None if never."""
+    idx = np.flatnonzero(np.asarray(force) > threshold)
+    return int(idx[0]) if idx.size else None
+
+
+def settling_time(t: np.ndarray, f: np.ndarray, f_d: float, band: float, t_start: float,
+                  t_end: float | None = None) -> float | None:
+    """Time after ``t_start`` until ``f`` stays within ``f_d (1 +/- band)`` up to ``t_end``.
+
+    Parameters
+    ----------
+    t, f : ndarray
+        Sample times (s) and force (N).
+    f_d : float
+        Desired force, N.
+    band : float
+        Half-width of the band as a fraction of ``|f_d|`` (0.02 for +/- 2 %).
+    t_start, t_end : float
+        Window, s; ``t_end`` defaults to the last sample (exclusive bound).
+
+    Returns
+    -------
+    float or None
+        Seconds from ``t_start`` to the first sample after which the force never
+        leaves the band within the window; 0 if it never leaves it; None if
+        it is outside the band at the end of the window (did not settle).
+    """
+    t = np.asarray(t)
+    f = np.asarray(f)
+    if t_end is None:
+        mask = t >= t_start
+    else:
+        mask = (t >= t_start) & (t < t_end)
+    idx = np.flatnonzero(mask)
+    if idx.size == 0:
+        return None
+    outside = np.abs(f[idx] - f_d) > band * abs(f_d)
+    if not outside.any():
+        return 0.0
+    last = int(np.flatnonzero(outside)[-1])
+    if last == idx.size - 1:
+        return None
+    return float(t[idx[last + 1]] - t_start)
+
+
+def _none_if_nan(x):
+    return None if x is None or (isinstance(x, float) and math.isnan(x)) else x
+
+
+def line_metrics(t, force, k_e_hat, x_e_hat, *, f_d: float, band: float,
+                 step_times=(), wall_time_s: float | None = None) -> dict:
+    """Metrics of a 1-D run, as written to ``metrics.json``.
+
+    Keys: ``peak_force_N`` (largest force from first contact until the first
+    scheduled step, i.e. the impact peak), ``peak_force_after_step_N``,
+    ``t_first_contact_s``, ``settling_time_contact_s`` and
+    ``settling_time_step_s`` (see :func:`settling_time`; null if the force did
+    not settle or there was no contact / step), ``steady_state_error_N``
+    (``f_d - f`` at the last sample), ``force_error_rms_N`` (RMS of
+    ``f_d - f`` over the last 0.5 s before the first step and before the end),
+    ``k_e_hat_final_N_per_m``, ``x_e_hat_final_m``, ``contact_lost`` (force
+    back to zero after first contact), ``real_time_factor``.
+    """
+    t = np.asarray(t)
+    force = np.asarray(force)
+    i0 = first_contact_index(force)
+    t_step = min(step_times) if step_times else None
+    end = t[-1] + (t[1] - t[0] if t.size > 1 else 0.0)
+    m: dict = {"f_d_N": f_d, "samples": int(t.size), "t_end_s": float(t[-1])}
+    if i0 is None:
+        m.update(peak_force_N=0.0, t_first_contact_s=None, settling_time_contact_s=None,
+                 contact_lost=False)
+    else:
+        t0 = float(t[i0])
+        before_step = (t >= t0) & (t < (t_step if t_step is not None else end))
+        m["peak_force_N"] = float(force[before_step].max()) if before_step.any() else None
+        m["t_first_contact_s"] = t0
+        m["settling_time_contact_s"] = settling_time(t, force, f_d, band, t0, t_step)
+        m["contact_lost"] = bool(np.any(force[i0:] <= 0.0))
+    if t_step is not None and t_step < end:
+        after = t >= t_step
+        m["peak_force_after_step_N"] = float(force[after].max())
+        m["settling_time_step_s"] = settling_time(t, force, f_d, band, t_step)
+    else:
+        m["peak_force_after_step_N"] = None
+        m["settling_time_step_s"] = None
+    windows = [w for w in (t_step, end) if w is not None]
+    errs = [f_d - force[(t >= w - 0.5) & (t < w)] for w in windows]
+    errs = np.concatenate(errs) if errs else np.array([])
+    m["force_error_rms_N"] = float(np.sqrt(np.mean(errs**2))) if errs.size else None
+    m["steady_state_error_N"] = float(f_d - force[-1])
+    m["k_e_hat_final_N_per_m"] = float(np.asarray(k_e_hat)[-1])
+    m["x_e_hat_final_m"] = float(np.asarray(x_e_hat)[-1])
+    if wall_time_s:
+        m["wall_time_s"] = float(wall_time_s)
+        m["real_time_factor"] = float(end / wall_time_s)
+    else:
+        m["wall_time_s"] = None
+        m["real_time_factor"] = None
+    return {k: _none_if_nan(v) for k, v in m.items()}
