@@ -1,0 +1,1 @@
+"""Analysis: symbolic (sympy) and linearisation (Drake -> python-control)."""
