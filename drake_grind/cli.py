@@ -2,7 +2,7 @@
 
 ::
 
-    drake-grind run                          # main job: both paper scenarios vs the 0.5 s requirement
+    drake-grind run                          # main job: both paper scenarios vs 0.5 s
     drake-grind simulate SCENARIO [--out DIR] [--set dotted.key=value ...] [--format csv|npz]
     drake-grind show SCENARIO [--set ...]    # the fully resolved YAML: every key you can --set
     drake-grind list                         # shipped scenarios

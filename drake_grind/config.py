@@ -73,7 +73,8 @@ class ControllerConfig:
     f_d: float = 5.0  # desired contact force, N (Section 3.4)
     period: float = 1.0e-3  # controller sample time, s (Table 1)
     discretisation: str = "corrected"  # "corrected" (with T) or "printed" (the paper's Eq. 38)
-    initialisation: str = "at_rest"  # "at_rest": command starts at the robot's position; "static": Eq. 39
+    # "at_rest": the first command is the robot's position; "static": the paper's Eq. 39
+    initialisation: str = "at_rest"
     x_d: float = 0.01025  # fixed reference when adaptation is off, m
     impedance: ImpedanceConfig = dc.field(default_factory=ImpedanceConfig)
     adaptation: AdaptationConfig = dc.field(default_factory=AdaptationConfig)

@@ -91,8 +91,8 @@ def AdaptiveImpedanceController_(T):
         the state only (no direct feedthrough), so the controller adds one
         sample of delay to the loop, as a real controller does.
 
-        State: group 0 ``[x_p(k-1), x_p(k-2)]`` (m), group 1 ``[k^_e, x^_e]``
-        (N/m, m). Output ``estimates`` is group 1; ``reference`` is ``x^_d``.
+        State (one group): ``[x_p(k-1), x_p(k-2), k^_e, x^_e]`` (m, m, N/m, m).
+        Output ``estimates`` is ``[k^_e, x^_e]``; ``reference`` is ``x^_d``.
 
         Initialisation ``at_rest`` sets both offsets so that the first command
         equals ``initial_position`` (the robot starts at rest where it is);
@@ -125,15 +125,16 @@ def AdaptiveImpedanceController_(T):
                 x_p0 = config.f_d / imp.k_d
             self._force_port = self.DeclareVectorInputPort("force_measured", 1)
             self._position_port = self.DeclareVectorInputPort("position_measured", 1)
-            self._offset_state = self.DeclareDiscreteState(np.array([x_p0, x_p0]))
-            self._estimate_state = self.DeclareDiscreteState(
-                np.array([ad.k_e_hat0, ad.x_e_hat0]))
+            # One state group, so that the controller alone is a difference-equation
+            # system that Drake's Linearize accepts.
+            self._state = self.DeclareDiscreteState(
+                np.array([x_p0, x_p0, ad.k_e_hat0, ad.x_e_hat0]))
             self.DeclarePeriodicDiscreteUpdateEvent(config.period, 0.0, self._update)
             state_only = {self.xd_ticket()}
             self._command_port = self.DeclareVectorOutputPort(
                 "position_command", 1, self._calc_command, prerequisites_of_calc=state_only)
-            self._estimates_port = self.DeclareStateOutputPort(
-                "estimates", self._estimate_state)
+            self._estimates_port = self.DeclareVectorOutputPort(
+                "estimates", 2, self._calc_estimates, prerequisites_of_calc=state_only)
             self._reference_port = self.DeclareVectorOutputPort(
                 "reference", 1, self._calc_reference, prerequisites_of_calc=state_only)
 
@@ -160,6 +161,10 @@ def AdaptiveImpedanceController_(T):
         def config(self) -> ControllerConfig:
             return self._config
 
+        def discrete_state_names(self) -> list[str]:
+            """Names of the discrete state, in the order of the Context's groups."""
+            return ["x_p1", "x_p2", "k_e_hat", "x_e_hat"]
+
         def _reference(self, k_e_hat, x_e_hat):
             if self._config.adaptation.enabled:
                 return reference_from_estimates(self._config.f_d, k_e_hat, x_e_hat)
@@ -170,8 +175,7 @@ def AdaptiveImpedanceController_(T):
             x = self._position_port.Eval(context)[0]
             _check_measurement(f, "force_measured", context.get_time())
             _check_measurement(x, "position_measured", context.get_time())
-            x_p1, x_p2 = self._read(context, self._offset_state)
-            k_e_hat, x_e_hat = self._read(context, self._estimate_state)
+            x_p1, x_p2, k_e_hat, x_e_hat = self._read(context, self._state)
             cfg = self._config
             ad = cfg.adaptation
             if ad.enabled:
@@ -181,18 +185,20 @@ def AdaptiveImpedanceController_(T):
                     gate_on_contact=ad.gate_on_contact)
             e = cfg.f_d - f
             x_p = self._a1 * x_p1 + self._a2 * x_p2 + self._b0 * e
-            discrete_state.get_mutable_vector(self._offset_state).SetFromVector(
-                _vector([x_p, x_p1], x_p))
-            discrete_state.get_mutable_vector(self._estimate_state).SetFromVector(
-                _vector([k_e_hat, x_e_hat], x_p))
+            discrete_state.get_mutable_vector(self._state).SetFromVector(
+                _vector([x_p, x_p1, k_e_hat, x_e_hat], x_p))
 
         def _calc_command(self, context, output):
-            x_p1 = self._read(context, self._offset_state)[0]
-            k_e_hat, x_e_hat = self._read(context, self._estimate_state)
+            x_p1, _, k_e_hat, x_e_hat = self._read(context, self._state)
             output.SetAtIndex(0, self._reference(k_e_hat, x_e_hat) + x_p1)
 
+        def _calc_estimates(self, context, output):
+            s = self._read(context, self._state)
+            output.SetAtIndex(0, s[2])
+            output.SetAtIndex(1, s[3])
+
         def _calc_reference(self, context, output):
-            k_e_hat, x_e_hat = self._read(context, self._estimate_state)
+            _, _, k_e_hat, x_e_hat = self._read(context, self._state)
             output.SetAtIndex(0, self._reference(k_e_hat, x_e_hat))
 
     return Impl
@@ -383,6 +389,14 @@ def RobotPositionLoop_(T):
         @property
         def config(self) -> RobotLoopConfig:
             return self._config
+
+        def discrete_state_names(self) -> list[str]:
+            """Names of the discrete state, in order."""
+            if self._config.model == "ideal":
+                return ["x_c_prev"]
+            if self._config.model == "second_order":
+                return ["x", "v"]
+            return [f"x_c_prev{i + 1}" for i in range(self._config.delay_samples + 1)]
 
         def _update(self, context, discrete_state):
             u = self._command_port.Eval(context)[0]

@@ -1,0 +1,262 @@
+"""Linearisation of the closed 1-D loop with Drake, handed to python-control.
+
+The loop is run to its steady state, then converted to AutoDiffXd (possible
+because every system is a ``TemplateSystem``) and differentiated there, which
+gives the discrete ``A, B, C, D`` around it. This is what Drake's
+``Linearize`` does; it is done here by hand because ``Linearize`` accepts a
+discrete system only if ALL its state is one group (``IsDifferenceEquationSystem``),
+which a diagram of several discrete systems never is (Drake 1.51). The
+controller alone is such a system, and the tests check that ``Linearize`` and
+this function agree on it (:func:`linearize_discrete`). The input is
+the environment's ``surface_offset`` (m, added to ``x_e``); the outputs are
+the contact force (N) and the tool position (m). The result is a discrete
+``control.StateSpace`` with ``dt = T`` and signals named after the Drake ports.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses as dc
+
+import numpy as np
+from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+from pydrake.systems.analysis import Simulator
+
+from drake_grind.config import LineScenario
+from drake_grind.line_loop import MakeLineLoop
+from drake_grind.metrics import settling_time
+
+__all__ = [
+    "linearize_discrete",
+    "LinearisedLoop",
+    "linearize_line_loop",
+    "loop_poles",
+    "printed_eq38_margin_sweep",
+    "linear_step_settling_time",
+]
+
+_OUTPUTS = ("force", "position")
+
+
+@dc.dataclass
+class LinearisedLoop:
+    """The linearised closed loop.
+
+    Attributes
+    ----------
+    sys : control.StateSpace
+        Discrete (``dt = T``); input ``surface_offset`` (m); outputs ``force``
+        (N) and ``position`` (m); states named ``<system>.<state>``.
+    t_lin : float
+        Time at which the loop was linearised, s.
+    x0 : ndarray
+        The discrete state there (the equilibrium).
+    u0 : ndarray
+        The input there (0).
+    """
+
+    sys: object
+    t_lin: float
+    x0: np.ndarray
+    u0: np.ndarray
+
+    @property
+    def state_names(self) -> list[str]:
+        return list(self.sys.state_labels)
+
+
+def _discrete_state_values(context) -> list[np.ndarray]:
+    ds = context.get_discrete_state()
+    return [ds.get_vector(i).CopyToVector() for i in range(ds.num_groups())]
+
+
+def linearize_discrete(system, context, input_ports, output_ports, *,
+                       equilibrium_tolerance: float = 1e-6):
+    """First-order Taylor expansion of a discrete system around ``context``.
+
+    ``x[n+1] = A x[n] + B u[n]``, ``y[n] = C x[n] + D u[n]`` in deviations,
+    with ``x`` all discrete state groups stacked in Context order, ``u`` the
+    named input ports stacked (their values fixed in ``context``), ``y`` the
+    named output ports stacked.
+
+    Parameters
+    ----------
+    system : System
+        Scalar-convertible to AutoDiffXd; all its state discrete, updated by
+        one periodic event (``EvalUniquePeriodicDiscreteUpdate``).
+    context : Context
+        The operating point; input ports in ``input_ports`` must be fixed.
+    input_ports, output_ports : list of str
+        Port names of ``system``.
+    equilibrium_tolerance : float
+        Raise ``RuntimeError`` if ``|x[n+1] - x[n]|`` exceeds this at the
+        operating point (as Drake's ``Linearize`` does).
+
+    Returns
+    -------
+    A, B, C, D : ndarray
+    """
+    groups = _discrete_state_values(context)
+    sizes = [g.size for g in groups]
+    x0 = np.concatenate(groups) if groups else np.zeros(0)
+    u_parts = [system.GetInputPort(p).Eval(context) for p in input_ports]
+    u0 = np.concatenate(u_parts) if u_parts else np.zeros(0)
+    n, m = x0.size, u0.size
+    ad_system = system.ToAutoDiffXd()
+    ad_context = ad_system.CreateDefaultContext()
+    ad_context.SetTimeStateAndParametersFrom(context)
+    xu = InitializeAutoDiff(np.concatenate([x0, u0])).ravel()
+    offset = 0
+    ds = ad_context.get_mutable_discrete_state()
+    for i, size in enumerate(sizes):
+        ds.get_mutable_vector(i).SetFromVector(xu[offset:offset + size])
+        offset += size
+    offset = n
+    for name, part in zip(input_ports, u_parts, strict=True):
+        ad_system.GetInputPort(name).FixValue(ad_context, xu[offset:offset + part.size])
+        offset += part.size
+    upd = ad_system.EvalUniquePeriodicDiscreteUpdate(ad_context)
+    x_next = np.concatenate([upd.get_vector(i).CopyToVector() for i in range(len(sizes))])
+    x_next_value = ExtractValue(x_next).ravel()
+    drift = np.abs(x_next_value - x0).max() if n else 0.0
+    if drift > equilibrium_tolerance:
+        raise RuntimeError(f"not at an equilibrium: |x[n+1] - x[n]| = {drift:.3g} > "
+                           f"{equilibrium_tolerance:g}")
+    grad = ExtractGradient(x_next).reshape(n, n + m)
+    y = np.concatenate([ad_system.GetOutputPort(p).Eval(ad_context) for p in output_ports])
+    grad_y = ExtractGradient(y).reshape(y.size, n + m)
+    return grad[:, :n], grad[:, n:], grad_y[:, :n], grad_y[:, n:]
+
+
+def _state_names(diagram) -> list[str]:
+    names = []
+    for name in ("controller", "robot"):
+        system = diagram.GetSubsystemByName(name)
+        names += [f"{name}.{s}" for s in system.discrete_state_names()]
+    return names
+
+
+def linearize_line_loop(scenario: LineScenario, *, t_lin: float | None = None,
+                        equilibrium_tolerance: float = 1e-6) -> LinearisedLoop:
+    """Linearise the closed 1-D loop around the steady state it reaches.
+
+    Parameters
+    ----------
+    scenario : LineScenario
+        The loop to linearise. Its schedules are used up to ``t_lin``.
+    t_lin : float, optional
+        When to linearise, s; default just before the first scheduled step
+        (or at the end of the scenario), by when the loop must be at rest.
+    equilibrium_tolerance : float
+        Passed to Drake's ``Linearize`` (it checks ``x[n+1] = x[n]``).
+
+    Returns
+    -------
+    LinearisedLoop
+    """
+    import control
+
+    scenario.validate()
+    T = scenario.controller.period
+    if t_lin is None:
+        steps = scenario.environment.step_times()
+        t_end = min(steps) if steps else scenario.duration
+        t_lin = T * np.floor((t_end - T) / T + 1e-9)
+    diagram = MakeLineLoop(scenario, export_surface_offset=True, logging=False)
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    port = diagram.GetInputPort("surface_offset")
+    port.FixValue(context, [0.0])
+    simulator.AdvanceTo(t_lin)
+    A, B, C, D = linearize_discrete(diagram, context, ["surface_offset"], list(_OUTPUTS),
+                                    equilibrium_tolerance=equilibrium_tolerance)
+    names = _state_names(diagram)
+    sys = control.ss(A, B, C, D, T, inputs=["surface_offset"], outputs=list(_OUTPUTS),
+                     states=names, name=f"line_loop[{scenario.name}]")
+    x0 = np.concatenate(_discrete_state_values(context))
+    return LinearisedLoop(sys=sys, t_lin=float(t_lin), x0=x0, u0=np.zeros(1))
+
+
+def loop_poles(lin: LinearisedLoop, *, drop_constant_states: bool = True) -> np.ndarray:
+    """Eigenvalues of ``A``, sorted by decreasing magnitude.
+
+    With ``drop_constant_states``, states that are held constant
+    (``x[n+1] = x[n]`` with no input and nothing driving them, such as the
+    estimates of a non-adaptive controller) are removed first; they are poles
+    at exactly 1 that say nothing about the loop.
+    """
+    A = np.asarray(lin.sys.A)
+    B = np.asarray(lin.sys.B)
+    keep = np.ones(A.shape[0], dtype=bool)
+    if drop_constant_states:
+        for i in range(A.shape[0]):
+            e = np.zeros(A.shape[0])
+            e[i] = 1.0
+            if np.allclose(A[i], e, atol=0.0, rtol=0.0) and not B[i].any():
+                keep[i] = False
+    poles = np.linalg.eigvals(A[np.ix_(keep, keep)])
+    return poles[np.argsort(-np.abs(poles))]
+
+
+def _plain(scenario: LineScenario, discretisation: str, k_e: float) -> LineScenario:
+    s = copy.deepcopy(scenario)
+    s.controller.discretisation = discretisation
+    s.controller.adaptation.enabled = False
+    s.environment.k_e = k_e
+    s.environment.k_e_steps = []
+    s.environment.x_e_steps = []
+    # Start in contact at the zero-error reference, so that even a loop close to
+    # its stability limit is linearised at its equilibrium.
+    from drake_grind.impedance import zero_error_reference
+
+    s.controller.x_d = zero_error_reference(s.controller.f_d, k_e, s.environment.x_e)
+    s.robot.x0 = s.controller.x_d
+    return s
+
+
+def printed_eq38_margin_sweep(scenario: LineScenario, k_e_values, *,
+                              discretisation: str = "printed") -> dict:
+    """Stability margin ``1 - max|z|`` of the plain-impedance loop as ``k_e`` grows.
+
+    Parameters
+    ----------
+    scenario : LineScenario
+        Supplies the controller, robot loop and ``x_e``; adaptation is switched
+        off and ``k_e`` replaced by each value.
+    k_e_values : array_like
+        Environment stiffnesses, N/m.
+    discretisation : {"printed", "corrected"}
+        Which discrete impedance to analyse.
+
+    Returns
+    -------
+    dict
+        ``k_e`` (N/m), ``max_abs_pole``, ``margin`` (``1 - max|z|``; negative
+        means unstable) as arrays.
+    """
+    k_e_values = np.asarray(k_e_values, dtype=float)
+    max_abs = []
+    for k_e in k_e_values:
+        s = _plain(scenario, discretisation, float(k_e))
+        # At the equilibrium from the first sample on, so linearise at t = 0.
+        lin = linearize_line_loop(s, t_lin=0.0)
+        max_abs.append(np.abs(loop_poles(lin)).max())
+    max_abs = np.asarray(max_abs)
+    return {"k_e": k_e_values, "max_abs_pole": max_abs, "margin": 1.0 - max_abs}
+
+
+def linear_step_settling_time(lin: LinearisedLoop, step_m: float, f_d: float,
+                              band: float = 0.02, duration: float = 2.0) -> float | None:
+    """Settling time of the linearised force after a surface step of ``step_m`` (m).
+
+    The linear response ``f = f_d + y(t)`` is compared with the same band as
+    the simulation metric (``band * f_d``) so the two can be compared directly.
+    """
+    import control
+
+    T = lin.sys.dt
+    n = int(round(duration / T)) + 1
+    t = np.arange(n) * T
+    resp = control.forced_response(lin.sys, T=t, U=np.full((1, n), step_m))
+    force = f_d + np.asarray(resp.outputs)[0]
+    return settling_time(t, force, f_d, band, 0.0)
