@@ -23,6 +23,7 @@ from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoD
 from pydrake.systems.analysis import Simulator
 
 from drake_grind.config import LineScenario
+from drake_grind.impedance import zero_error_reference
 from drake_grind.line_loop import MakeLineLoop
 from drake_grind.metrics import settling_time
 
@@ -31,6 +32,7 @@ __all__ = [
     "LinearisedLoop",
     "linearize_line_loop",
     "loop_poles",
+    "plain_impedance_at_rest",
     "printed_eq38_margin_sweep",
     "linear_step_settling_time",
 ]
@@ -50,7 +52,7 @@ class LinearisedLoop:
     t_lin : float
         Time at which the loop was linearised, s.
     x0 : ndarray
-        The discrete state there (the equilibrium).
+        The discrete state there (the equilibrium), for the states kept.
     u0 : ndarray
         The input there (0).
     """
@@ -137,7 +139,8 @@ def _state_names(diagram) -> list[str]:
 
 
 def linearize_line_loop(scenario: LineScenario, *, t_lin: float | None = None,
-                        equilibrium_tolerance: float = 1e-6) -> LinearisedLoop:
+                        equilibrium_tolerance: float = 1e-6,
+                        drop_constant_states: bool = True) -> LinearisedLoop:
     """Linearise the closed 1-D loop around the steady state it reaches.
 
     Parameters
@@ -148,7 +151,12 @@ def linearize_line_loop(scenario: LineScenario, *, t_lin: float | None = None,
         When to linearise, s; default just before the first scheduled step
         (or at the end of the scenario), by when the loop must be at rest.
     equilibrium_tolerance : float
-        Passed to Drake's ``Linearize`` (it checks ``x[n+1] = x[n]``).
+        Largest ``|x[n+1] - x[n]|`` accepted at the operating point.
+    drop_constant_states : bool
+        Remove states that are held constant with nothing driving them (the
+        estimates of a non-adaptive controller): their deviation stays 0, so
+        removing them is exact for the forced response, and it removes
+        meaningless poles at z = 1 (which would make the DC gain undefined).
 
     Returns
     -------
@@ -170,45 +178,48 @@ def linearize_line_loop(scenario: LineScenario, *, t_lin: float | None = None,
     simulator.AdvanceTo(t_lin)
     A, B, C, D = linearize_discrete(diagram, context, ["surface_offset"], list(_OUTPUTS),
                                     equilibrium_tolerance=equilibrium_tolerance)
-    names = _state_names(diagram)
-    sys = control.ss(A, B, C, D, T, inputs=["surface_offset"], outputs=list(_OUTPUTS),
-                     states=names, name=f"line_loop[{scenario.name}]")
+    names = np.array(_state_names(diagram))
     x0 = np.concatenate(_discrete_state_values(context))
+    if drop_constant_states:
+        keep = ~_constant_states(A, B)
+        A, B, C = A[np.ix_(keep, keep)], B[keep], C[:, keep]
+        names, x0 = names[keep], x0[keep]
+    sys = control.ss(A, B, C, D, T, inputs=["surface_offset"], outputs=list(_OUTPUTS),
+                     states=list(names), name=f"line_loop[{scenario.name}]")
     return LinearisedLoop(sys=sys, t_lin=float(t_lin), x0=x0, u0=np.zeros(1))
 
 
-def loop_poles(lin: LinearisedLoop, *, drop_constant_states: bool = True) -> np.ndarray:
-    """Eigenvalues of ``A``, sorted by decreasing magnitude.
+def _constant_states(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Mask of states held constant: ``x_i[n+1] = x_i[n]``, nothing else drives them."""
+    n = A.shape[0]
+    mask = np.zeros(n, dtype=bool)
+    for i in range(n):
+        row = A[i].copy()
+        row[i] -= 1.0
+        mask[i] = not row.any() and not B[i].any()
+    return mask
 
-    With ``drop_constant_states``, states that are held constant
-    (``x[n+1] = x[n]`` with no input and nothing driving them, such as the
-    estimates of a non-adaptive controller) are removed first; they are poles
-    at exactly 1 that say nothing about the loop.
-    """
-    A = np.asarray(lin.sys.A)
-    B = np.asarray(lin.sys.B)
-    keep = np.ones(A.shape[0], dtype=bool)
-    if drop_constant_states:
-        for i in range(A.shape[0]):
-            e = np.zeros(A.shape[0])
-            e[i] = 1.0
-            if np.allclose(A[i], e, atol=0.0, rtol=0.0) and not B[i].any():
-                keep[i] = False
-    poles = np.linalg.eigvals(A[np.ix_(keep, keep)])
+
+def loop_poles(lin: LinearisedLoop) -> np.ndarray:
+    """Eigenvalues of the linearised ``A``, sorted by decreasing magnitude."""
+    poles = np.linalg.eigvals(np.asarray(lin.sys.A))
     return poles[np.argsort(-np.abs(poles))]
 
 
-def _plain(scenario: LineScenario, discretisation: str, k_e: float) -> LineScenario:
+def plain_impedance_at_rest(scenario: LineScenario, discretisation: str,
+                            k_e: float) -> LineScenario:
+    """A copy of ``scenario`` as plain impedance, at rest in contact at its equilibrium.
+
+    Adaptation off, no schedules, environment stiffness ``k_e`` (N/m), the
+    fixed reference at the zero-error value and the robot starting there, so
+    that the loop is at its equilibrium from t = 0 even near its stability limit.
+    """
     s = copy.deepcopy(scenario)
     s.controller.discretisation = discretisation
     s.controller.adaptation.enabled = False
     s.environment.k_e = k_e
     s.environment.k_e_steps = []
     s.environment.x_e_steps = []
-    # Start in contact at the zero-error reference, so that even a loop close to
-    # its stability limit is linearised at its equilibrium.
-    from drake_grind.impedance import zero_error_reference
-
     s.controller.x_d = zero_error_reference(s.controller.f_d, k_e, s.environment.x_e)
     s.robot.x0 = s.controller.x_d
     return s
@@ -237,7 +248,7 @@ def printed_eq38_margin_sweep(scenario: LineScenario, k_e_values, *,
     k_e_values = np.asarray(k_e_values, dtype=float)
     max_abs = []
     for k_e in k_e_values:
-        s = _plain(scenario, discretisation, float(k_e))
+        s = plain_impedance_at_rest(scenario, discretisation, float(k_e))
         # At the equilibrium from the first sample on, so linearise at t = 0.
         lin = linearize_line_loop(s, t_lin=0.0)
         max_abs.append(np.abs(loop_poles(lin)).max())

@@ -1,0 +1,67 @@
+"""The drake-grind command line: outputs written, keys present, errors on one line."""
+
+import json
+
+import numpy as np
+import pytest
+
+from drake_grind.cli import main
+
+METRIC_KEYS = {
+    "peak_force_N", "settling_time_contact_s", "settling_time_step_s", "steady_state_error_N",
+    "k_e_hat_final_N_per_m", "x_e_hat_final_m", "contact_lost", "real_time_factor",
+}
+
+
+def test_simulate_writes_plot_signals_and_metrics(tmp_path, capsys):
+    out = tmp_path / "ps"
+    rc = main(["simulate", "position-step", "--out", str(out), "--set", "duration=3.0"])
+    assert rc == 0
+    for name in ("response.png", "signals.csv", "metrics.json", "scenario.yaml"):
+        assert (out / name).is_file(), name
+    m = json.loads((out / "metrics.json").read_text())
+    assert METRIC_KEYS <= set(m)
+    assert m["settling_time_step_s"] <= 0.5 and abs(m["steady_state_error_N"]) < 1e-3
+    data = np.genfromtxt(out / "signals.csv", delimiter=",", names=True)
+    assert data.size == 3001
+    np.testing.assert_allclose(data["force_N"][-1], 5.0, atol=1e-3)
+    assert "settling" in capsys.readouterr().out
+
+
+def test_simulate_npz(tmp_path):
+    out = tmp_path / "ss"
+    assert main(["simulate", "stiffness-step", "--out", str(out), "--format", "npz",
+                 "--set", "duration=0.5"]) == 0
+    with np.load(out / "signals.npz") as z:
+        assert z["t"].size == 501 and z["force"].shape == z["t"].shape
+
+
+def test_show_prints_every_key(capsys):
+    assert main(["show", "stiffness-step", "--set", "controller.f_d=8"]) == 0
+    text = capsys.readouterr().out
+    for key in ("f_d: 8.0", "r1:", "contact_force_threshold:", "k_e_steps:", "model: ideal"):
+        assert key in text
+
+
+def test_run_reports_requirement_table(tmp_path, capsys):
+    assert main(["run", "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert text.count(" met") >= 2 and "NOT met" not in text
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert [row["scenario"] for row in summary] == ["position-step", "stiffness-step"]
+    assert all(row["requirement_met"] for row in summary)
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["simulate", "no-such"], "no scenario named 'no-such'"),
+    (["simulate", "position-step", "--set", "controller.impedance.k_dd=1"],
+     "unknown key 'controller.impedance.k_dd'"),
+    (["simulate", "position-step", "--set", "controller.impedance.m_d=-3"],
+     "controller.impedance.m_d must be > 0 kg"),
+    (["show", "position-step", "--set", "environment.k_e=0"], "environment.k_e must be > 0"),
+])
+def test_errors_are_one_line(argv, match, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("drake-grind: error: ") and match in err
+    assert err.count("\n") == 1 and "Traceback" not in err
