@@ -10,6 +10,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from drake_grind.config import LineScenario
+from drake_grind.discretise import END_TIME_SLACK
 from drake_grind.line_loop import LOGGED_SIGNALS, MakeLineLoop
 from drake_grind.metrics import line_metrics
 
@@ -95,8 +96,9 @@ def simulate_line(scenario: LineScenario, *, progress: Callable[[float], None] |
     try:
         simulator.Initialize()
         t = 0.0
-        while t < scenario.duration - 1e-12:
-            t = min(t + chunk_s, scenario.duration)
+        t_final = scenario.duration + END_TIME_SLACK * scenario.controller.period
+        while t < t_final:
+            t = min(t + chunk_s, t_final)
             simulator.AdvanceTo(t)
             if progress is not None:
                 progress(t / scenario.duration)

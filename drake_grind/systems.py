@@ -15,7 +15,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.linalg
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
@@ -26,6 +25,7 @@ from drake_grind.config import (
     EnvironmentConfig,
     RobotLoopConfig,
 )
+from drake_grind.discretise import second_order_zoh
 from drake_grind.impedance import discrete_coefficients, printed_eq38_coefficients
 
 __all__ = [
@@ -307,18 +307,6 @@ def EnvironmentSpring_(T):
 EnvironmentSpring = EnvironmentSpring_[None]
 
 
-def _second_order_zoh(bandwidth_hz: float, damping_ratio: float, period: float):
-    """Exact zero-order-hold discretisation of ``x'' = w^2 (u - x) - 2 z w x'``."""
-    w = 2.0 * math.pi * bandwidth_hz
-    A = np.array([[0.0, 1.0], [-w * w, -2.0 * damping_ratio * w]])
-    B = np.array([[0.0], [w * w]])
-    M = np.zeros((3, 3))
-    M[:2, :2] = A
-    M[:2, 2:] = B
-    E = scipy.linalg.expm(M * period)
-    return E[:2, :2], E[:2, 2]
-
-
 @TemplateSystem.define("RobotPositionLoop_")
 def RobotPositionLoop_(T):
     class Impl(LeafSystem_[T]):
@@ -343,7 +331,9 @@ def RobotPositionLoop_(T):
           exactly with a zero-order hold over ``T``; state ``[x, x']``.
         * ``delay``: ``x(k) = x_c(k - N)``; state the last ``N + 1`` commands.
 
-        All start at rest at ``x0``.
+        ``second_order`` and ``delay`` start at rest at ``x0``; ``ideal`` is at
+        its command from t = 0 (which the controller's ``at_rest``
+        initialisation makes ``x0``).
         """
 
         def _construct(self, config: RobotLoopConfig, period: float, converter=None):
@@ -358,7 +348,7 @@ def RobotPositionLoop_(T):
                 self._state = self.DeclareDiscreteState(np.array([x0]))
                 feedthrough = None
             elif config.model == "second_order":
-                self._Ad, self._Bd = _second_order_zoh(
+                self._Ad, self._Bd = second_order_zoh(
                     config.bandwidth_hz, config.damping_ratio, period)
                 self._state = self.DeclareDiscreteState(np.array([x0, 0.0]))
                 feedthrough = {self.xd_ticket()}

@@ -185,7 +185,7 @@ def linearize_line_loop(scenario: LineScenario, *, t_lin: float | None = None,
         A, B, C = A[np.ix_(keep, keep)], B[keep], C[:, keep]
         names, x0 = names[keep], x0[keep]
     sys = control.ss(A, B, C, D, T, inputs=["surface_offset"], outputs=list(_OUTPUTS),
-                     states=list(names), name=f"line_loop[{scenario.name}]")
+                     states=[str(n) for n in names], name=f"line_loop[{scenario.name}]")
     return LinearisedLoop(sys=sys, t_lin=float(t_lin), x0=x0, u0=np.zeros(1))
 
 

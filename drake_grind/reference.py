@@ -1,0 +1,249 @@
+"""Plain-Python reference of the 1-D loop of :func:`drake_grind.line_loop.MakeLineLoop`.
+
+:func:`simulate_line_reference` runs the same discrete law with the same timing
+as the Drake diagram, step by step with Python floats and without Drake, so
+that it serves both as a test oracle for the diagram (it agrees with
+:func:`drake_grind.simulation.simulate_line` to the last bit in the shipped
+scenarios) and as a fast path for parameter sweeps.
+
+Timing (that of the diagram under Drake's ``Simulator``): every discrete update
+happens at ``t_k = k T`` (``T`` the controller period; ``k T`` is evaluated in
+floating point exactly as Drake computes periodic event times) for every
+``k >= 0`` with ``t_k <= duration``; the sample logged at ``t_k`` holds the
+values BEFORE the updates at ``t_k``. At step ``k``:
+
+1. the robot model gives ``x(k)`` and ``v(k)`` from its state;
+2. the environment gives ``f(k) = k_e(t_k) max(x(k) - x_e(t_k), 0)`` (plus
+   ``b_e v(k)`` while in contact, clipped at 0);
+3. the controller updates its estimates, its offset ``x_p(k)`` and its command
+   ``x_c(k) = x^_d(k) + x_p(k)``, which the robot sees from step ``k + 1``.
+
+Sign convention (EQUATIONS.md): ``x`` along the contact normal, positive INTO
+the workpiece; ``e = f_d - f``. All quantities are SI (m, N, s, N/m).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drake_grind.config import LineScenario
+from drake_grind.discretise import END_TIME_SLACK, second_order_zoh
+from drake_grind.impedance import discrete_coefficients, printed_eq38_coefficients
+
+__all__ = ["simulate_line_reference", "sample_count"]
+
+
+def sample_count(duration: float, period: float) -> int:
+    """Number of logged samples, ``#{k >= 0 : k * period <= duration + slack}``.
+
+    The simulation runs to ``duration + END_TIME_SLACK * period``, so that the
+    event at ``N * period`` is reached even when the product rounds to just
+    above ``duration`` in floating point; this is ``round(duration / period) + 1``.
+
+    Parameters
+    ----------
+    duration : float
+        Simulated time, s.
+    period : float
+        Controller sample time, s.
+    """
+    t_final = duration + END_TIME_SLACK * period
+    n = int(round(duration / period))
+    while n > 0 and n * period > t_final:
+        n -= 1
+    while (n + 1) * period <= t_final:
+        n += 1
+    return n + 1
+
+
+def _schedule(steps) -> list[tuple[float, float]]:
+    """``(time, value)`` pairs of a piecewise-constant schedule, in config order."""
+    return [(float(s.time), float(s.value)) for s in steps]
+
+
+def simulate_line_reference(scenario: LineScenario) -> dict[str, np.ndarray]:
+    """Run a 1-D scenario with a plain-Python loop identical to the Drake diagram.
+
+    Parameters
+    ----------
+    scenario : LineScenario
+        The scenario (validated here). Robot models ``ideal``, ``delay`` and
+        ``second_order`` are supported; the surface offset input of the
+        diagram is taken as 0 (as in :func:`drake_grind.simulation.simulate_line`).
+
+    Returns
+    -------
+    dict of str to ndarray
+        One value per sample ``t_k = k T`` (see the module docstring), each the
+        value before the updates at ``t_k``:
+
+        * ``t``: sample times, s;
+        * ``force``: contact force the controller measures, N;
+        * ``position``: tool position along the normal, m;
+        * ``command``: position command the robot receives, m;
+        * ``reference``: reference ``x^_d`` (``controller.x_d`` without adaptation), m;
+        * ``k_e_hat``, ``x_e_hat``: estimates, N/m and m;
+        * ``k_e``, ``x_e``: true environment stiffness (N/m) and position (m).
+
+    Raises
+    ------
+    ValueError
+        If the scenario is invalid, or if the force or position measured at a
+        step is not finite (the Drake controller raises the same error; there
+        ``simulate_line`` stops and returns the samples logged so far).
+
+    Examples
+    --------
+    >>> from drake_grind.scenarios import load_scenario
+    >>> out = simulate_line_reference(load_scenario("position-step", ["duration=1.0"]))
+    >>> out["force"].shape
+    (1001,)
+    >>> bool(abs(out["force"][-1] - 5.0) < 1e-6)
+    True
+    """
+    scenario.validate()
+    cfg = scenario.controller
+    env = scenario.environment
+    robot = scenario.robot
+    T = float(cfg.period)
+    n = sample_count(scenario.duration, T)
+
+    # Controller constants.
+    imp = cfg.impedance
+    if cfg.discretisation == "corrected":
+        c = discrete_coefficients(imp.m_d, imp.b_d, imp.k_d, T)
+    else:
+        c = printed_eq38_coefficients(imp.m_d, imp.b_d, imp.k_d)
+    a1, a2, b0 = float(c.a1), float(c.a2), float(c.b0)
+    ad = cfg.adaptation
+    adaptive = bool(ad.enabled)
+    f_d = float(cfg.f_d)
+    x_d_fixed = float(cfg.x_d)
+    r1, r2 = float(ad.r1), float(ad.r2)
+    k_e_min = float(ad.k_e_min)
+    threshold = float(ad.contact_force_threshold)
+    gate = bool(ad.gate_on_contact)
+    neg_r1 = -r1
+
+    # Controller state [x_p(k-1), x_p(k-2), k^_e, x^_e].
+    k_hat = float(ad.k_e_hat0)
+    x_hat = float(ad.x_e_hat0)
+    x0 = float(robot.x0)
+    x_ref = (x_hat + f_d / k_hat) if adaptive else x_d_fixed
+    x_p1 = (x0 - x_ref) if cfg.initialisation == "at_rest" else f_d / imp.k_d
+    x_p1 = float(x_p1)
+    x_p2 = x_p1
+    command = x_ref + x_p1  # the command output before the first update
+
+    # Environment schedules.
+    k_e0, x_e0, b_e = float(env.k_e), float(env.x_e), float(env.b_e)
+    k_steps = _schedule(env.k_e_steps)
+    x_steps = _schedule(env.x_e_steps)
+    damped = b_e > 0.0
+
+    # Robot model. "ideal" and "delay" share one history of held commands:
+    # hist[k + 1] is the position at step k and hist[k] the one before it.
+    model = robot.model
+    if model in ("ideal", "delay"):
+        delay = 0 if model == "ideal" else int(robot.delay_samples)
+        hist = [x0] * (delay + 1) + [command]
+        second = False
+    elif model == "second_order":
+        Ad, Bd = second_order_zoh(robot.bandwidth_hz, robot.damping_ratio, T)
+        ad00, ad01, ad10, ad11 = (float(Ad[0, 0]), float(Ad[0, 1]),
+                                  float(Ad[1, 0]), float(Ad[1, 1]))
+        bd0, bd1 = float(Bd[0]), float(Bd[1])
+        xs, vs = x0, 0.0
+        second = True
+    else:  # pragma: no cover - validate() rejects it
+        raise NotImplementedError(f"robot.model '{model}' is not implemented")
+
+    t_log = [0.0] * n
+    f_log = [0.0] * n
+    x_log = [0.0] * n
+    c_log = [0.0] * n
+    ref_log = [0.0] * n
+    k_log = [0.0] * n
+    xe_log = [0.0] * n
+    ke_true = [0.0] * n
+    xe_true = [0.0] * n
+    isfinite = math.isfinite
+
+    for k in range(n):
+        t = k * T
+        # Robot: position and velocity from the state before the update.
+        if second:
+            x = xs
+            v = vs
+        else:
+            x = hist[k + 1]
+            v = (x - hist[k]) / T
+        # Environment (no state; schedules applied for t >= step time).
+        k_e = k_e0
+        for ts, val in k_steps:
+            if t >= ts:
+                k_e = val
+        x_e = x_e0
+        for ts, val in x_steps:
+            if t >= ts:
+                x_e = val
+        d = x - x_e
+        if d > 0.0:
+            f = k_e * d
+            if damped:
+                f = f + b_e * v
+            if not f >= 0.0:
+                f = 0.0
+        else:
+            f = 0.0 * d + 0.0  # as Drake: 0.0, or NaN if d is not finite
+        # Log the values before the update.
+        t_log[k] = t
+        f_log[k] = f
+        x_log[k] = x
+        c_log[k] = command
+        ref_log[k] = x_ref
+        k_log[k] = k_hat
+        xe_log[k] = x_hat
+        ke_true[k] = k_e
+        xe_true[k] = x_e
+        if not (isfinite(f) and isfinite(x)):
+            name, value = ("force_measured", f) if not isfinite(f) else ("position_measured", x)
+            raise ValueError(f"input '{name}' is {value} at t = {t:.6f} s; "
+                             "a measurement must be finite")
+        # Robot update with the command held over [t_{k-1}, t_k) (simultaneous
+        # with the controller's update, so it sees the old command).
+        if second:
+            xs, vs = (ad00 * xs + ad01 * vs + bd0 * command,
+                      ad10 * xs + ad11 * vs + bd1 * command)
+        # Controller update.
+        if adaptive:
+            err = k_hat * (x - x_hat) - f
+            dk = neg_r1 * x * err
+            dx = err * (r1 * x * x_hat + r2) / k_hat
+            k_new = k_hat + T * dk
+            if not k_new >= k_e_min:
+                k_new = k_e_min
+            x_new = x_hat + T * dx
+            if not gate or f > threshold:
+                k_hat, x_hat = k_new, x_new
+            x_ref = x_hat + f_d / k_hat
+        x_p = a1 * x_p1 + a2 * x_p2 + b0 * (f_d - f)
+        x_p2 = x_p1
+        x_p1 = x_p
+        command = x_ref + x_p
+        if not second:
+            hist.append(command)
+
+    return {
+        "t": np.array(t_log),
+        "force": np.array(f_log),
+        "position": np.array(x_log),
+        "command": np.array(c_log),
+        "reference": np.array(ref_log),
+        "k_e_hat": np.array(k_log),
+        "x_e_hat": np.array(xe_log),
+        "k_e": np.array(ke_true),
+        "x_e": np.array(xe_true),
+    }

@@ -1,0 +1,89 @@
+"""The plain-Python reference loop against the Drake diagram, sample by sample."""
+
+import numpy as np
+import pytest
+
+from drake_grind.reference import sample_count, simulate_line_reference
+from drake_grind.scenarios import load_scenario
+from drake_grind.simulation import simulate_line
+
+ATOL_FORCE = 1e-9  # N
+ATOL_POSITION = 1e-12  # m
+ATOL_STIFFNESS = 1e-9  # N/m
+
+CASES = {
+    "position-step": ("position-step", []),
+    "stiffness-step": ("stiffness-step", []),
+    "plain-impedance": ("position-step", ["controller.adaptation.enabled=false"]),
+    "plain-impedance-stiffness": ("stiffness-step", ["controller.adaptation.enabled=false",
+                                                     "duration=3.0"]),
+    "printed-eq38": ("stiffness-step", ["controller.discretisation=printed", "duration=0.5"]),
+    "printed-eq38-position": ("position-step", ["controller.discretisation=printed",
+                                                "duration=0.5"]),
+    "static-init": ("position-step", ["controller.initialisation=static", "duration=1.0"]),
+    "delay": ("position-step", ["robot.model=delay", "robot.delay_samples=3",
+                                "duration=1.0"]),
+    "second-order": ("stiffness-step", ["robot.model=second_order", "duration=1.0"]),
+    "contact-damping": ("position-step", ["environment.b_e=50", "duration=1.0"]),
+    "ungated": ("position-step", ["controller.adaptation.gate_on_contact=false",
+                                  "robot.x0=0.009", "duration=1.0"]),
+}
+
+
+def _assert_same(drake, ref):
+    assert drake.completed, drake.error
+    assert drake.t.shape == ref["t"].shape
+    np.testing.assert_array_equal(drake.t, ref["t"])
+    np.testing.assert_allclose(ref["force"], drake.force, rtol=0, atol=ATOL_FORCE)
+    for name in ("position", "command", "reference", "x_e_hat", "x_e"):
+        np.testing.assert_allclose(ref[name], getattr(drake, name), rtol=0,
+                                   atol=ATOL_POSITION, err_msg=name)
+    for name in ("k_e_hat", "k_e"):
+        np.testing.assert_allclose(ref[name], getattr(drake, name), rtol=0,
+                                   atol=ATOL_STIFFNESS, err_msg=name)
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_reference_matches_drake(case):
+    name, overrides = CASES[case]
+    scenario = load_scenario(name, overrides)
+    _assert_same(simulate_line(scenario), simulate_line_reference(scenario))
+
+
+def test_plain_impedance_holds_fixed_reference():
+    scenario = load_scenario("position-step", ["controller.adaptation.enabled=false",
+                                               "duration=0.2"])
+    ref = simulate_line_reference(scenario)
+    np.testing.assert_array_equal(ref["reference"], scenario.controller.x_d)
+    np.testing.assert_array_equal(ref["k_e_hat"], scenario.controller.adaptation.k_e_hat0)
+
+
+def test_log_holds_values_before_the_update():
+    # Ideal robot: the position at t_k is the command the controller issued at t_{k-1}.
+    ref = simulate_line_reference(load_scenario("position-step", ["duration=0.2"]))
+    np.testing.assert_array_equal(ref["position"], ref["command"])
+    assert ref["position"][0] == 0.0 and ref["force"][0] == 0.0
+
+
+@pytest.mark.parametrize("duration, period, expected", [
+    (5.0, 1e-3, 5001), (0.5, 1e-3, 501), (0.7, 1e-3, 701), (0.0035, 1e-3, 4),
+])
+def test_sample_count_matches_drake_event_times(duration, period, expected):
+    assert sample_count(duration, period) == expected
+
+
+def test_sample_count_when_k_times_period_overshoots_duration():
+    # 700 * 0.001 = 0.7000000000000001 > 0.7: the run's small end-time slack still
+    # reaches that event, so a 0.7 s run ends with a sample at 0.7 s.
+    scenario = load_scenario("position-step", ["duration=0.7"])
+    drake = simulate_line(scenario)
+    ref = simulate_line_reference(scenario)
+    assert drake.t.size == ref["t"].size == 701
+    np.testing.assert_allclose(drake.t[-1], 0.7, rtol=1e-12)
+    _assert_same(drake, ref)
+
+
+def test_converges_to_desired_force():
+    scenario = load_scenario("stiffness-step")
+    ref = simulate_line_reference(scenario)
+    assert abs(ref["force"][-1] - scenario.controller.f_d) < 1e-6
