@@ -44,6 +44,7 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 from drake_grind._validation import check_finite, check_positive, check_range
 
 __all__ = [
+    "STANDARD_GRAVITY",
     "GravityCompensator",
     "IDENTIFICATION_POSES_ABC_DEG",
     "IdentificationResult",
@@ -55,6 +56,9 @@ __all__ = [
     "rotation_to_kuka_abc",
     "simulate_sensor_readings",
 ]
+
+#: Standard gravity, m/s^2 (Drake's default gravity field); tool mass = weight / g0.
+STANDARD_GRAVITY = 9.81
 
 # |cos B| below this is treated as the B = +-90 deg gimbal lock in rotation_to_kuka_abc.
 _GIMBAL_LOCK_COS_B = 1e-9
@@ -583,9 +587,16 @@ class GravityCompensator(LeafSystem):
     paper). A non-finite input raises ``ValueError`` naming the port and time.
     With ``model=None`` the reading passes through uncompensated (to show what
     compensation buys).
+
+    With ``inertia=True`` (beyond the paper) an input ``tool_acceleration_S``
+    (the tool centre of mass's acceleration in S, m/s^2, e.g. from an
+    accelerometer in the sensor) is declared and the tool's inertial force
+    ``-m a`` and its moment ``c x (-m a)`` are removed too, with
+    ``m = G / g0``: ``g_S`` above becomes ``g_S - a / g0``. The rotational
+    inertia of the tool (``I alpha + omega x I omega``) is still neglected.
     """
 
-    def __init__(self, model: ToolGravityModel | None):
+    def __init__(self, model: ToolGravityModel | None, *, inertia: bool = False):
         super().__init__()
         if model is not None and not isinstance(model, ToolGravityModel):
             raise ValueError("model must be a ToolGravityModel or None (no compensation), "
@@ -593,10 +604,15 @@ class GravityCompensator(LeafSystem):
         self._model = model
         self._wrench_port = self.DeclareVectorInputPort("wrench_measured", 6)
         self._abc_port = self.DeclareVectorInputPort("sensor_abc", 3)
+        self._inertia = bool(inertia)
+        tickets = {self._wrench_port.ticket(), self._abc_port.ticket()}
+        if self._inertia:
+            self._accel_port = self.DeclareVectorInputPort("tool_acceleration_S", 3)
+            tickets.add(self._accel_port.ticket())
         allocate = AbstractValue.Make(BasicVector(6))
         self._cache = self.DeclareCacheEntry(
             "wrench_compensated", ValueProducer(allocate=allocate.Clone, calc=self._calc_cache),
-            {self._wrench_port.ticket(), self._abc_port.ticket()})
+            tickets)
         uses_cache = {self._cache.ticket()}
         self._wrench_out = self.DeclareVectorOutputPort(
             "wrench_compensated", 6, self._calc_wrench, prerequisites_of_calc=uses_cache)
@@ -609,6 +625,10 @@ class GravityCompensator(LeafSystem):
 
     def get_sensor_abc_input_port(self):
         return self._abc_port
+
+    def get_tool_acceleration_S_input_port(self):
+        """Only with ``inertia=True``: the tool's centre-of-mass acceleration in S, m/s^2."""
+        return self._accel_port
 
     def get_wrench_compensated_output_port(self):
         return self._wrench_out
@@ -635,8 +655,15 @@ class GravityCompensator(LeafSystem):
         if self._model is None:
             value.get_mutable_value().SetFromVector(w)
             return
-        value.get_mutable_value().SetFromVector(
-            self._model._subtract(w, _gravity_direction_from_abc(a, b, c)))
+        g = _gravity_direction_from_abc(a, b, c)
+        if self._inertia:
+            # The sensor feels the tool's weight minus its inertia, m (g - a): the
+            # "apparent gravity" direction is g_dir - a / g0 (what an accelerometer
+            # in the sensor reads, with its sign flipped).
+            ax, ay, az = self._read_input(self._accel_port, context)
+            g = (g[0] - ax / STANDARD_GRAVITY, g[1] - ay / STANDARD_GRAVITY,
+                 g[2] - az / STANDARD_GRAVITY)
+        value.get_mutable_value().SetFromVector(self._model._subtract(w, g))
 
     def _calc_wrench(self, context, output):
         output.SetFromVector(self._cache.Eval(context).value())

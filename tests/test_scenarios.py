@@ -51,7 +51,7 @@ def test_overrides_and_round_trip(tmp_path):
     ("controller: {impedance: {m_d: -3}}", "controller.impedance.m_d must be > 0 kg"),
     ("environment: {k_e: 0}", "environment.k_e must be > 0"),
     ("controller: {period: 0}", "controller.period must be in"),
-    ("kind: arm", "unknown kind 'arm'"),
+    ("kind: gantry", "unknown kind .gantry."),
     ("- 1\n- 2", "top level must be a mapping"),
 ])
 def test_bad_yaml_names_the_key(tmp_path, yaml_text, match):

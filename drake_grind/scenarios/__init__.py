@@ -17,7 +17,7 @@ from pathlib import Path
 import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
-from drake_grind.config import LineScenario
+from drake_grind.config import ArmScenario, LineScenario
 
 __all__ = [
     "ScenarioError",
@@ -25,13 +25,14 @@ __all__ = [
     "load_scenario",
     "scenario_from_dict",
     "scenario_to_yaml",
+    "scenario_kind",
     "apply_overrides",
 ]
 
 _HERE = Path(__file__).parent
 
 #: The schema for each scenario ``kind`` (the YAML's optional top-level ``kind`` key).
-SCHEMAS: dict[str, type] = {"line": LineScenario}
+SCHEMAS: dict[str, type] = {"line": LineScenario, "arm": ArmScenario}
 
 
 class ScenarioError(ValueError):
@@ -205,6 +206,16 @@ def load_scenario(source: str, overrides=None):
     return scenario_from_dict(data, label)
 
 
+def scenario_kind(scenario) -> str:
+    """The ``kind`` key of a scenario dataclass."""
+    for kind, schema in SCHEMAS.items():
+        if isinstance(scenario, schema):
+            return kind
+    raise ScenarioError(f"not a scenario: {type(scenario).__name__}")
+
+
 def scenario_to_yaml(scenario) -> str:
     """The fully resolved scenario as YAML (every key a user can ``--set``)."""
-    return yaml_dump_typed(scenario)
+    text = yaml_dump_typed(scenario)
+    kind = scenario_kind(scenario)
+    return text if kind == "line" else f"kind: {kind}\n{text}"

@@ -1,0 +1,420 @@
+"""The grinding cell: arm, F/T sensor, gravity compensation, environment and the
+adaptive impedance loop closed through the arm, wired in one ``DiagramBuilder``.
+
+::
+
+    ┌────────────┐ desired_state ┌────────────────┐ body_poses ┌────────────────────┐
+    │ robot_     │──────────────▶│ plant (KR 16 + │───────────▶│ environment (3-D)  │
+    │ interface  │               │ grinder)       │◀───────────│ applied_spatial_f. │
+    └────────────┘               └────────────────┘            └────────────────────┘
+         ▲ X_WT_desired             │ reaction_forces
+    ┌────────────┐  position_  ┌─────────────┐  normal_  ┌─────────────┐   ┌──────────┐
+    │ target     │◀────────────│ controller  │◀──────────│ compensator │◀──│ ft_sensor│
+    │ (tool axis)│  command    │ (adaptive)  │  force    └─────────────┘   └──────────┘
+    └────────────┘────────────▶└─────────────┘ normal_position; sensor_abc ──▶ compensator
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import math
+import shutil
+import subprocess
+
+import numpy as np
+from pydrake.common import RandomDistribution, RandomGenerator
+from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
+from pydrake.multibody.inverse_kinematics import InverseKinematics
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.solvers import Solve
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import (
+    ConstantVectorSource,
+    LogVectorOutput,
+    RandomSource,
+    ZeroOrderHold,
+)
+
+from drake_grind.cell_systems import (
+    EnvironmentSpring3D,
+    FTSensor,
+    RobotInterface,
+    SurfaceGeometry,
+    ToolAccelerometer,
+    ToolAxisTarget,
+)
+from drake_grind.config import ArmScenario
+from drake_grind.gravity import GravityCompensator, ToolGravityModel, identify_tool_gravity
+from drake_grind.models import (
+    WHEEL_OUTER_RADIUS,
+    add_fixture,
+    add_grinding_arm,
+    home_joint_positions,
+    set_joint_pd_gains,
+)
+from drake_grind.systems import AdaptiveImpedanceController
+
+__all__ = [
+    "GrindingCell",
+    "MakeGrindingCell",
+    "start_pose",
+    "solve_start_configuration",
+    "identify_tool_in_cell",
+    "CELL_LOGGED_SIGNALS",
+    "diagram_graphviz",
+]
+
+#: Logged signals: name -> (system name, output port name).
+CELL_LOGGED_SIGNALS = {
+    "wrench_raw": ("ft_sensor", "wrench_measured"),
+    "wrench_true": ("ft_sensor", "wrench_true"),
+    "saturated": ("ft_sensor", "saturated"),
+    "wrench_compensated": ("compensator", "wrench_compensated"),
+    "force_measured": ("compensator", "normal_force"),
+    "force": ("environment", "normal_force"),
+    "contact_force_S": ("environment", "contact_force_S"),
+    "surface": ("environment", "surface"),
+    "position": ("target", "normal_position"),
+    "sensor_abc": ("target", "sensor_abc"),
+    "command": ("controller", "position_command"),
+    "estimates": ("controller", "estimates"),
+    "reference": ("controller", "reference"),
+    "limited_cycles": ("robot_interface", "limited_cycles"),
+}
+
+
+def start_pose(scenario: ArmScenario) -> tuple[RigidTransform, RigidTransform]:
+    """The nominal start pose of the TCP: untilted (the surface frame) and tilted (the tool).
+
+    Returns ``(X_WS0, X_WT0)``: ``X_WS0`` from ``arm.tcp_start_xyz`` and the KUKA
+    angles ``arm.tcp_start_abc_deg``; ``X_WT0`` is it rotated by ``arm.tilt_deg``
+    about its own y axis.
+    """
+    a, b, c = (math.radians(v) for v in scenario.arm.tcp_start_abc_deg)
+    R0 = RollPitchYaw(c, b, a).ToRotationMatrix()
+    X0 = RigidTransform(R0, np.asarray(scenario.arm.tcp_start_xyz, dtype=float))
+    Xt = RigidTransform(R0 @ RotationMatrix.MakeYRotation(math.radians(scenario.arm.tilt_deg)),
+                        X0.translation())
+    return X0, Xt
+
+
+def solve_start_configuration(plant: MultibodyPlant, arm_model, X_WT: RigidTransform,
+                              q_guess=None, *, position_tol: float = 1e-6,
+                              angle_tol: float = 1e-6) -> np.ndarray:
+    """Joint positions (rad) that put the TCP at ``X_WT``; raises if unreachable.
+
+    Raises
+    ------
+    ValueError
+        If inverse kinematics finds no configuration within the joint limits;
+        the message gives the pose and its distance from the robot base.
+    """
+    ik = InverseKinematics(plant)
+    q = ik.q()
+    tcp = arm_model.tcp_frame
+    ik.AddPositionConstraint(tcp, np.zeros(3), plant.world_frame(),
+                             X_WT.translation() - position_tol,
+                             X_WT.translation() + position_tol)
+    ik.AddOrientationConstraint(tcp, RotationMatrix(), plant.world_frame(), X_WT.rotation(),
+                                angle_tol)
+    guess = home_joint_positions() if q_guess is None else np.asarray(q_guess)
+    prog = ik.get_mutable_prog()
+    prog.SetInitialGuess(q, guess)
+    prog.AddQuadraticErrorCost(np.eye(len(guess)) * 1e-3, guess, q)
+    result = Solve(prog)
+    if not result.is_success():
+        p = X_WT.translation()
+        raise ValueError(
+            f"unreachable pose: no joint configuration within the limits puts the TCP at "
+            f"p = {np.round(p, 4).tolist()} m with the requested orientation "
+            f"({np.linalg.norm(p[:2]):.3f} m from the base axis, {p[2]:.3f} m high); "
+            "check arm.tcp_start_xyz / arm.tcp_start_abc_deg")
+    return result.GetSolution(q)
+
+
+def _static_sag(plant, arm_model, q, kp) -> np.ndarray:
+    """Joint positions at which the joint servos (stiffness kp) hold the tool's weight."""
+    ctx = plant.CreateDefaultContext()
+    q_eq = np.array(q, dtype=float)
+    for _ in range(3):
+        plant.SetPositions(ctx, q_eq)
+        tau_g = plant.CalcGravityGeneralizedForces(ctx)
+        q_eq = np.asarray(q) + tau_g / np.asarray(kp, dtype=float)
+    return q_eq
+
+
+@dc.dataclass
+class GrindingCell:
+    """The built cell and what a user needs to run and inspect it."""
+
+    diagram: Diagram
+    plant: MultibodyPlant
+    arm_model: object
+    scenario: ArmScenario
+    q0: np.ndarray  # joint positions at the start, rad (the servo set-point)
+    q0_static: np.ndarray  # where the arm rests under the tool's weight, rad
+    X_WT0: RigidTransform  # nominal start pose of the TCP
+    gravity_model: ToolGravityModel | None  # what the compensator subtracts
+    true_gravity_model: ToolGravityModel  # the tool and sensor bias as they are
+    identification: object | None  # IdentificationResult when mode is "identified"
+    meshcat: Meshcat | None = None
+    visualizer: object | None = None  # the MeshcatVisualizer, for recording
+
+    def subsystem(self, name: str):
+        return self.diagram.GetSubsystemByName(name)
+
+    def set_initial_state(self, context) -> None:
+        """Put the arm at rest at its start configuration, the sensor noise at its seed."""
+        plant_ctx = self.plant.GetMyMutableContextFromRoot(context)
+        self.plant.SetPositions(plant_ctx, self.q0)
+        self.plant.SetVelocities(plant_ctx, np.zeros(self.plant.num_velocities()))
+        noise = self.subsystem("ft_noise")
+        noise.SetRandomContext(noise.GetMyMutableContextFromRoot(context),
+                               RandomGenerator(self.scenario.sensor.seed))
+
+
+def _true_gravity_model(arm_model, scenario: ArmScenario) -> ToolGravityModel:
+    g = 9.81
+    return ToolGravityModel(weight=arm_model.tool_mass * g, com_S=tuple(arm_model.tool_com_S),
+                            force_bias_S=tuple(scenario.sensor.force_bias_N),
+                            torque_bias_S=tuple(scenario.sensor.torque_bias_Nm))
+
+
+def _add_arm_plant(builder, scenario: ArmScenario):
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, scenario.arm.plant_time_step)
+    plant.set_name("plant")
+    # Live output ports: the reaction force at the measuring weld is that of the
+    # step about to be taken from the current state, so the sensor has a true
+    # reading at initialisation too (sampled ports are zero until the first step).
+    plant.SetUseSampledOutputPorts(False)
+    arm_model = add_grinding_arm(plant)
+    set_joint_pd_gains(plant, arm_model, scenario.arm.joint_kp, scenario.arm.joint_kd)
+    return plant, scene_graph, arm_model
+
+
+def identify_tool_in_cell(scenario: ArmScenario, q_center, *, progress=None):
+    """Identify tool weight, centre of mass and sensor bias from static poses of the arm.
+
+    The arm holds ``compensation.poses`` wrist configurations around ``q_center``
+    (A4, A5, A6 turned by tens of degrees), waits for the transient to die out,
+    and averages ``compensation.samples_per_pose`` readings of the same sensor
+    model (bias, noise, quantisation) at each; the least squares of
+    :func:`drake_grind.gravity.identify_tool_gravity` does the rest.
+
+    Returns
+    -------
+    IdentificationResult
+    """
+    from pydrake.systems.analysis import Simulator
+
+    builder = DiagramBuilder()
+    plant, _, arm_model = _add_arm_plant(builder, scenario)
+    plant.Finalize()
+    n = plant.num_positions()
+    hold = builder.AddNamedSystem("hold", ConstantVectorSource(np.zeros(2 * n)))
+    builder.Connect(hold.get_output_port(), plant.get_desired_state_input_port(arm_model.arm))
+    sensor = builder.AddNamedSystem(
+        "ft_sensor", FTSensor(scenario.sensor, arm_model.measuring_joint.index()))
+    noise = builder.AddNamedSystem(
+        "ft_noise", RandomSource(RandomDistribution.kGaussian, 6, 1.0 / scenario.sensor.rate_hz))
+    builder.Connect(plant.get_reaction_forces_output_port(),
+                    sensor.get_reaction_forces_input_port())
+    builder.Connect(noise.get_output_port(), sensor.get_noise_input_port())
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    ctx = sim.get_mutable_context()
+    noise.SetRandomContext(noise.GetMyMutableContextFromRoot(ctx),
+                           RandomGenerator(scenario.sensor.seed + 7919))
+    plant_ctx = plant.GetMyMutableContextFromRoot(ctx)
+    hold_ctx = hold.GetMyMutableContextFromRoot(ctx)
+    rng = np.random.default_rng(scenario.sensor.seed)
+    cfg = scenario.compensation
+    T = 1.0 / scenario.sensor.rate_hz
+    R_list, wrenches = [], []
+    q_center = np.asarray(q_center, dtype=float)
+    for i in range(cfg.poses):
+        q = q_center.copy()
+        if i > 0:
+            q[3:6] += np.radians(rng.uniform([-90, -50, -90], [90, 50, 90]))
+        lo, hi = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+        q = np.clip(q, lo + 0.05, hi - 0.05)
+        q_static = _static_sag(plant, arm_model, q, scenario.arm.joint_kp)
+        hold.get_mutable_source_value(hold_ctx).SetFromVector(np.concatenate([q, np.zeros(n)]))
+        plant.SetPositions(plant_ctx, q_static)
+        plant.SetVelocities(plant_ctx, np.zeros(n))
+        t0 = ctx.get_time()
+        sim.AdvanceTo(t0 + 0.1)  # let the servo transient die out
+        acc = np.zeros(6)
+        for _ in range(cfg.samples_per_pose):
+            sim.AdvanceTo(ctx.get_time() + T)
+            acc += sensor.get_wrench_measured_output_port().Eval(
+                sensor.GetMyContextFromRoot(ctx))
+        wrenches.append(acc / cfg.samples_per_pose)
+        R_list.append(plant.EvalBodyPoseInWorld(plant_ctx, arm_model.tool_body).rotation()
+                      .matrix())
+        if progress is not None:
+            progress((i + 1) / cfg.poses)
+    return identify_tool_gravity(R_list, wrenches)
+
+
+def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
+                     logging: bool = True, identification=None) -> GrindingCell:
+    """Build the grinding cell of an arm scenario.
+
+    Parameters
+    ----------
+    scenario : ArmScenario
+        Validated here.
+    meshcat : Meshcat, optional
+        If given, a ``MeshcatVisualizer`` is added (for live view or recording).
+    logging : bool
+        Add a ``VectorLogSink`` ``log_<name>`` per :data:`CELL_LOGGED_SIGNALS`,
+        sampled at the controller period.
+    identification : IdentificationResult, optional
+        Reuse an identification instead of running one (``compensation.mode:
+        identified``).
+
+    Returns
+    -------
+    GrindingCell
+        Named subsystems ``plant``, ``scene_graph``, ``ft_noise``, ``ft_sensor``,
+        ``compensator``, ``controller``, ``target``, ``robot_interface``,
+        ``environment``; exported outputs ``normal_force``, ``force_measured``,
+        ``wrench_measured``, ``wrench_compensated``, ``position_command``,
+        ``estimates``, ``normal_position``.
+    """
+    scenario.validate()
+    builder = DiagramBuilder()
+    plant, scene_graph, arm_model = _add_arm_plant(builder, scenario)
+    X_WS0, X_WT0 = start_pose(scenario)
+    z0 = X_WS0.rotation().col(2)
+    x0 = X_WS0.rotation().col(0)
+    surf = scenario.surface
+    geometry = SurfaceGeometry(surf, X_WS0.translation(), x0, z0)
+    p_surf, n_surf = geometry.surface_point(surf.x_e)
+    if surf.kind == "plate":
+        X_WF = RigidTransform(X_WS0.rotation() @ RotationMatrix.MakeXRotation(math.pi), p_surf)
+        add_fixture(plant, "plate", X_WF)
+    else:
+        axis_point = X_WS0.translation() - (surf.radius - surf.x_e) * z0
+        # Fixture frame: x along the cylinder axis, z up out of the trough (= -z0).
+        R = RotationMatrix(np.column_stack([x0, np.cross(-z0, x0), -z0]))
+        add_fixture(plant, "concave_cylinder", RigidTransform(R, axis_point), radius=surf.radius)
+    plant.Finalize()
+
+    q0 = solve_start_configuration(plant, arm_model, X_WT0)
+    q0_static = _static_sag(plant, arm_model, q0, scenario.arm.joint_kp)
+    true_model = _true_gravity_model(arm_model, scenario)
+    mode = scenario.compensation.mode
+    if mode == "model":
+        gravity_model = true_model
+    elif mode == "identified":
+        if identification is None:
+            identification = identify_tool_in_cell(scenario, q0)
+        gravity_model = identification.model
+    else:
+        gravity_model = None
+
+    env = builder.AddNamedSystem("environment", EnvironmentSpring3D(
+        surf, geometry, arm_model.tool_body.index(), arm_model.X_ST, WHEEL_OUTER_RADIUS))
+    noise = builder.AddNamedSystem(
+        "ft_noise", RandomSource(RandomDistribution.kGaussian, 6, 1.0 / scenario.sensor.rate_hz))
+    sensor = builder.AddNamedSystem(
+        "ft_sensor", FTSensor(scenario.sensor, arm_model.measuring_joint.index()))
+    inertia = scenario.compensation.inertia and gravity_model is not None
+    compensator = builder.AddNamedSystem(
+        "compensator", GravityCompensator(gravity_model, inertia=inertia))
+    if inertia:
+        accel = builder.AddNamedSystem("accelerometer", ToolAccelerometer(
+            arm_model.tool_body.index(), gravity_model.com_S))
+        builder.Connect(plant.get_body_poses_output_port(), accel.get_body_poses_input_port())
+        builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                        accel.get_body_spatial_velocities_input_port())
+        builder.Connect(plant.get_body_spatial_accelerations_output_port(),
+                        accel.get_body_spatial_accelerations_input_port())
+        # Sampled with the F/T reading (same period, same instants), as the IMU of a
+        # sensor is; a live acceleration would be one sample ahead of the wrench.
+        accel_hold = builder.AddNamedSystem(
+            "accelerometer_sample", ZeroOrderHold(1.0 / scenario.sensor.rate_hz, 3))
+        builder.Connect(accel.get_acceleration_S_output_port(), accel_hold.get_input_port())
+        builder.Connect(accel_hold.get_output_port(),
+                        compensator.get_tool_acceleration_S_input_port())
+    controller = builder.AddNamedSystem(
+        "controller", AdaptiveImpedanceController(scenario.controller, 0.0))
+    axis_point = X_WS0.translation() - (surf.radius - surf.x_e) * z0
+    target = builder.AddNamedSystem("target", ToolAxisTarget(
+        X_WT0, arm_model.X_ST, arm_model.tool_body.index(), scenario.sweep,
+        sweep_axis_point=axis_point, sweep_axis=x0))
+    robot = builder.AddNamedSystem("robot_interface", RobotInterface(
+        plant, arm_model.arm, arm_model.tcp_frame, q0, period=scenario.arm.interface_period,
+        max_correction_m=1e-3 * scenario.arm.max_correction_per_cycle_mm,
+        max_acceleration=scenario.arm.max_acceleration,
+        tracking_error_limit_m=1e-3 * scenario.arm.tracking_error_limit_mm))
+
+    builder.Connect(plant.get_body_poses_output_port(), env.get_body_poses_input_port())
+    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                    env.get_body_spatial_velocities_input_port())
+    builder.Connect(env.get_applied_spatial_force_output_port(),
+                    plant.get_applied_spatial_force_input_port())
+    builder.Connect(plant.get_reaction_forces_output_port(),
+                    sensor.get_reaction_forces_input_port())
+    builder.Connect(noise.get_output_port(), sensor.get_noise_input_port())
+    builder.Connect(sensor.get_wrench_measured_output_port(),
+                    compensator.get_wrench_measured_input_port())
+    builder.Connect(plant.get_body_poses_output_port(), target.get_body_poses_input_port())
+    builder.Connect(target.get_sensor_abc_output_port(), compensator.get_sensor_abc_input_port())
+    builder.Connect(compensator.get_normal_force_output_port(),
+                    controller.get_force_measured_input_port())
+    builder.Connect(target.get_normal_position_output_port(),
+                    controller.get_position_measured_input_port())
+    builder.Connect(controller.get_position_command_output_port(),
+                    target.get_position_command_input_port())
+    builder.Connect(target.get_X_WT_nominal_output_port(), robot.get_X_WT_nominal_input_port())
+    builder.Connect(target.get_correction_T_output_port(), robot.get_correction_T_input_port())
+    builder.Connect(robot.get_desired_state_output_port(),
+                    plant.get_desired_state_input_port(arm_model.arm))
+    builder.Connect(robot.get_actuation_feedforward_output_port(),
+                    plant.get_actuation_input_port(arm_model.arm))
+
+    builder.ExportOutput(env.get_normal_force_output_port(), "normal_force")
+    builder.ExportOutput(compensator.get_normal_force_output_port(), "force_measured")
+    builder.ExportOutput(sensor.get_wrench_measured_output_port(), "wrench_measured")
+    builder.ExportOutput(compensator.get_wrench_compensated_output_port(), "wrench_compensated")
+    builder.ExportOutput(controller.get_position_command_output_port(), "position_command")
+    builder.ExportOutput(controller.get_estimates_output_port(), "estimates")
+    builder.ExportOutput(target.get_normal_position_output_port(), "normal_position")
+
+    visualizer = None
+    if meshcat is not None:
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, meshcat, MeshcatVisualizerParams(publish_period=0.02))
+    if logging:
+        period = scenario.controller.period
+        for signal, (system, port) in CELL_LOGGED_SIGNALS.items():
+            sys = builder.GetSubsystemByName(system)
+            LogVectorOutput(sys.GetOutputPort(port), builder, period).set_name(f"log_{signal}")
+    diagram = builder.Build()
+    diagram.set_name(f"grinding_cell[{scenario.name}]")
+    return GrindingCell(diagram=diagram, plant=plant, arm_model=arm_model, scenario=scenario,
+                        q0=q0, q0_static=q0_static, X_WT0=X_WT0, gravity_model=gravity_model,
+                        true_gravity_model=true_model, identification=identification,
+                        meshcat=meshcat, visualizer=visualizer)
+
+
+def diagram_graphviz(diagram: Diagram, path_stem, *, max_depth: int = 1) -> list:
+    """Write the diagram as Graphviz text (``.dot``), and as SVG when ``dot`` is installed.
+
+    Returns the list of files written.
+    """
+    from pathlib import Path
+
+    stem = Path(path_stem)
+    dot_path = stem.with_suffix(".dot")
+    dot_path.write_text(diagram.GetGraphvizString(max_depth=max_depth))
+    written = [dot_path]
+    if shutil.which("dot"):
+        svg = stem.with_suffix(".svg")
+        subprocess.run(["dot", "-Tsvg", str(dot_path), "-o", str(svg)], check=True)
+        written.append(svg)
+    return written

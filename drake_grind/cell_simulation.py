@@ -1,0 +1,220 @@
+"""Run an arm scenario through the grinding cell and collect logs and metrics."""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+
+from drake_grind.cell import CELL_LOGGED_SIGNALS, GrindingCell, MakeGrindingCell
+from drake_grind.config import ArmScenario
+from drake_grind.discretise import END_TIME_SLACK
+from drake_grind.metrics import first_contact_index, line_metrics
+
+__all__ = ["CellResult", "simulate_cell", "cell_metrics"]
+
+
+@dc.dataclass
+class CellResult:
+    """Logged signals of a cell run (SI units), its metrics and how it ended.
+
+    Attributes
+    ----------
+    t : ndarray (N,)
+        Sample times, s (controller period).
+    force : ndarray (N,)
+        True normal contact force from the environment, N.
+    force_measured : ndarray (N,)
+        Normal force from the compensated sensor (what the controller sees), N.
+    wrench_raw, wrench_true, wrench_compensated : ndarray (N, 6)
+        Sensor reading, the exact wrench at the measuring joint, and the
+        compensated reading; ``[F; M]`` in the sensor frame S, N and N m.
+    contact_force_S : ndarray (N, 3)
+        True contact force on the tool, in S, N.
+    position, command, reference : ndarray (N,)
+        Tool-axis position of the TCP from its nominal pose, the controller's
+        command and its reference, m.
+    k_e_hat, x_e_hat, k_e, x_e : ndarray (N,)
+        Estimates and truth, N/m and m.
+    sensor_abc : ndarray (N, 3)
+        KUKA A, B, C of the sensor frame as the robot reports it, rad.
+    metrics : dict
+        See :func:`cell_metrics`.
+    """
+
+    scenario: ArmScenario
+    t: np.ndarray
+    force: np.ndarray
+    force_measured: np.ndarray
+    wrench_raw: np.ndarray
+    wrench_true: np.ndarray
+    wrench_compensated: np.ndarray
+    contact_force_S: np.ndarray
+    position: np.ndarray
+    command: np.ndarray
+    reference: np.ndarray
+    k_e_hat: np.ndarray
+    x_e_hat: np.ndarray
+    k_e: np.ndarray
+    x_e: np.ndarray
+    sensor_abc: np.ndarray
+    saturated: np.ndarray
+    limited_cycles: np.ndarray
+    metrics: dict
+    completed: bool = True
+    error: str | None = None
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The logged signals by name (for ``np.savez``)."""
+        return {f.name: getattr(self, f.name) for f in dc.fields(self)
+                if isinstance(getattr(self, f.name), np.ndarray)}
+
+    def save_csv(self, path) -> None:
+        """Write the signals as CSV, vector signals split into named columns."""
+        cols, names = [], []
+        axes6 = ("Fx_N", "Fy_N", "Fz_N", "Tx_Nm", "Ty_Nm", "Tz_Nm")
+        units = {"t": "s", "force": "N", "force_measured": "N", "position": "m",
+                 "command": "m", "reference": "m", "k_e_hat": "N_per_m", "x_e_hat": "m",
+                 "k_e": "N_per_m", "x_e": "m", "saturated": "", "limited_cycles": ""}
+        for name, a in self.arrays().items():
+            if a.ndim == 1:
+                cols.append(a)
+                names.append(f"{name}_{units.get(name, '')}".rstrip("_"))
+            else:
+                labels = (axes6 if a.shape[1] == 6 else
+                          ("A_rad", "B_rad", "C_rad") if name == "sensor_abc" else
+                          ("x_N", "y_N", "z_N"))
+                for j in range(a.shape[1]):
+                    cols.append(a[:, j])
+                    names.append(f"{name}_{labels[j]}")
+        np.savetxt(path, np.column_stack(cols), delimiter=",", header=",".join(names),
+                   comments="", fmt="%.10g")
+
+
+def cell_metrics(r: CellResult, wall_time_s: float | None) -> dict:
+    """Metrics of a cell run: the 1-D keys (on the TRUE contact force) plus the cell's own.
+
+    ``gravity_residual_max_N``: largest ``|compensated force - true contact force|``
+    (3-vector, N) in free space, i.e. before first contact; ``compensation_error_rms_N``:
+    RMS of the same over the whole run; ``force_error_rms_N``: RMS of ``f_d - f``
+    over the last 0.5 s before each step and before the end; ``measured_force_error_N``:
+    compensated normal force minus true normal force at the end;
+    ``sensor_saturated_samples``, ``interface_limited_cycles``.
+    """
+    sc = r.scenario
+    m = line_metrics(r.t, r.force, r.k_e_hat, r.x_e_hat, f_d=sc.controller.f_d,
+                     band=sc.settle_band, step_times=sc.surface.step_times(),
+                     wall_time_s=wall_time_s)
+    err = np.linalg.norm(r.wrench_compensated[:, :3] - r.contact_force_S, axis=1)
+    i0 = first_contact_index(r.force)
+    free = err[:i0] if i0 is not None else err
+    m["gravity_residual_max_N"] = float(free.max()) if free.size else None
+    m["compensation_error_rms_N"] = float(np.sqrt(np.mean(err**2))) if err.size else None
+    m["measured_force_error_N"] = float(r.force_measured[-1] - r.force[-1])
+    m["sensor_saturated_samples"] = int(np.count_nonzero(r.saturated > 0.5))
+    m["interface_limited_cycles"] = int(r.limited_cycles[-1]) if r.limited_cycles.size else 0
+    abc = np.degrees(np.unwrap(r.sensor_abc, axis=0)) if r.sensor_abc.size else None
+    m["sensor_abc_span_deg"] = np.ptp(abc, axis=0).round(3).tolist() if abc is not None else None
+    return m
+
+
+def simulate_cell(scenario: ArmScenario, *, progress: Callable[[float], None] | None = None,
+                  chunk_s: float = 0.25, meshcat_html: str | Path | None = None,
+                  cell: GrindingCell | None = None) -> CellResult:
+    """Simulate an arm scenario in the grinding cell.
+
+    Parameters
+    ----------
+    scenario : ArmScenario
+        What to run.
+    progress : callable, optional
+        Called with the fraction done (0 to 1) after each chunk.
+    chunk_s : float
+        Simulated time between progress reports, s.
+    meshcat_html : path, optional
+        Record the run in Meshcat and save it as one standalone HTML file
+        (opens offline in a browser).
+    cell : GrindingCell, optional
+        A cell already built for this scenario (e.g. to reuse an identification).
+
+    Returns
+    -------
+    CellResult
+        With ``completed=False`` and ``error`` set, the samples computed before
+        an interruption or failure.
+    """
+    meshcat = None
+    if meshcat_html is not None and cell is None:
+        from pydrake.geometry import Meshcat
+
+        meshcat = Meshcat()
+    if cell is None:
+        cell = MakeGrindingCell(scenario, meshcat=meshcat)
+    diagram = cell.diagram
+    simulator = Simulator(diagram)
+    context = simulator.get_mutable_context()
+    cell.set_initial_state(context)
+    if cell.visualizer is not None and meshcat_html is not None:
+        cell.visualizer.StartRecording(set_transforms_while_recording=False)
+    completed, error = True, None
+    wall0 = time.perf_counter()
+    try:
+        simulator.Initialize()
+        t = 0.0
+        t_final = scenario.duration + END_TIME_SLACK * scenario.controller.period
+        while t < t_final:
+            t = min(t + chunk_s, t_final)
+            simulator.AdvanceTo(t)
+            if progress is not None:
+                progress(min(t / scenario.duration, 1.0))
+    except KeyboardInterrupt:
+        completed, error = False, f"interrupted at t = {context.get_time():.3f} s"
+    except Exception as e:  # keep what was computed, report why it stopped
+        completed, error = False, f"failed at t = {context.get_time():.3f} s: {e}"
+    wall = time.perf_counter() - wall0
+    if cell.visualizer is not None and meshcat_html is not None:
+        cell.visualizer.StopRecording()
+        cell.visualizer.PublishRecording()
+        Path(meshcat_html).write_text(cell.meshcat.StaticHtml())
+
+    logs = {name: diagram.GetSubsystemByName(f"log_{name}").FindLog(context)
+            for name in CELL_LOGGED_SIGNALS}
+    n = min(log.sample_times().size for log in logs.values())
+    d = {name: log.data()[:, :n] for name, log in logs.items()}
+    t_log = logs["force"].sample_times()[:n].copy()
+    result = CellResult(
+        scenario=scenario, t=t_log, force=d["force"][0].copy(),
+        force_measured=d["force_measured"][0].copy(), wrench_raw=d["wrench_raw"].T.copy(),
+        wrench_true=d["wrench_true"].T.copy(),
+        wrench_compensated=d["wrench_compensated"].T.copy(),
+        contact_force_S=d["contact_force_S"].T.copy(), position=d["position"][0].copy(),
+        command=d["command"][0].copy(), reference=d["reference"][0].copy(),
+        k_e_hat=d["estimates"][0].copy(), x_e_hat=d["estimates"][1].copy(),
+        k_e=d["surface"][0].copy(), x_e=d["surface"][1].copy(),
+        sensor_abc=d["sensor_abc"].T.copy(), saturated=d["saturated"][0].copy(),
+        limited_cycles=d["limited_cycles"][0].copy(), metrics={}, completed=completed,
+        error=error)
+    result.metrics = cell_metrics(result, wall) if n else {}
+    result.metrics["completed"] = completed
+    if cell.identification is not None:
+        result.metrics.update(identification_report(cell))
+    return result
+
+
+def identification_report(cell: GrindingCell) -> dict:
+    """Identified vs true tool weight, centre of mass and sensor bias (errors in SI)."""
+    est, true = cell.identification.model, cell.true_gravity_model
+    return {
+        "identified_weight_N": est.weight,
+        "identification_weight_error_N": est.weight - true.weight,
+        "identification_com_error_mm": 1e3 * float(np.linalg.norm(
+            np.subtract(est.com_S, true.com_S))),
+        "identification_force_bias_error_N": float(np.linalg.norm(
+            np.subtract(est.force_bias_S, true.force_bias_S))),
+        "identification_torque_bias_error_Nm": float(np.linalg.norm(
+            np.subtract(est.torque_bias_S, true.torque_bias_S))),
+    }
