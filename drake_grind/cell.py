@@ -29,19 +29,13 @@ from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.solvers import Solve
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import (
-    ConstantVectorSource,
-    LogVectorOutput,
-    RandomSource,
-    ZeroOrderHold,
-)
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, RandomSource
 
 from drake_grind.cell_systems import (
     EnvironmentSpring3D,
     FTSensor,
     RobotInterface,
     SurfaceGeometry,
-    ToolAccelerometer,
     ToolAxisTarget,
 )
 from drake_grind.config import ArmScenario
@@ -68,7 +62,6 @@ __all__ = [
 #: Logged signals: name -> (system name, output port name).
 CELL_LOGGED_SIGNALS = {
     "wrench_raw": ("ft_sensor", "wrench_measured"),
-    "wrench_true": ("ft_sensor", "wrench_true"),
     "saturated": ("ft_sensor", "saturated"),
     "wrench_compensated": ("compensator", "wrench_compensated"),
     "force_measured": ("compensator", "normal_force"),
@@ -320,25 +313,20 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
         surf, geometry, arm_model.tool_body.index(), arm_model.X_ST, WHEEL_OUTER_RADIUS))
     noise = builder.AddNamedSystem(
         "ft_noise", RandomSource(RandomDistribution.kGaussian, 6, 1.0 / scenario.sensor.rate_hz))
-    sensor = builder.AddNamedSystem(
-        "ft_sensor", FTSensor(scenario.sensor, arm_model.measuring_joint.index()))
     inertia = scenario.compensation.inertia and gravity_model is not None
+    sensor = builder.AddNamedSystem("ft_sensor", FTSensor(
+        scenario.sensor, arm_model.measuring_joint.index(),
+        imu_body_index=arm_model.tool_body.index() if inertia else None,
+        imu_point_S=gravity_model.com_S if inertia else (0.0, 0.0, 0.0)))
     compensator = builder.AddNamedSystem(
         "compensator", GravityCompensator(gravity_model, inertia=inertia))
     if inertia:
-        accel = builder.AddNamedSystem("accelerometer", ToolAccelerometer(
-            arm_model.tool_body.index(), gravity_model.com_S))
-        builder.Connect(plant.get_body_poses_output_port(), accel.get_body_poses_input_port())
+        builder.Connect(plant.get_body_poses_output_port(), sensor.get_body_poses_input_port())
         builder.Connect(plant.get_body_spatial_velocities_output_port(),
-                        accel.get_body_spatial_velocities_input_port())
+                        sensor.get_body_spatial_velocities_input_port())
         builder.Connect(plant.get_body_spatial_accelerations_output_port(),
-                        accel.get_body_spatial_accelerations_input_port())
-        # Sampled with the F/T reading (same period, same instants), as the IMU of a
-        # sensor is; a live acceleration would be one sample ahead of the wrench.
-        accel_hold = builder.AddNamedSystem(
-            "accelerometer_sample", ZeroOrderHold(1.0 / scenario.sensor.rate_hz, 3))
-        builder.Connect(accel.get_acceleration_S_output_port(), accel_hold.get_input_port())
-        builder.Connect(accel_hold.get_output_port(),
+                        sensor.get_body_spatial_accelerations_input_port())
+        builder.Connect(sensor.get_acceleration_S_output_port(),
                         compensator.get_tool_acceleration_S_input_port())
     controller = builder.AddNamedSystem(
         "controller", AdaptiveImpedanceController(scenario.controller, 0.0))

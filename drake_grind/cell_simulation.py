@@ -30,9 +30,11 @@ class CellResult:
         True normal contact force from the environment, N.
     force_measured : ndarray (N,)
         Normal force from the compensated sensor (what the controller sees), N.
-    wrench_raw, wrench_true, wrench_compensated : ndarray (N, 6)
-        Sensor reading, the exact wrench at the measuring joint, and the
-        compensated reading; ``[F; M]`` in the sensor frame S, N and N m.
+    wrench_raw, wrench_compensated : ndarray (N, 6)
+        Sensor reading and the compensated reading; ``[F; M]`` in the sensor
+        frame S, N and N m. (The exact wrench at the measuring joint is the
+        sensor's ``wrench_true`` port; it is not logged, since each evaluation
+        after a step costs a plant solve.)
     contact_force_S : ndarray (N, 3)
         True contact force on the tool, in S, N.
     position, command, reference : ndarray (N,)
@@ -51,7 +53,6 @@ class CellResult:
     force: np.ndarray
     force_measured: np.ndarray
     wrench_raw: np.ndarray
-    wrench_true: np.ndarray
     wrench_compensated: np.ndarray
     contact_force_S: np.ndarray
     position: np.ndarray
@@ -189,7 +190,6 @@ def simulate_cell(scenario: ArmScenario, *, progress: Callable[[float], None] | 
     result = CellResult(
         scenario=scenario, t=t_log, force=d["force"][0].copy(),
         force_measured=d["force_measured"][0].copy(), wrench_raw=d["wrench_raw"].T.copy(),
-        wrench_true=d["wrench_true"].T.copy(),
         wrench_compensated=d["wrench_compensated"].T.copy(),
         contact_force_S=d["contact_force_S"].T.copy(), position=d["position"][0].copy(),
         command=d["command"][0].copy(), reference=d["reference"][0].copy(),

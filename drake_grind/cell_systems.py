@@ -27,7 +27,6 @@ from drake_grind.config import FTSensorConfig, SurfaceConfig, SweepConfig
 
 __all__ = [
     "FTSensor",
-    "ToolAccelerometer",
     "EnvironmentSpring3D",
     "SurfaceGeometry",
     "ToolAxisTarget",
@@ -59,10 +58,14 @@ class FTSensor(LeafSystem):
         input_ports:
         - reaction_forces
         - noise
+        - body_poses (with imu)
+        - body_spatial_velocities (with imu)
+        - body_spatial_accelerations (with imu)
         output_ports:
         - wrench_measured
         - wrench_true
         - saturated
+        - acceleration_S (with imu)
 
     ``wrench_true`` is the wrench the tool exerts on the sensor, ``-F_CJc_Jc``
     of the plant's reaction force at the measuring joint (child = tool body,
@@ -74,11 +77,20 @@ class FTSensor(LeafSystem):
         y_q  = resolution * round(y / resolution) (quantisation)
         out  = clip(y_q, -range, +range)          (saturation; flag set while clipped)
 
-    State: ``[out (6), y (6), saturated (1)]``. ``wrench_measured`` and
+    State: ``[out (6), y (6), saturated (1), a_S (3)]``. ``wrench_measured`` and
     ``saturated`` are functions of the state (held between samples).
+
+    With ``imu_body_index`` (the tool body, whose frame is S) the sensor also
+    samples, at the same instants, the acceleration of the point ``imu_point_S``
+    (the tool's centre of mass) expressed in S, gravity not included
+    (``acceleration_S``, m/s^2): an F/T sensor's built-in IMU, its reading
+    carried to that point by rigid-body kinematics
+    (``a_P = a_So + alpha x r + omega x (omega x r)``). It serves inertia
+    compensation.
     """
 
-    def __init__(self, config: FTSensorConfig, measuring_joint_index):
+    def __init__(self, config: FTSensorConfig, measuring_joint_index, imu_body_index=None,
+                 imu_point_S=(0.0, 0.0, 0.0)):
         super().__init__()
         config.validate()
         self._config = config
@@ -93,7 +105,17 @@ class FTSensor(LeafSystem):
         self._reaction_port = self.DeclareAbstractInputPort(
             "reaction_forces", AbstractValue.Make([SpatialForce()]))
         self._noise_port = self.DeclareVectorInputPort("noise", 6)
-        self._state = self.DeclareDiscreteState(13)
+        self._imu = None if imu_body_index is None else int(imu_body_index)
+        if self._imu is not None:
+            self._imu_point_S = np.asarray(imu_point_S, dtype=float)
+            self._poses_port = self.DeclareAbstractInputPort(
+                "body_poses", AbstractValue.Make([RigidTransform()]))
+            self._vel_port = self.DeclareAbstractInputPort(
+                "body_spatial_velocities", AbstractValue.Make([_zero_spatial_velocity()]))
+            self._acc_port = self.DeclareAbstractInputPort(
+                "body_spatial_accelerations",
+                AbstractValue.Make([_zero_spatial_acceleration()]))
+        self._state = self.DeclareDiscreteState(16)
         self.DeclarePeriodicDiscreteUpdateEvent(T, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
         xd = {self.xd_ticket()}
@@ -102,6 +124,11 @@ class FTSensor(LeafSystem):
         self._true_port = self.DeclareVectorOutputPort("wrench_true", 6, self._calc_true)
         self._saturated_port = self.DeclareVectorOutputPort(
             "saturated", 1, self._calc_saturated, prerequisites_of_calc=xd)
+        if self._imu is not None:
+            self._accel_out = self.DeclareVectorOutputPort(
+                "acceleration_S", 3,
+                lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).value()[13:16]),
+                prerequisites_of_calc=xd)
 
     def get_reaction_forces_input_port(self):
         return self._reaction_port
@@ -117,6 +144,18 @@ class FTSensor(LeafSystem):
 
     def get_saturated_output_port(self):
         return self._saturated_port
+
+    def get_body_poses_input_port(self):
+        return self._poses_port
+
+    def get_body_spatial_velocities_input_port(self):
+        return self._vel_port
+
+    def get_body_spatial_accelerations_input_port(self):
+        return self._acc_port
+
+    def get_acceleration_S_output_port(self):
+        return self._accel_out
 
     @property
     def config(self) -> FTSensorConfig:
@@ -141,8 +180,17 @@ class FTSensor(LeafSystem):
             q = np.where(self._res > 0, np.round(y / res) * res, y)
         out = np.clip(q, -self._range, self._range)
         saturated = float(np.any(np.abs(q) > self._range))
+        if self._imu is not None:
+            R = self._poses_port.Eval(context)[self._imu].rotation().matrix()
+            A = self._acc_port.Eval(context)[self._imu]
+            w = self._vel_port.Eval(context)[self._imu].rotational()
+            r = R @ self._imu_point_S
+            a_W = A.translational() + _cross(A.rotational(), r) + _cross(w, _cross(w, r))
+            a_S = R.T @ a_W
+        else:
+            a_S = (0.0, 0.0, 0.0)
         discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([out, y, [saturated]]))
+            np.concatenate([out, y, [saturated], a_S]))
 
     def _calc_measured(self, context, output):
         output.SetFromVector(context.get_discrete_state(self._state).value()[:6])
@@ -152,59 +200,6 @@ class FTSensor(LeafSystem):
 
     def _calc_saturated(self, context, output):
         output.SetAtIndex(0, context.get_discrete_state(self._state).value()[12])
-
-
-class ToolAccelerometer(LeafSystem):
-    """Acceleration of the tool's centre of mass, expressed in the sensor frame S.
-
-    .. pydrake_system::
-
-        name: ToolAccelerometer
-        input_ports:
-        - body_poses
-        - body_spatial_velocities
-        - body_spatial_accelerations
-        output_ports:
-        - acceleration_S
-
-    ``a_G = a_So + alpha x r + omega x (omega x r)``, ``r = R_WS c_S``, then
-    ``R_WS^T a_G`` (m/s^2, gravity not included): what an accelerometer in the
-    sensor body would give after removing gravity, for inertia compensation.
-    Stateless (read from the plant's live kinematics).
-    """
-
-    def __init__(self, tool_body_index, com_S):
-        super().__init__()
-        self._body = int(tool_body_index)
-        self._c = np.asarray(com_S, dtype=float)
-        self._poses = self.DeclareAbstractInputPort(
-            "body_poses", AbstractValue.Make([RigidTransform()]))
-        self._vels = self.DeclareAbstractInputPort(
-            "body_spatial_velocities", AbstractValue.Make([_zero_spatial_velocity()]))
-        self._accs = self.DeclareAbstractInputPort(
-            "body_spatial_accelerations", AbstractValue.Make([_zero_spatial_acceleration()]))
-        self._out = self.DeclareVectorOutputPort("acceleration_S", 3, self._calc)
-
-    def get_body_poses_input_port(self):
-        return self._poses
-
-    def get_body_spatial_velocities_input_port(self):
-        return self._vels
-
-    def get_body_spatial_accelerations_input_port(self):
-        return self._accs
-
-    def get_acceleration_S_output_port(self):
-        return self._out
-
-    def _calc(self, context, output):
-        R = self._poses.Eval(context)[self._body].rotation().matrix()
-        V = self._vels.Eval(context)[self._body]
-        A = self._accs.Eval(context)[self._body]
-        r = R @ self._c
-        w = V.rotational()
-        a = A.translational() + np.cross(A.rotational(), r) + np.cross(w, np.cross(w, r))
-        output.SetFromVector(R.T @ a)
 
 
 class SurfaceGeometry:
@@ -226,12 +221,13 @@ class SurfaceGeometry:
         self.x_e0 = config.x_e
 
     def penetration(self, points: np.ndarray, x_e: float):
-        """Penetration depth (m, > 0 inside) and outward unit normal of each point (N x 3)."""
+        """Penetration depth (m, > 0 inside) and outward unit normal of each point (N x 3).
+
+        For the plate the normals are all ``-z0`` and a (3,) array is returned.
+        """
         if self.kind == "plate":
-            origin = self.p0 + x_e * self.z0
-            depth = (points - origin) @ self.z0
-            normals = np.broadcast_to(-self.z0, points.shape)
-            return depth, normals
+            depth = points @ self.z0 - (self.p0 @ self.z0 + x_e)
+            return depth, -self.z0
         c = self.p0 - (self.R - x_e) * self.z0
         rel = points - c
         perp = rel - np.outer(rel @ self.x0, self.x0)
@@ -250,10 +246,16 @@ class SurfaceGeometry:
         return c + self.R * radial, -radial
 
 
+def _cross(a, b) -> np.ndarray:
+    """Cross product of two 3-vectors (np.cross costs ~15 us a call; this ~1 us)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                     a[0] * b[1] - a[1] * b[0]])
+
+
 def _rotate(v: np.ndarray, axis: np.ndarray, angle: float) -> np.ndarray:
     """Rodrigues rotation of v about the unit axis."""
     c, s = math.cos(angle), math.sin(angle)
-    return v * c + np.cross(axis, v) * s + axis * (axis @ v) * (1 - c)
+    return v * c + _cross(axis, v) * s + axis * (axis @ v) * (1 - c)
 
 
 class EnvironmentSpring3D(LeafSystem):
@@ -366,10 +368,13 @@ class EnvironmentSpring3D(LeafSystem):
         w = np.maximum(depth, 0.0)
         w_sum = float(w.sum())
         p_c = (w @ pts_W) / w_sum
-        n = (w @ normals) / w_sum
-        n = n / math.sqrt(float(n @ n))
+        if normals.ndim == 1:
+            n = normals
+        else:
+            n = (w @ normals) / w_sum
+            n = n / math.sqrt(float(n @ n))
         V = self._vel_port.Eval(context)[int(self._body)]
-        v_c = V.translational() + np.cross(V.rotational(), p_c - p_WS)
+        v_c = V.translational() + _cross(V.rotational(), p_c - p_WS)
         v_n = float(v_c @ n)  # > 0: moving out of the surface
         cfg = self._config
         f_n = max(k_e * d - cfg.b_e * v_n, 0.0)

@@ -3,7 +3,7 @@
 ::
 
     drake-grind run                          # main job: both paper scenarios vs 0.5 s
-    drake-grind simulate SCENARIO [--out DIR] [--set dotted.key=value ...] [--format csv|npz]
+    drake-grind simulate SCENARIO [--out DIR] [--set key=value ...] [--meshcat-html FILE]
     drake-grind show SCENARIO [--set ...]    # the fully resolved YAML: every key you can --set
     drake-grind list                         # shipped scenarios
 
@@ -53,13 +53,14 @@ def _fmt(x, unit="", digits=3):
     return f"{x:.{digits}g}{(' ' + unit) if unit else ''}"
 
 
-def _write_outputs(result, out: Path, fmt: str) -> list[Path]:
-    from drake_grind.plotting import plot_line_result
+def _write_outputs(result, out: Path, fmt: str, diagram=None) -> list[Path]:
+    from drake_grind.plotting import plot_cell_result, plot_line_result
     from drake_grind.scenarios import scenario_to_yaml
 
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    fig = plot_line_result(result)
+    is_cell = hasattr(result, "wrench_raw")
+    fig = plot_cell_result(result) if is_cell else plot_line_result(result)
     png = out / "response.png"
     fig.savefig(png, dpi=110)
     written.append(png)
@@ -77,34 +78,71 @@ def _write_outputs(result, out: Path, fmt: str) -> list[Path]:
     mj = out / "metrics.json"
     mj.write_text(json.dumps(result.metrics, indent=2) + "\n")
     written.append(mj)
+    if diagram is not None:
+        from drake_grind.cell import diagram_graphviz
+
+        written += diagram_graphviz(diagram, out / "diagram")
     return written
 
 
 def _summary(name: str, m: dict) -> str:
+    has_step = m.get("peak_force_after_step_N") is not None
     lines = [
         f"{name}: {'completed' if m.get('completed', True) else 'INCOMPLETE'}",
         f"  first contact at {_fmt(m.get('t_first_contact_s'), 's')}, "
         f"impact peak {_fmt(m.get('peak_force_N'), 'N')}",
         f"  settling (±band of F_d) after contact {_fmt(m.get('settling_time_contact_s'), 's')}, "
-        f"after step {_fmt(m.get('settling_time_step_s'), 's')}",
+        f"after step "
+        f"{_fmt(m.get('settling_time_step_s'), 's') if has_step else 'n/a (no step)'}",
         f"  steady-state error {_fmt(m.get('steady_state_error_N'), 'N')}, "
         f"k^_e = {_fmt(m.get('k_e_hat_final_N_per_m'), 'N/m', 6)}, "
         f"x^_e = {_fmt(m.get('x_e_hat_final_m'), 'm', 5)}, "
         f"contact lost: {_fmt(m.get('contact_lost'))}",
         f"  real-time factor {_fmt(m.get('real_time_factor'), 'x')}",
     ]
+    if "gravity_residual_max_N" in m:
+        lines.insert(-1, "  gravity residual in free space "
+                         f"{_fmt(m['gravity_residual_max_N'], 'N')}, force error RMS "
+                         f"{_fmt(m.get('force_error_rms_N'), 'N')}, "
+                         f"sensor A/B/C span {m.get('sensor_abc_span_deg')} deg")
+    if "identification_weight_error_N" in m:
+        lines.insert(-1, f"  identification errors: weight "
+                         f"{_fmt(m['identification_weight_error_N'], 'N')}, centre of mass "
+                         f"{_fmt(m['identification_com_error_mm'], 'mm')}, force bias "
+                         f"{_fmt(m['identification_force_bias_error_N'], 'N')}")
     return "\n".join(lines)
 
 
-def _simulate(source: str, overrides, out: Path | None, fmt: str, quiet: bool = False):
+def _simulate(source: str, overrides, out: Path | None, fmt: str, quiet: bool = False,
+              meshcat_html: str | None = None):
+    from drake_grind.config import ArmScenario
     from drake_grind.scenarios import load_scenario
     from drake_grind.simulation import simulate_line
 
     scenario = load_scenario(source, overrides)
     out = out or Path("grind_out") / scenario.name
     bar = None if quiet else _ProgressBar(scenario.name)
-    result = simulate_line(scenario, progress=bar)
-    written = _write_outputs(result, out, fmt)
+    diagram = None
+    if isinstance(scenario, ArmScenario):
+        from drake_grind.cell import MakeGrindingCell
+        from drake_grind.cell_simulation import simulate_cell
+
+        meshcat = None
+        if meshcat_html:
+            from pydrake.geometry import Meshcat
+
+            meshcat = Meshcat()
+        cell = MakeGrindingCell(scenario, meshcat=meshcat)
+        diagram = cell.diagram
+        result = simulate_cell(scenario, progress=bar, cell=cell, meshcat_html=meshcat_html)
+    else:
+        if meshcat_html:
+            raise ValueError("--meshcat-html needs an arm scenario (kind: arm); "
+                             f"'{scenario.name}' is a 1-D scenario")
+        result = simulate_line(scenario, progress=bar)
+    written = _write_outputs(result, out, fmt, diagram)
+    if meshcat_html:
+        written.append(Path(meshcat_html))
     if not quiet:
         print(_summary(scenario.name, result.metrics))
         print(f"  wrote {', '.join(str(p) for p in written)}")
@@ -116,7 +154,7 @@ def _simulate(source: str, overrides, out: Path | None, fmt: str, quiet: bool = 
 
 def cmd_simulate(args) -> int:
     result = _simulate(args.scenario, args.set, Path(args.out) if args.out else None,
-                       args.format)
+                       args.format, meshcat_html=args.meshcat_html)
     return 0 if result.completed else 1
 
 
@@ -185,6 +223,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("scenario", help="shipped scenario name or YAML path")
     s.add_argument("--out", help="output folder (default: grind_out/<name>)")
     s.add_argument("--format", choices=("csv", "npz"), default="csv")
+    s.add_argument("--meshcat-html", metavar="FILE",
+                   help="arm scenarios: save a Meshcat replay as one standalone HTML file")
     add_set(s)
     s.set_defaults(func=cmd_simulate)
 

@@ -589,11 +589,13 @@ class GravityCompensator(LeafSystem):
     compensation buys).
 
     With ``inertia=True`` (beyond the paper) an input ``tool_acceleration_S``
-    (the tool centre of mass's acceleration in S, m/s^2, e.g. from an
-    accelerometer in the sensor) is declared and the tool's inertial force
-    ``-m a`` and its moment ``c x (-m a)`` are removed too, with
-    ``m = G / g0``: ``g_S`` above becomes ``g_S - a / g0``. The rotational
-    inertia of the tool (``I alpha + omega x I omega``) is still neglected.
+    (the tool's acceleration in S, m/s^2, gravity not included, e.g. from the
+    accelerometer of a sensor with a built-in IMU) is declared and the tool's
+    inertial force ``-m a`` and its moment ``c x (-m a)`` are removed too, with
+    ``m = G / g0``: ``g_S`` above becomes ``g_S - a / g0``. Neglected: the
+    difference between the acceleration at the sensor and at the centre of mass
+    (``alpha x c + omega x (omega x c)``) and the rotational inertia
+    (``I alpha + omega x I omega``), both small at grinding speeds.
     """
 
     def __init__(self, model: ToolGravityModel | None, *, inertia: bool = False):

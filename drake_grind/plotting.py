@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from matplotlib.figure import Figure
 
-__all__ = ["plot_line_result", "plot_line_comparison"]
+__all__ = ["plot_line_result", "plot_line_comparison", "plot_cell_result"]
 
 
 def plot_line_result(result, *, title: str | None = None) -> Figure:
@@ -75,4 +75,66 @@ def plot_line_comparison(results: dict, *, title: str = "") -> Figure:
     ax.set_title(title)
     ax.grid(True, alpha=0.3)
     ax.legend()
+    return fig
+
+
+def plot_cell_result(result, *, title: str | None = None) -> Figure:
+    """The grinding cell: force, the sensor raw vs compensated vs true, the TCP correction.
+
+    Parameters
+    ----------
+    result : drake_grind.cell_simulation.CellResult
+        A finished (or partial) run.
+    title : str, optional
+        Figure title; defaults to the scenario's description.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Four stacked axes sharing the time axis.
+    """
+    import numpy as np
+
+    fig = Figure(figsize=(9, 10), layout="constrained")
+    ax_f, ax_s, ax_x, ax_a = fig.subplots(4, 1, sharex=True)
+    sc = result.scenario
+    f_d = sc.controller.f_d
+    t = result.t
+    ax_f.plot(t, result.force, label="true normal force (environment)")
+    ax_f.plot(t, result.force_measured, "--", lw=1, label="compensated sensor (controller input)")
+    ax_f.axhline(f_d, color="k", ls=":", lw=1, label=f"F_d = {f_d:g} N")
+    band = sc.settle_band * abs(f_d)
+    ax_f.axhspan(f_d - band, f_d + band, color="0.85", zorder=0)
+    ax_f.set_ylabel("normal force [N]")
+    ax_f.legend(loc="upper right", fontsize=8)
+    ax_f.grid(True, alpha=0.3)
+
+    raw = result.wrench_raw[:, :3]
+    comp = result.wrench_compensated[:, :3]
+    true = result.contact_force_S
+    for j, axis in enumerate("xyz"):
+        ax_s.plot(t, raw[:, j], lw=1, color=f"C{j}", alpha=0.45, label=f"raw F{axis}")
+        ax_s.plot(t, comp[:, j], lw=1.2, color=f"C{j}", label=f"compensated F{axis}")
+        ax_s.plot(t, true[:, j], "k:", lw=0.8, label="true contact" if j == 0 else None)
+    ax_s.set_ylabel("sensor force in S [N]")
+    ax_s.legend(loc="upper right", fontsize=7, ncol=3)
+    ax_s.grid(True, alpha=0.3)
+
+    ax_x.plot(t, 1e3 * result.command, label="correction x_c (command)")
+    ax_x.plot(t, 1e3 * result.position, "--", lw=1, label="TCP along tool axis x")
+    ax_x.plot(t, 1e3 * result.x_e, "k:", lw=1, label="surface x_e")
+    ax_x.plot(t, 1e3 * result.x_e_hat, lw=1, label="estimate x̂_e")
+    ax_x.set_ylabel("along tool axis [mm]")
+    ax_x.legend(loc="lower right", fontsize=8)
+    ax_x.grid(True, alpha=0.3)
+
+    abc = np.degrees(np.unwrap(result.sensor_abc, axis=0)) if result.sensor_abc.size else None
+    if abc is not None:
+        for j, name in enumerate("ABC"):
+            ax_a.plot(t, abc[:, j] - abc[0, j], label=f"{name} - {abc[0, j]:.1f}°")
+    ax_a.set_ylabel("sensor A, B, C change [deg]")
+    ax_a.set_xlabel("time [s]")
+    ax_a.legend(loc="upper left", fontsize=8)
+    ax_a.grid(True, alpha=0.3)
+    fig.suptitle(title if title is not None else sc.description)
     return fig
