@@ -55,6 +55,8 @@ __all__ = [
     "start_pose",
     "solve_start_configuration",
     "identify_tool_in_cell",
+    "MakeSensorRig",
+    "SensorRig",
     "CELL_LOGGED_SIGNALS",
     "diagram_graphviz",
 ]
@@ -186,18 +188,55 @@ def _add_arm_plant(builder, scenario: ArmScenario):
     return plant, scene_graph, arm_model
 
 
-def identify_tool_in_cell(scenario: ArmScenario, q_center, *, progress=None):
-    """Identify tool weight, centre of mass and sensor bias from static poses of the arm.
+@dc.dataclass
+class SensorRig:
+    """The arm and its F/T sensor alone, held in static poses (for identification and tests)."""
 
-    The arm holds ``compensation.poses`` wrist configurations around ``q_center``
-    (A4, A5, A6 turned by tens of degrees), waits for the transient to die out,
-    and averages ``compensation.samples_per_pose`` readings of the same sensor
-    model (bias, noise, quantisation) at each; the least squares of
-    :func:`drake_grind.gravity.identify_tool_gravity` does the rest.
+    diagram: Diagram
+    plant: MultibodyPlant
+    arm_model: object
+    sensor: FTSensor
+    hold: ConstantVectorSource
+    simulator: object
+    scenario: ArmScenario
 
-    Returns
-    -------
-    IdentificationResult
+    def read_static(self, q, *, settle_s: float = 0.1, samples: int = 1):
+        """Hold joint positions ``q`` (rad), wait ``settle_s``, average ``samples`` readings.
+
+        The arm is started at the configuration where its servos hold the
+        tool's weight, so it is at rest from the start.
+
+        Returns
+        -------
+        (R_WS, wrench) : (ndarray (3, 3), ndarray (6,))
+            The sensor frame's orientation and the mean ``wrench_measured``.
+        """
+        plant, sim = self.plant, self.simulator
+        ctx = sim.get_mutable_context()
+        n = plant.num_positions()
+        q = np.asarray(q, dtype=float)
+        plant_ctx = plant.GetMyMutableContextFromRoot(ctx)
+        self.hold.get_mutable_source_value(self.hold.GetMyMutableContextFromRoot(ctx)
+                                           ).SetFromVector(np.concatenate([q, np.zeros(n)]))
+        plant.SetPositions(plant_ctx, _static_sag(plant, self.arm_model, q,
+                                                  self.scenario.arm.joint_kp))
+        plant.SetVelocities(plant_ctx, np.zeros(n))
+        sim.AdvanceTo(ctx.get_time() + settle_s)
+        T = 1.0 / self.scenario.sensor.rate_hz
+        acc = np.zeros(6)
+        sensor_ctx = self.sensor.GetMyContextFromRoot(ctx)
+        for _ in range(samples):
+            sim.AdvanceTo(ctx.get_time() + T)
+            acc += self.sensor.get_wrench_measured_output_port().Eval(sensor_ctx)
+        R = plant.EvalBodyPoseInWorld(plant_ctx, self.arm_model.tool_body).rotation().matrix()
+        return R, acc / samples
+
+
+def MakeSensorRig(scenario: ArmScenario, *, seed_offset: int = 7919) -> SensorRig:
+    """The arm, its joint servos holding a set-point, and the F/T sensor model; no contact.
+
+    The sensor noise is seeded with ``sensor.seed + seed_offset`` (so that an
+    identification does not reuse the noise of the run it serves).
     """
     from pydrake.systems.analysis import Simulator
 
@@ -218,34 +257,39 @@ def identify_tool_in_cell(scenario: ArmScenario, q_center, *, progress=None):
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
     noise.SetRandomContext(noise.GetMyMutableContextFromRoot(ctx),
-                           RandomGenerator(scenario.sensor.seed + 7919))
-    plant_ctx = plant.GetMyMutableContextFromRoot(ctx)
-    hold_ctx = hold.GetMyMutableContextFromRoot(ctx)
+                           RandomGenerator(scenario.sensor.seed + seed_offset))
+    return SensorRig(diagram=diagram, plant=plant, arm_model=arm_model, sensor=sensor,
+                     hold=hold, simulator=sim, scenario=scenario)
+
+
+def identify_tool_in_cell(scenario: ArmScenario, q_center, *, progress=None):
+    """Identify tool weight, centre of mass and sensor bias from static poses of the arm.
+
+    The arm holds ``compensation.poses`` wrist configurations around ``q_center``
+    (A4, A5, A6 turned by up to 90, 50 and 90 degrees; seeded), waits for the
+    transient to die out, and averages ``compensation.samples_per_pose`` readings
+    of the same sensor model (bias, noise, quantisation) at each; the least
+    squares of :func:`drake_grind.gravity.identify_tool_gravity` does the rest.
+
+    Returns
+    -------
+    IdentificationResult
+    """
+    rig = MakeSensorRig(scenario)
+    plant = rig.plant
     rng = np.random.default_rng(scenario.sensor.seed)
     cfg = scenario.compensation
-    T = 1.0 / scenario.sensor.rate_hz
+    lo, hi = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
     R_list, wrenches = [], []
     q_center = np.asarray(q_center, dtype=float)
     for i in range(cfg.poses):
         q = q_center.copy()
         if i > 0:
             q[3:6] += np.radians(rng.uniform([-90, -50, -90], [90, 50, 90]))
-        lo, hi = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
         q = np.clip(q, lo + 0.05, hi - 0.05)
-        q_static = _static_sag(plant, arm_model, q, scenario.arm.joint_kp)
-        hold.get_mutable_source_value(hold_ctx).SetFromVector(np.concatenate([q, np.zeros(n)]))
-        plant.SetPositions(plant_ctx, q_static)
-        plant.SetVelocities(plant_ctx, np.zeros(n))
-        t0 = ctx.get_time()
-        sim.AdvanceTo(t0 + 0.1)  # let the servo transient die out
-        acc = np.zeros(6)
-        for _ in range(cfg.samples_per_pose):
-            sim.AdvanceTo(ctx.get_time() + T)
-            acc += sensor.get_wrench_measured_output_port().Eval(
-                sensor.GetMyContextFromRoot(ctx))
-        wrenches.append(acc / cfg.samples_per_pose)
-        R_list.append(plant.EvalBodyPoseInWorld(plant_ctx, arm_model.tool_body).rotation()
-                      .matrix())
+        R, w = rig.read_static(q, samples=cfg.samples_per_pose)
+        R_list.append(R)
+        wrenches.append(w)
         if progress is not None:
             progress((i + 1) / cfg.poses)
     return identify_tool_gravity(R_list, wrenches)
