@@ -131,7 +131,7 @@ def plot_cell_result(result, *, title: str | None = None) -> Figure:
     abc = np.degrees(np.unwrap(result.sensor_abc, axis=0)) if result.sensor_abc.size else None
     if abc is not None:
         for j, name in enumerate("ABC"):
-            ax_a.plot(t, abc[:, j] - abc[0, j], label=f"{name} - {abc[0, j]:.1f}°")
+            ax_a.plot(t, abc[:, j] - abc[0, j], label=f"{name} (from {abc[0, j]:.1f}°)")
     ax_a.set_ylabel("sensor A, B, C change [deg]")
     ax_a.set_xlabel("time [s]")
     ax_a.legend(loc="upper left", fontsize=8)
