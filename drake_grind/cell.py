@@ -58,6 +58,7 @@ __all__ = [
     "MakeSensorRig",
     "SensorRig",
     "CELL_LOGGED_SIGNALS",
+    "WireCell",
     "diagram_graphviz",
 ]
 
@@ -341,6 +342,29 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
     plant.Finalize()
 
     q0 = solve_start_configuration(plant, arm_model, X_WT0)
+    env = EnvironmentSpring3D(surf, geometry, arm_model.tool_body.index(), arm_model.X_ST,
+                              WHEEL_OUTER_RADIUS)
+    axis_point = X_WS0.translation() - (surf.radius - surf.x_e) * z0
+    target = ToolAxisTarget(X_WT0, arm_model.X_ST, arm_model.tool_body.index(), scenario.sweep,
+                            sweep_axis_point=axis_point, sweep_axis=x0)
+    return WireCell(builder, plant, scene_graph, arm_model, scenario, q0=q0, X_WT0=X_WT0,
+                    environment=env, target=target, initial_position=0.0, meshcat=meshcat,
+                    logging=logging, identification=identification)
+
+
+def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, environment,
+             target, initial_position: float, meshcat=None, logging: bool = True,
+             identification=None, extra_logs: dict | None = None) -> GrindingCell:
+    """Add the sensor, compensation, controller and robot interface, and wire the cell.
+
+    Shared by :func:`MakeGrindingCell` and the grinding job. ``environment`` is an
+    :class:`EnvironmentSpring3D` (or subclass) and ``target`` a system with the
+    ports of :class:`ToolAxisTarget` (``body_poses`` and ``position_command`` in;
+    ``X_WT_nominal``, ``correction_T``, ``normal_position``, ``sensor_abc`` out;
+    an optional ``force_measured`` input gets the compensated normal force).
+    ``scenario`` supplies ``controller``, ``sensor``, ``compensation`` and ``arm``.
+    ``extra_logs`` maps log names to ``(system name, port name)``.
+    """
     q0_static = _static_sag(plant, arm_model, q0, scenario.arm.joint_kp)
     true_model = _true_gravity_model(arm_model, scenario)
     mode = scenario.compensation.mode
@@ -353,8 +377,7 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
     else:
         gravity_model = None
 
-    env = builder.AddNamedSystem("environment", EnvironmentSpring3D(
-        surf, geometry, arm_model.tool_body.index(), arm_model.X_ST, WHEEL_OUTER_RADIUS))
+    env = builder.AddNamedSystem("environment", environment)
     noise = builder.AddNamedSystem(
         "ft_noise", RandomSource(RandomDistribution.kGaussian, 6, 1.0 / scenario.sensor.rate_hz))
     inertia = scenario.compensation.inertia and gravity_model is not None
@@ -373,11 +396,8 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
         builder.Connect(sensor.get_acceleration_S_output_port(),
                         compensator.get_tool_acceleration_S_input_port())
     controller = builder.AddNamedSystem(
-        "controller", AdaptiveImpedanceController(scenario.controller, 0.0))
-    axis_point = X_WS0.translation() - (surf.radius - surf.x_e) * z0
-    target = builder.AddNamedSystem("target", ToolAxisTarget(
-        X_WT0, arm_model.X_ST, arm_model.tool_body.index(), scenario.sweep,
-        sweep_axis_point=axis_point, sweep_axis=x0))
+        "controller", AdaptiveImpedanceController(scenario.controller, initial_position))
+    target = builder.AddNamedSystem("target", target)
     robot = builder.AddNamedSystem("robot_interface", RobotInterface(
         plant, arm_model.arm, arm_model.tcp_frame, q0, period=scenario.arm.interface_period,
         max_correction_m=1e-3 * scenario.arm.max_correction_per_cycle_mm,
@@ -398,6 +418,9 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
     builder.Connect(target.get_sensor_abc_output_port(), compensator.get_sensor_abc_input_port())
     builder.Connect(compensator.get_normal_force_output_port(),
                     controller.get_force_measured_input_port())
+    if target.HasInputPort("force_measured"):
+        builder.Connect(compensator.get_normal_force_output_port(),
+                        target.GetInputPort("force_measured"))
     builder.Connect(target.get_normal_position_output_port(),
                     controller.get_position_measured_input_port())
     builder.Connect(controller.get_position_command_output_port(),
@@ -423,7 +446,9 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
             builder, scene_graph, meshcat, MeshcatVisualizerParams(publish_period=0.02))
     if logging:
         period = scenario.controller.period
-        for signal, (system, port) in CELL_LOGGED_SIGNALS.items():
+        logs = dict(CELL_LOGGED_SIGNALS)
+        logs.update(extra_logs or {})
+        for signal, (system, port) in logs.items():
             sys = builder.GetSubsystemByName(system)
             LogVectorOutput(sys.GetOutputPort(port), builder, period).set_name(f"log_{signal}")
     diagram = builder.Build()

@@ -370,3 +370,147 @@ class ArmScenario:
         if self.sweep.enabled and self.surface.kind != "concave_cylinder":
             raise ValueError("sweep.enabled needs surface.kind: concave_cylinder "
                              f"(got {self.surface.kind!r})")
+
+
+# --------------------------------------------------------------------------------------
+# The grinding job (blade patch, scan path, dynamic trajectory, material removal).
+# --------------------------------------------------------------------------------------
+
+WORKPIECE_KINDS = ("blade", "grid", "plate")
+PATH_KINDS = ("zigzag", "spiral", "hilbert")
+
+
+@dc.dataclass
+class WorkpieceConfig:
+    """The workpiece surface and where its patch sits in front of the robot."""
+
+    kind: str = "blade"  # "blade" (parametric, the paper's envelope) | "grid" | "plate"
+    grid_file: str = ""  # kind "grid": CSV/NPY height grid of z over x, y in mm
+    # Patch (x0, y0, width, height) on the surface, mm; empty: the blade's paper patch.
+    patch_mm: list[float] = dc.field(default_factory=list)
+    # Where the patch centre's surface point lies in the robot base frame, m.
+    patch_centre_xyz: list[float] = dc.field(default_factory=lambda: [0.95, 0.0, 0.40])
+    k_e: float = 15000.0  # contact stiffness of the part, N/m
+    b_e: float = 0.0  # contact damping, N s/m
+    mu: float = 0.3  # tangential grinding-force ratio F_t / F_n (paper: 0.2 to 0.5)
+
+    def validate(self, prefix: str = "workpiece") -> None:
+        check_choice(f"{prefix}.kind", self.kind, WORKPIECE_KINDS)
+        if self.kind == "grid" and not self.grid_file:
+            raise ValueError(f"{prefix}.grid_file must name a CSV/NPY file for kind: grid")
+        if self.patch_mm and len(self.patch_mm) != 4:
+            raise ValueError(f"{prefix}.patch_mm must be [x0, y0, width, height] in mm, "
+                             f"got {len(self.patch_mm)} entries")
+        for i, v in enumerate(self.patch_mm):
+            check_finite(f"{prefix}.patch_mm[{i}]", v)
+        if self.patch_mm:
+            check_positive(f"{prefix}.patch_mm[2] (width)", self.patch_mm[2], "mm")
+            check_positive(f"{prefix}.patch_mm[3] (height)", self.patch_mm[3], "mm")
+        _check_vec3(f"{prefix}.patch_centre_xyz", self.patch_centre_xyz)
+        check_positive(f"{prefix}.k_e", self.k_e, "N/m")
+        check_nonnegative(f"{prefix}.b_e", self.b_e, "N s/m")
+        check_range(f"{prefix}.mu", self.mu, 0.0, 1.0)
+
+
+@dc.dataclass
+class PathConfig:
+    """The scan path over the patch and how the TCP moves along it."""
+
+    kind: str = "zigzag"  # "zigzag" | "spiral" | "hilbert"
+    track_spacing_mm: float = 20.0  # between tracks (paper: 20 mm)
+    grinding_step_mm: float = 25.0  # between taught points along a track (paper: 25 mm)
+    feed_step_mm: float = 20.0  # between taught points of the move to the next track (20 mm)
+    hilbert_order: int = 3  # order of the Hilbert curve (kind hilbert)
+    feed_speed: float = 0.05  # TCP speed along the path, m/s
+    approach_mm: float = 10.0  # start this far above the first taught point, mm
+    dwell: float = 0.8  # time at the first point before moving (contact settles), s
+    tilt_margin_deg: float = 0.0  # extra wheel tilt beyond theta_min, deg
+    compensate_next: bool = True  # Section 4.3: compensate the next taught point
+    k_nominal: float = 15000.0  # nominal stiffness used to locate the surface, N/m
+
+    def validate(self, prefix: str = "path") -> None:
+        check_choice(f"{prefix}.kind", self.kind, PATH_KINDS)
+        check_positive(f"{prefix}.track_spacing_mm", self.track_spacing_mm, "mm")
+        check_positive(f"{prefix}.grinding_step_mm", self.grinding_step_mm, "mm")
+        check_positive(f"{prefix}.feed_step_mm", self.feed_step_mm, "mm")
+        check_int_range(f"{prefix}.hilbert_order", self.hilbert_order, 1, 8)
+        check_range(f"{prefix}.feed_speed", self.feed_speed, 0.0, 1.0, "m/s",
+                    low_inclusive=False)
+        check_range(f"{prefix}.approach_mm", self.approach_mm, 0.0, 100.0, "mm")
+        check_nonnegative(f"{prefix}.dwell", self.dwell, "s")
+        check_range(f"{prefix}.tilt_margin_deg", self.tilt_margin_deg, 0.0, 20.0, "deg")
+        check_positive(f"{prefix}.k_nominal", self.k_nominal, "N/m")
+
+
+@dc.dataclass
+class DisturbanceConfig:
+    """Named disturbances of the job (sensor noise and bias live in ``sensor``).
+
+    Defaults: a clamping error of a few tenths of a millimetre and degree is
+    typical of a manually clamped 600 kg forging; the milling marks are the
+    paper's Fig. 1 cusps with an assumed height and pitch (the paper gives none).
+    """
+
+    part_offset_mm: float = 0.5  # real part displaced along the patch normal, mm
+    part_tilt_deg: list[float] = dc.field(default_factory=lambda: [0.1, -0.05])  # about x, y
+    milling_marks: bool = True  # the initial surface carries milling cusps
+    mark_height_um: float = 50.0  # residual height H of the milling marks, um
+    mark_width_mm: float = 2.0  # pitch W of the milling marks, mm
+    wheel_wear_per_cm3: float = 0.0  # fractional loss of removal rate per cm^3 removed
+
+    def validate(self, prefix: str = "disturbances") -> None:
+        check_range(f"{prefix}.part_offset_mm", self.part_offset_mm, -20.0, 20.0, "mm")
+        if len(self.part_tilt_deg) != 2:
+            raise ValueError(f"{prefix}.part_tilt_deg must be [about x, about y] in deg")
+        for i, v in enumerate(self.part_tilt_deg):
+            check_range(f"{prefix}.part_tilt_deg[{i}]", v, -5.0, 5.0, "deg")
+        check_nonnegative(f"{prefix}.mark_height_um", self.mark_height_um, "um")
+        check_positive(f"{prefix}.mark_width_mm", self.mark_width_mm, "mm")
+        check_range(f"{prefix}.wheel_wear_per_cm3", self.wheel_wear_per_cm3, 0.0, 1.0)
+
+
+@dc.dataclass
+class RemovalConfig:
+    """Preston removal on the patch's height map."""
+
+    enabled: bool = True
+    k_p: float = 0.0  # Preston coefficient, 1/Pa (0: the removal_map module's default)
+    spin_rps: float = 0.0  # wheel spin, rev/s (0: the removal_map module's default)
+    resolution_mm: float = 2.0  # height-map cell size, mm
+    update_period: float = 0.02  # how often removal is integrated, s
+
+    def validate(self, prefix: str = "removal") -> None:
+        check_nonnegative(f"{prefix}.k_p", self.k_p, "1/Pa")
+        check_nonnegative(f"{prefix}.spin_rps", self.spin_rps, "rev/s")
+        check_range(f"{prefix}.resolution_mm", self.resolution_mm, 0.1, 25.0, "mm")
+        check_range(f"{prefix}.update_period", self.update_period, 1e-3, 1.0, "s")
+
+
+@dc.dataclass
+class JobScenario:
+    """A grinding job: the cell running a scan path over a patch of the workpiece."""
+
+    name: str = "custom-job"  # short name, used for output folders
+    description: str = ""  # one line shown by `drake-grind list`
+    passes: int = 1  # passes over the path (the paper used 20)
+    settle_band: float = 0.02  # force band, fraction of f_d
+    controller: ControllerConfig = dc.field(default_factory=ControllerConfig)
+    sensor: FTSensorConfig = dc.field(default_factory=FTSensorConfig)
+    compensation: CompensationConfig = dc.field(default_factory=CompensationConfig)
+    arm: ArmConfig = dc.field(default_factory=ArmConfig)
+    workpiece: WorkpieceConfig = dc.field(default_factory=WorkpieceConfig)
+    path: PathConfig = dc.field(default_factory=PathConfig)
+    disturbances: DisturbanceConfig = dc.field(default_factory=DisturbanceConfig)
+    removal: RemovalConfig = dc.field(default_factory=RemovalConfig)
+
+    def validate(self) -> None:
+        check_int_range("passes", self.passes, 1, 1000)
+        check_range("settle_band", self.settle_band, 0.0, 1.0, low_inclusive=False)
+        self.controller.validate()
+        self.sensor.validate()
+        self.compensation.validate()
+        self.arm.validate(controller_period=self.controller.period)
+        self.workpiece.validate()
+        self.path.validate()
+        self.disturbances.validate()
+        self.removal.validate()
