@@ -354,7 +354,8 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
 
 def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, environment,
              target, initial_position: float, meshcat=None, logging: bool = True,
-             identification=None, extra_logs: dict | None = None) -> GrindingCell:
+             identification=None, extra_logs: dict | None = None,
+             before_build=None) -> GrindingCell:
     """Add the sensor, compensation, controller and robot interface, and wire the cell.
 
     Shared by :func:`MakeGrindingCell` and the grinding job. ``environment`` is an
@@ -363,7 +364,9 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     ``X_WT_nominal``, ``correction_T``, ``normal_position``, ``sensor_abc`` out;
     an optional ``force_measured`` input gets the compensated normal force).
     ``scenario`` supplies ``controller``, ``sensor``, ``compensation`` and ``arm``.
-    ``extra_logs`` maps log names to ``(system name, port name)``.
+    ``extra_logs`` maps log names to ``(system name, port name)``;
+    ``before_build(builder)``, if given, is called just before ``Build`` (to
+    connect systems added by the caller to the environment or the target).
     """
     q0_static = _static_sag(plant, arm_model, q0, scenario.arm.joint_kp)
     true_model = _true_gravity_model(arm_model, scenario)
@@ -451,6 +454,8 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
         for signal, (system, port) in logs.items():
             sys = builder.GetSubsystemByName(system)
             LogVectorOutput(sys.GetOutputPort(port), builder, period).set_name(f"log_{signal}")
+    if before_build is not None:
+        before_build(builder)
     diagram = builder.Build()
     diagram.set_name(f"grinding_cell[{scenario.name}]")
     return GrindingCell(diagram=diagram, plant=plant, arm_model=arm_model, scenario=scenario,

@@ -354,13 +354,17 @@ class EnvironmentSpring3D(LeafSystem):
     def _contact(self, context) -> dict:
         return self._cache.Eval(context)
 
+    def _penetration(self, context, pts_W, x_e):
+        """Depth and outward normals of the wheel's test points (subclasses may override)."""
+        return self._geometry.penetration(pts_W, x_e)
+
     def _calc_contact(self, context, abstract_value):
         k_e, x_e = self._scheduled(context.get_time())
         X_WS = self._poses_port.Eval(context)[int(self._body)]
         R_WS = X_WS.rotation().matrix()
         p_WS = X_WS.translation()
         pts_W = self._pts_S @ R_WS.T + p_WS
-        depth, normals = self._geometry.penetration(pts_W, x_e)
+        depth, normals = self._penetration(context, pts_W, x_e)
         d = float(depth.max())
         if d <= 0.0:
             abstract_value.set_value(_NO_CONTACT)

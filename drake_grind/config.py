@@ -476,8 +476,8 @@ class RemovalConfig:
     enabled: bool = True
     k_p: float = 0.0  # Preston coefficient, 1/Pa (0: the removal_map module's default)
     spin_rps: float = 0.0  # wheel spin, rev/s (0: the removal_map module's default)
-    resolution_mm: float = 2.0  # height-map cell size, mm
-    update_period: float = 0.02  # how often removal is integrated, s
+    resolution_mm: float = 0.5  # height-map cell size, mm (<= mark width / 4)
+    update_period: float = 0.05  # how often removal is integrated, s
 
     def validate(self, prefix: str = "removal") -> None:
         check_nonnegative(f"{prefix}.k_p", self.k_p, "1/Pa")

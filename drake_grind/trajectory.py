@@ -1,0 +1,248 @@
+"""Dynamic trajectory planning over taught points (paper Section 4.3).
+
+The :class:`TrajectoryManager` holds the taught points (TCP poses on the
+nominal surface), moves the TCP along them at the feed speed, lets the force
+controller correct the current point along the tool axis, and compensates the
+NEXT taught point with the surface offset estimated so far::
+
+    taught points     X_i                         (nominal surface, tool axis z_i into it)
+    compensation      c_{i+1} = c_i + (x - f / k_nom)   measured when point i is passed
+    nominal pose      X_n(t) = interp(X_i + c_i z_i, X_{i+1} + c_{i+1} z_{i+1}; s(t))
+    controller input  x = (p_WT - p_n(t)) . z_n(t)       (0 on the nominal surface)
+
+``x - f / k_nom`` is where the surface lies along the tool axis, relative to
+the compensated nominal path, from the measured position and force and a
+nominal stiffness ``k_nom``: the real part's offset that the next point should
+anticipate. The compensation ramps in over the segment to the next point (no
+jump of the target). With ``compensate=False`` the nominal path is the taught
+path itself (the paper's "fixed trajectory").
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
+from drake_grind.cell_systems import kuka_abc_from_rotation
+
+__all__ = ["TrajectoryManager", "PathTiming"]
+
+
+class PathTiming:
+    """Arc-length timing of a polyline of taught points at a constant feed speed.
+
+    Parameters
+    ----------
+    positions : ndarray (N, 3)
+        Taught TCP positions, m.
+    feed_speed : float
+        Speed along the path, m/s.
+    start_time : float
+        When the motion starts (the TCP dwells at the first point before), s.
+    """
+
+    def __init__(self, positions: np.ndarray, feed_speed: float, start_time: float):
+        p = np.asarray(positions, dtype=float)
+        seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
+        self.cumulative = np.concatenate([[0.0], np.cumsum(seg)])
+        self.length = float(self.cumulative[-1])
+        self.feed_speed = float(feed_speed)
+        self.start_time = float(start_time)
+        self.end_time = self.start_time + self.length / self.feed_speed
+
+    def locate(self, t: float) -> tuple[int, float]:
+        """Segment index ``i`` (from point i to i+1) and the fraction along it at time t."""
+        s = min(max((t - self.start_time) * self.feed_speed, 0.0), self.length)
+        n = self.cumulative.size
+        if n < 2:
+            return 0, 0.0
+        i = int(np.searchsorted(self.cumulative, s, side="right")) - 1
+        i = min(max(i, 0), n - 2)
+        L = self.cumulative[i + 1] - self.cumulative[i]
+        frac = (s - self.cumulative[i]) / L if L > 0 else 1.0
+        return i, min(max(frac, 0.0), 1.0)
+
+    def progress(self, t: float) -> float:
+        """Fraction of the path length travelled at time t (0 to 1)."""
+        if self.length <= 0:
+            return 1.0
+        return min(max((t - self.start_time) * self.feed_speed / self.length, 0.0), 1.0)
+
+
+class TrajectoryManager(LeafSystem):
+    """Moves the TCP along taught points; corrects the current one, compensates the next.
+
+    .. pydrake_system::
+
+        name: TrajectoryManager
+        input_ports:
+        - body_poses
+        - position_command
+        - force_measured
+        output_ports:
+        - X_WT_nominal
+        - correction_T
+        - normal_position
+        - sensor_abc
+        - index
+        - progress
+        - compensation
+        - tcp_position_W
+
+    See the module docstring for the law. Every controller period the manager
+    checks whether a taught point has been passed; if so it records the surface
+    offset ``x - f / k_nom`` (when ``f`` exceeds ``contact_force_threshold``;
+    otherwise nothing is learnt there) and sets the compensation of the next
+    point. ``correction_T = [0, 0, x_c]`` is the controller's command, applied
+    by the robot interface in the nominal tool frame. ``index`` is the current
+    segment (from point i to i+1); ``progress`` the fraction of path length done.
+
+    State: ``[last passed index, c_i, c_{i+1}, learnt offsets count]``; the
+    compensations of every point are logged through the ``compensation`` port
+    (``[c_i, c_{i+1}]``, m).
+    """
+
+    def __init__(self, X_WT_taught: list, X_ST: RigidTransform, tool_body_index, *,
+                 feed_speed: float, start_time: float, period: float, k_nominal: float,
+                 compensate: bool = True, contact_force_threshold: float = 0.5,
+                 approach: float = 0.0):
+        super().__init__()
+        if len(X_WT_taught) < 2:
+            raise ValueError(f"a path needs at least 2 taught points, got {len(X_WT_taught)}")
+        self._X = list(X_WT_taught)
+        self._p = np.array([X.translation() for X in self._X])
+        self._z = np.array([X.rotation().col(2) for X in self._X])
+        self._X_ST = X_ST
+        self._body = int(tool_body_index)
+        self._timing = PathTiming(self._p, feed_speed, start_time)
+        self._k_nom = float(k_nominal)
+        self._compensate = bool(compensate)
+        self._threshold = float(contact_force_threshold)
+        self._approach = float(approach)
+        self._poses_port = self.DeclareAbstractInputPort(
+            "body_poses", AbstractValue.Make([RigidTransform()]))
+        self._cmd_port = self.DeclareVectorInputPort("position_command", 1)
+        self._force_port = self.DeclareVectorInputPort("force_measured", 1)
+        self._state = self.DeclareDiscreteState(np.array([0.0, 0.0, 0.0, 0.0]))
+        self.DeclarePeriodicDiscreteUpdateEvent(period, 0.0, self._update)
+        xd_t = {self.xd_ticket(), self.time_ticket()}
+        self._nominal_port = self.DeclareAbstractOutputPort(
+            "X_WT_nominal", lambda: AbstractValue.Make(RigidTransform()), self._calc_nominal,
+            prerequisites_of_calc=xd_t)
+        self._correction_port = self.DeclareVectorOutputPort(
+            "correction_T", 3,
+            lambda c, o: o.SetFromVector([0.0, 0.0, self._cmd_port.Eval(c)[0]]))
+        self._measured = self.DeclareCacheEntry(
+            "measured", ValueProducer(allocate=AbstractValue.Make(
+                (0.0, (0.0, 0.0, 0.0), np.zeros(3))).Clone,
+                                      calc=self._calc_measured),
+            prerequisites_of_calc={self.input_port_ticket(self._poses_port.get_index()),
+                                   self.xd_ticket(), self.time_ticket()})
+        dep = {self._measured.ticket()}
+        self._x_port = self.DeclareVectorOutputPort(
+            "normal_position", 1, lambda c, o: o.SetAtIndex(0, self._measured.Eval(c)[0]),
+            prerequisites_of_calc=dep)
+        self._abc_port = self.DeclareVectorOutputPort(
+            "sensor_abc", 3, lambda c, o: o.SetFromVector(self._measured.Eval(c)[1]),
+            prerequisites_of_calc=dep)
+        self._tcp_port = self.DeclareVectorOutputPort(
+            "tcp_position_W", 3, lambda c, o: o.SetFromVector(self._measured.Eval(c)[2]),
+            prerequisites_of_calc=dep)
+        self._index_port = self.DeclareVectorOutputPort(
+            "index", 1, lambda c, o: o.SetAtIndex(0, self._timing.locate(c.get_time())[0]),
+            prerequisites_of_calc={self.time_ticket()})
+        self._progress_port = self.DeclareVectorOutputPort(
+            "progress", 1, lambda c, o: o.SetAtIndex(0, self._timing.progress(c.get_time())),
+            prerequisites_of_calc={self.time_ticket()})
+        self._comp_port = self.DeclareVectorOutputPort(
+            "compensation", 2,
+            lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).value()[1:3]),
+            prerequisites_of_calc={self.xd_ticket()})
+
+    # Port getters.
+    def get_body_poses_input_port(self):
+        return self._poses_port
+
+    def get_position_command_input_port(self):
+        return self._cmd_port
+
+    def get_force_measured_input_port(self):
+        return self._force_port
+
+    def get_X_WT_nominal_output_port(self):
+        return self._nominal_port
+
+    def get_correction_T_output_port(self):
+        return self._correction_port
+
+    def get_normal_position_output_port(self):
+        return self._x_port
+
+    def get_sensor_abc_output_port(self):
+        return self._abc_port
+
+    def get_index_output_port(self):
+        return self._index_port
+
+    def get_progress_output_port(self):
+        return self._progress_port
+
+    def get_compensation_output_port(self):
+        return self._comp_port
+
+    def get_tcp_position_W_output_port(self):
+        return self._tcp_port
+
+    @property
+    def timing(self) -> PathTiming:
+        return self._timing
+
+    @property
+    def taught_poses(self) -> list:
+        return list(self._X)
+
+    def _nominal(self, t: float, state) -> RigidTransform:
+        i, frac = self._timing.locate(t)
+        c_i, c_next = float(state[1]), float(state[2])
+        passed = int(state[0])
+        # The compensation applies from the segment after the point where it was learnt.
+        if i > passed:
+            c_i = c_next
+        c = c_i + frac * (c_next - c_i) if i == passed else c_next
+        X0, X1 = self._X[i], self._X[i + 1]
+        p = (1.0 - frac) * self._p[i] + frac * self._p[i + 1]
+        R = (RotationMatrix(X0.rotation().ToQuaternion().slerp(frac, X1.rotation().ToQuaternion()))
+             if frac > 0 else X0.rotation())
+        z = R.col(2)
+        return RigidTransform(R, p + c * z)
+
+    def _calc_nominal(self, context, output):
+        output.set_value(self._nominal(context.get_time(),
+                                       context.get_discrete_state(self._state).value()))
+
+    def _calc_measured(self, context, abstract_value):
+        X_WS = self._poses_port.Eval(context)[self._body]
+        X_WT = X_WS @ self._X_ST
+        Xn = self._nominal(context.get_time(), context.get_discrete_state(self._state).value())
+        x = float((X_WT.translation() - Xn.translation()) @ Xn.rotation().col(2))
+        abstract_value.set_value((x, kuka_abc_from_rotation(X_WS.rotation()),
+                                  X_WT.translation()))
+
+    def _update(self, context, discrete_state):
+        s = context.get_discrete_state(self._state).value().copy()
+        i, _ = self._timing.locate(context.get_time())
+        passed = int(s[0])
+        if i > passed:
+            # Point i has just been passed: the compensation ramping in over the segment
+            # that ended there is now fully applied; learn the offset for the next point.
+            c_now = s[2]
+            new_next = c_now
+            f = self._force_port.Eval(context)[0]
+            if self._compensate and f > self._threshold:
+                x = self._measured.Eval(context)[0]
+                new_next = c_now + (x - f / self._k_nom)
+                s[3] += 1.0
+            s[0], s[1], s[2] = float(i), c_now, new_next
+            discrete_state.get_mutable_vector(self._state).SetFromVector(s)
