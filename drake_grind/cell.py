@@ -421,6 +421,9 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     builder.Connect(target.get_sensor_abc_output_port(), compensator.get_sensor_abc_input_port())
     builder.Connect(compensator.get_normal_force_output_port(),
                     controller.get_force_measured_input_port())
+    if target.HasOutputPort("reference_offset"):
+        builder.Connect(target.GetOutputPort("reference_offset"),
+                        controller.get_reference_offset_input_port())
     if target.HasInputPort("force_measured"):
         builder.Connect(compensator.get_normal_force_output_port(),
                         target.GetInputPort("force_measured"))

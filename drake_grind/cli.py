@@ -2,7 +2,9 @@
 
 ::
 
-    drake-grind run                          # main job: both paper scenarios vs 0.5 s
+    drake-grind run [--passes N]             # main job: the blade-patch grinding job
+    drake-grind experiment                   # constant force at 4/8/12/16 N, adaptive vs fixed
+    drake-grind paper                        # the paper's Section 3.4 simulations vs 0.5 s
     drake-grind simulate SCENARIO [--out DIR] [--set key=value ...] [--meshcat-html FILE]
     drake-grind show SCENARIO [--set ...]    # the fully resolved YAML: every key you can --set
     drake-grind list                         # shipped scenarios
@@ -123,6 +125,10 @@ def _simulate(source: str, overrides, out: Path | None, fmt: str, quiet: bool = 
     out = out or Path("grind_out") / scenario.name
     bar = None if quiet else _ProgressBar(scenario.name)
     diagram = None
+    from drake_grind.config import JobScenario
+
+    if isinstance(scenario, JobScenario):
+        return _run_job(scenario, out, fmt, meshcat_html, quiet=quiet)
     if isinstance(scenario, ArmScenario):
         from drake_grind.cell import MakeGrindingCell
         from drake_grind.cell_simulation import simulate_cell
@@ -152,6 +158,110 @@ def _simulate(source: str, overrides, out: Path | None, fmt: str, quiet: bool = 
     return result
 
 
+def _job_summary(m: dict) -> str:
+    def f(key, unit="", digits=3):
+        return _fmt(m.get(key), unit, digits)
+
+    return "\n".join([
+        f"  path {f('path_length_m', 'm')} over {m.get('taught_points')} taught points, "
+        f"{m.get('passes')} pass(es), grinding time {f('grinding_time_s', 's')}",
+        f"  force: mean {f('force_mean_N', 'N')}, max fluctuation "
+        f"{f('force_fluctuation_max_N', 'N')} ({f('force_fluctuation_pct', '%')}), "
+        f"RMS error {f('force_error_rms_N', 'N')}",
+        f"  removal: mean depth {f('removal_depth_mean_um', 'um')} "
+        f"(std {f('removal_depth_std_um', 'um')}), residual marks "
+        f"{f('initial_mark_height_um', 'um')} -> {f('residual_mark_height_um', 'um')}, "
+        f"efficiency {f('efficiency_cm2_per_s', 'cm2/s')}",
+        f"  real-time factor {f('real_time_factor', 'x')}",
+    ])
+
+
+def _run_job(scenario, out: Path, fmt: str, meshcat_html, quiet: bool = False):
+    from drake_grind.job import run_job, write_job_outputs
+
+    bar = None if quiet else _ProgressBar(scenario.name)
+    if not quiet:
+        print(f"{scenario.name}: planning, identifying the tool and building the cell ...",
+              file=sys.stderr)
+    result = run_job(scenario, progress=bar, meshcat_html=meshcat_html)
+    written = write_job_outputs(result, out, fmt=fmt)
+    if meshcat_html:
+        written.append(Path(meshcat_html))
+    if not quiet:
+        state = "completed" if result.completed else f"INCOMPLETE ({result.error})"
+        print(f"{scenario.name}: {state}")
+        print(_job_summary(result.metrics))
+        print(f"  wrote {', '.join(str(p) for p in written)}")
+    if not result.completed:
+        print(f"drake-grind: warning: {result.error}; outputs hold the partial run",
+              file=sys.stderr)
+    return result
+
+
+def cmd_run(args) -> int:
+    """The main job: the blade-patch scenario (or another job scenario)."""
+    from drake_grind.config import JobScenario
+    from drake_grind.scenarios import load_scenario
+
+    overrides = list(args.set)
+    if args.passes is not None:
+        overrides.append(f"passes={args.passes}")
+    scenario = load_scenario(args.scenario, overrides)
+    if not isinstance(scenario, JobScenario):
+        raise ValueError(f"'{args.scenario}' is not a job scenario (kind: job); use "
+                         "`drake-grind simulate` for it")
+    out = Path(args.out) / scenario.name
+    html = None if args.no_meshcat else str(out / "replay.html")
+    out.mkdir(parents=True, exist_ok=True)
+    result = _run_job(scenario, out, args.format, html)
+    return 0 if result.completed else 1
+
+
+def cmd_experiment(args) -> int:
+    """Constant-force experiment: adaptive vs fixed impedance beside the paper's figures."""
+    from drake_grind.job import PAPER_EFFICIENCY_CM2_PER_S, run_experiment
+    from drake_grind.scenarios import load_scenario
+
+    scenario = load_scenario(args.scenario, args.set)
+    bar = {}
+
+    def progress(label, x):
+        if label not in bar:
+            bar[label] = _ProgressBar(label)
+        bar[label](x)
+
+    print(f"{scenario.name}: {len(args.forces)} forces x 2 controllers, "
+          f"{scenario.passes} pass(es) each ...", file=sys.stderr)
+    rows = run_experiment(scenario, args.forces, progress=progress)
+    head = (f"{'F_d':>5s} | {'paper max':>9s} {'paper %':>7s} | {'adaptive max':>12s} "
+            f"{'%':>6s} {'RMS':>6s} | {'fixed max':>9s} {'%':>6s} {'RMS':>6s} | "
+            f"{'eff. cm2/s':>10s}")
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        def g(k, fmt="{:.2f}", r=r):
+            v = r.get(k)
+            return "n/a" if v is None else fmt.format(v)
+
+        lines.append(
+            f"{r['f_d_N']:5.0f} | {g('paper_fluctuation_max_N'):>9s} "
+            f"{g('paper_fluctuation_pct', '{:.1f}'):>7s} | "
+            f"{g('adaptive_force_fluctuation_max_N'):>12s} "
+            f"{g('adaptive_force_fluctuation_pct', '{:.1f}'):>6s} "
+            f"{g('adaptive_force_error_rms_N'):>6s} | {g('fixed_force_fluctuation_max_N'):>9s} "
+            f"{g('fixed_force_fluctuation_pct', '{:.1f}'):>6s} "
+            f"{g('fixed_force_error_rms_N'):>6s} | "
+            f"{g('adaptive_efficiency_cm2_per_s'):>10s}")
+    lines.append(f"paper efficiency: {PAPER_EFFICIENCY_CM2_PER_S} cm2/s (600 cm2, 20 passes, "
+                 "11.2 min); fluctuation = max |f - F_d| while moving along the path")
+    print("\n".join(lines))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "experiment.json").write_text(json.dumps(rows, indent=2) + "\n")
+    (out / "experiment.txt").write_text("\n".join(lines) + "\n")
+    print(f"wrote {out / 'experiment.json'} and {out / 'experiment.txt'}")
+    return 0
+
+
 def cmd_simulate(args) -> int:
     result = _simulate(args.scenario, args.set, Path(args.out) if args.out else None,
                        args.format, meshcat_html=args.meshcat_html)
@@ -173,7 +283,7 @@ def cmd_list(args) -> int:
     return 0
 
 
-def cmd_run(args) -> int:
+def cmd_paper(args) -> int:
     out = Path(args.out)
     rows = []
     for name in PAPER_SCENARIOS:
@@ -213,11 +323,30 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--set", action="append", default=[], metavar="dotted.key=value",
                         help="override a scenario key (see `drake-grind show`); repeatable")
 
-    r = sub.add_parser("run", help="main job: the paper's two Section 3.4 scenarios")
+    r = sub.add_parser("run", help="main job: the blade-patch grinding job through the arm")
+    r.add_argument("scenario", nargs="?", default="blade-patch",
+                   help="a job scenario (default: blade-patch)")
+    r.add_argument("--passes", type=int, help="passes over the path (the paper used 20)")
     r.add_argument("--out", default="grind_out", help="output folder (default: grind_out)")
     r.add_argument("--format", choices=("csv", "npz"), default="csv")
+    r.add_argument("--no-meshcat", action="store_true", help="skip the Meshcat HTML replay")
     add_set(r)
     r.set_defaults(func=cmd_run)
+
+    e = sub.add_parser("experiment",
+                       help="constant-force experiment: 4/8/12/16 N, adaptive vs fixed")
+    e.add_argument("scenario", nargs="?", default="blade-patch")
+    e.add_argument("--forces", type=float, nargs="+", default=[4.0, 8.0, 12.0, 16.0],
+                   metavar="N", help="target forces, N")
+    e.add_argument("--out", default="grind_out/experiment", help="output folder")
+    add_set(e)
+    e.set_defaults(func=cmd_experiment)
+
+    pp = sub.add_parser("paper", help="the paper's two Section 3.4 simulations (1-D)")
+    pp.add_argument("--out", default="grind_out/paper", help="output folder")
+    pp.add_argument("--format", choices=("csv", "npz"), default="csv")
+    add_set(pp)
+    pp.set_defaults(func=cmd_paper)
 
     s = sub.add_parser("simulate", help="simulate one scenario and write plots, signals, metrics")
     s.add_argument("scenario", help="shipped scenario name or YAML path")

@@ -11,6 +11,7 @@ the job pass by pass.
 
 from __future__ import annotations
 
+import copy
 import dataclasses as dc
 import math
 import time
@@ -43,7 +44,15 @@ __all__ = [
     "JobResult",
     "run_job",
     "job_metrics",
+    "write_job_outputs",
+    "PAPER_EXPERIMENT",
+    "run_experiment",
 ]
+
+#: The paper's Section 5 results: target force (N) -> max |fluctuation| (N) and percent.
+PAPER_EXPERIMENT = {4.0: (1.5, 37.5), 8.0: (1.5, 18.8), 12.0: (2.2, 18.3), 16.0: (2.7, 16.9)}
+#: The paper's grinding efficiency, cm^2/s (600 cm^2 in 11.2 min, 20 passes).
+PAPER_EFFICIENCY_CM2_PER_S = 0.89
 
 
 # ----------------------------------------------------------------------------------
@@ -342,6 +351,7 @@ def MakeGrindingJob(scenario: JobScenario, meshcat=None, *, plan: JobPlan | None
     X_first = plan.X_WT_all[0]
     X_start = X_first @ RigidTransform([0.0, 0.0, -approach])
     q0 = solve_start_configuration(plant, arm_model, X_start)
+    _check_path_reach(plant, arm_model, plan, q0)
     geometry = WorkpieceGeometry(plan.surface, plan.X_WP_real)
     wp = scenario.workpiece
     surface_cfg = SurfaceConfig(kind="plate", k_e=wp.k_e, b_e=wp.b_e, mu=wp.mu, x_e=0.0)
@@ -367,6 +377,22 @@ def MakeGrindingJob(scenario: JobScenario, meshcat=None, *, plan: JobPlan | None
                     meshcat=meshcat, logging=logging, identification=identification,
                     extra_logs=JOB_LOGGED_SIGNALS, before_build=_connect_removal(removal))
     return cell, plan
+
+
+def _check_path_reach(plant, arm_model, plan: JobPlan, q_start) -> None:
+    """Every taught point of one pass must be reachable (IK within the joint limits)."""
+    from drake_grind.paths import check_reach
+
+    guess = {"q": q_start}
+
+    def reachable(X_WT) -> bool:
+        try:
+            guess["q"] = solve_start_configuration(plant, arm_model, X_WT, guess["q"])
+            return True
+        except ValueError:
+            return False
+
+    check_reach(plan.taught.X_WT, reachable)
 
 
 def _connect_removal(removal):
@@ -430,6 +456,7 @@ class JobResult:
     metrics: dict
     completed: bool = True
     error: str | None = None
+    identification: object = None  # the tool identification used (to reuse it)
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {f.name: getattr(self, f.name) for f in dc.fields(self)
@@ -574,4 +601,106 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
         from drake_grind.cell_simulation import identification_report
 
         result.metrics.update(identification_report(cell))
+    result.identification = cell.identification
     return result
+
+
+def write_job_outputs(result: JobResult, out, *, fmt: str = "csv") -> list[Path]:
+    """Write a job's plots, signals and ``metrics.json`` to the folder ``out``.
+
+    Files: ``force.png`` (force along the path), ``removal.png`` (removal depth
+    map), ``residual_marks.png`` (residual mark height per pass), ``path.png``
+    (the path on the blade's curvature zones), ``signals.csv``/``.npz``,
+    ``metrics.json``, ``scenario.yaml``.
+    """
+    import json
+
+    from drake_grind.plotting import plot_job_force
+    from drake_grind.removal_map import plot_removal, plot_residual_marks
+    from drake_grind.scenarios import scenario_to_yaml
+    from drake_grind.workpiece import plot_zones
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+
+    def save(fig, name):
+        p = out / name
+        fig.savefig(p, dpi=110)
+        written.append(p)
+
+    save(plot_job_force(result), "force.png")
+    if result.removal_map is not None:
+        save(plot_removal(result.removal_map,
+                          title=f"Removal depth after {len(result.residual_history_um) - 1} "
+                                f"pass(es)"), "removal.png")
+        if result.residual_history_um:
+            save(plot_residual_marks(result.residual_history_um), "residual_marks.png")
+    save(plot_zones(result.plan.surface, patch=result.plan.patch,
+                    path_xy=result.plan.path.xy), "path.png")
+    arrays = result.arrays()
+    if fmt == "npz":
+        p = out / "signals.npz"
+        np.savez(p, **arrays)
+    else:
+        p = out / "signals.csv"
+        cols, names = [], []
+        for k, a in arrays.items():
+            if k == "taught_W":
+                continue
+            a2 = a.reshape(a.shape[0], -1)
+            for j in range(a2.shape[1]):
+                cols.append(a2[:, j])
+                names.append(k if a2.shape[1] == 1 else f"{k}_{j}")
+        np.savetxt(p, np.column_stack(cols), delimiter=",", header=",".join(names),
+                   comments="", fmt="%.9g")
+    written.append(p)
+    (out / "taught_points.csv").write_text(
+        "x_m,y_m,z_m\n" + "\n".join(",".join(f"{v:.6f}" for v in row)
+                                    for row in result.taught_W) + "\n")
+    written.append(out / "taught_points.csv")
+    (out / "scenario.yaml").write_text(scenario_to_yaml(result.scenario))
+    written.append(out / "scenario.yaml")
+    (out / "metrics.json").write_text(json.dumps(result.metrics, indent=2) + "\n")
+    written.append(out / "metrics.json")
+    return written
+
+
+def run_experiment(scenario: JobScenario, forces=(4.0, 8.0, 12.0, 16.0), *,
+                   progress: Callable[[str, float], None] | None = None) -> list[dict]:
+    """The constant-force experiment: each force with the adaptive and the fixed impedance.
+
+    The same disturbances (part offset and tilt, sensor noise and seed, marks)
+    for every run; the fixed-impedance controller uses the reference
+    ``x_d = F_d / k_nominal`` on the taught path (zero error on the nominal part)
+    and the same dynamic trajectory. The tool is identified once and reused.
+
+    Returns
+    -------
+    list of dict
+        One row per force: the paper's figures and both controllers' metrics.
+    """
+    rows = []
+    identification = None
+    for f_d in forces:
+        row = {"f_d_N": float(f_d)}
+        paper = PAPER_EXPERIMENT.get(float(f_d))
+        row["paper_fluctuation_max_N"] = paper[0] if paper else None
+        row["paper_fluctuation_pct"] = paper[1] if paper else None
+        for label, adaptive in (("adaptive", True), ("fixed", False)):
+            sc = copy.deepcopy(scenario)
+            sc.controller.f_d = float(f_d)
+            sc.controller.adaptation.enabled = adaptive
+            sc.controller.x_d = float(f_d) / sc.path.k_nominal
+            cb = None if progress is None else (lambda x, lab=f"{f_d:g} N {label}":
+                                                progress(lab, x))
+            r = run_job(sc, progress=cb, identification=identification)
+            if identification is None:
+                identification = r.identification
+            m = r.metrics
+            for key in ("force_fluctuation_max_N", "force_fluctuation_pct", "force_error_rms_N",
+                        "efficiency_cm2_per_s", "residual_mark_height_um", "completed"):
+                row[f"{label}_{key}"] = m.get(key)
+        rows.append(row)
+    return rows
+

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from matplotlib.figure import Figure
 
-__all__ = ["plot_line_result", "plot_line_comparison", "plot_cell_result"]
+__all__ = ["plot_line_result", "plot_line_comparison", "plot_cell_result", "plot_job_force"]
 
 
 def plot_line_result(result, *, title: str | None = None) -> Figure:
@@ -136,5 +136,46 @@ def plot_cell_result(result, *, title: str | None = None) -> Figure:
     ax_a.set_xlabel("time [s]")
     ax_a.legend(loc="upper left", fontsize=8)
     ax_a.grid(True, alpha=0.3)
+    fig.suptitle(title if title is not None else sc.description)
+    return fig
+
+
+def plot_job_force(result, *, title: str | None = None) -> Figure:
+    """Force along the grinding path: true and measured normal force, F_d, pass ends,
+    and the compensation applied to the taught points.
+
+    Parameters
+    ----------
+    result : drake_grind.job.JobResult
+    title : str, optional
+    """
+    fig = Figure(figsize=(10, 6.5), layout="constrained")
+    ax_f, ax_c = fig.subplots(2, 1, sharex=True, height_ratios=[2, 1])
+    sc = result.scenario
+    f_d = sc.controller.f_d
+    s = 1e3 * result.progress * sum(result.plan.pass_lengths)
+    moving = result.t >= sc.path.dwell
+    ax_f.plot(s[moving], result.force[moving], lw=0.8, label="true normal force")
+    ax_f.plot(s[moving], result.force_measured[moving], lw=0.6, alpha=0.6,
+              label="compensated sensor")
+    ax_f.axhline(f_d, color="k", ls="--", lw=1, label=f"F_d = {f_d:g} N")
+    m = result.metrics
+    if m.get("force_fluctuation_max_N") is not None:
+        fl = m["force_fluctuation_max_N"]
+        ax_f.axhspan(f_d - fl, f_d + fl, color="0.9", zorder=0,
+                     label=f"max fluctuation ±{fl:.2f} N ({m['force_fluctuation_pct']:.1f} %)")
+    total = sum(result.plan.pass_lengths)
+    for k in range(1, sc.passes):
+        ax_f.axvline(1e3 * total * k / sc.passes, color="0.6", lw=0.8)
+    ax_f.set_ylabel("normal force [N]")
+    ax_f.legend(loc="upper right", fontsize=8)
+    ax_f.grid(True, alpha=0.3)
+    ax_c.plot(s[moving], 1e3 * result.compensation[moving, 1], label="compensation of next point")
+    ax_c.plot(s[moving], 1e3 * result.command[moving], lw=0.8,
+              label="correction x_c along the tool axis")
+    ax_c.set_ylabel("[mm]")
+    ax_c.set_xlabel("distance along the path [mm]")
+    ax_c.legend(loc="upper right", fontsize=8)
+    ax_c.grid(True, alpha=0.3)
     fig.suptitle(title if title is not None else sc.description)
     return fig

@@ -70,6 +70,7 @@ def AdaptiveImpedanceController_(T):
             input_ports:
             - force_measured
             - position_measured
+            - reference_offset (optional)
             output_ports:
             - position_command
             - estimates
@@ -81,7 +82,7 @@ def AdaptiveImpedanceController_(T):
             e(k)        = f_d - f(k)
             k^_e, x^_e  <- estimator_step(k^_e, x^_e, x(k), f(k))   (adaptive only)
             x^_d(k)     = x^_e + f_d / k^_e                         (adaptive)
-                        = x_d                                        (plain impedance)
+                        = x_d + reference_offset                     (plain impedance)
             x_p(k)      = a1 x_p(k-1) + a2 x_p(k-2) + b0 e(k)
             x_c(k)      = x^_d(k) + x_p(k)
 
@@ -98,6 +99,12 @@ def AdaptiveImpedanceController_(T):
         equals ``initial_position`` (the robot starts at rest where it is);
         ``static`` uses the paper's Eq. 39, ``k_d x_p = e`` with ``e = f_d``
         (a start in free space), which makes the command jump.
+
+        ``reference_offset`` (m, optional, 0 when unconnected) shifts the fixed
+        reference of plain impedance: the trajectory manager's compensation of
+        the next taught point (Section 4.3). The adaptive reference ignores it:
+        there the estimate ``x^_e``, carried from point to point, IS that
+        compensation.
 
         The estimator keeps ``k^_e >= k_e_min`` and is frozen while
         ``f <= contact_force_threshold`` when ``gate_on_contact``.
@@ -125,18 +132,22 @@ def AdaptiveImpedanceController_(T):
                 x_p0 = config.f_d / imp.k_d
             self._force_port = self.DeclareVectorInputPort("force_measured", 1)
             self._position_port = self.DeclareVectorInputPort("position_measured", 1)
+            self._offset_port = self.DeclareVectorInputPort("reference_offset", 1)
             # One state group, so that the controller alone is a difference-equation
             # system that Drake's Linearize accepts.
             self._state = self.DeclareDiscreteState(
                 np.array([x_p0, x_p0, ad.k_e_hat0, ad.x_e_hat0]))
             self.DeclarePeriodicDiscreteUpdateEvent(config.period, 0.0, self._update)
             state_only = {self.xd_ticket()}
+            state_and_offset = {self.xd_ticket(),
+                                self.input_port_ticket(self._offset_port.get_index())}
             self._command_port = self.DeclareVectorOutputPort(
-                "position_command", 1, self._calc_command, prerequisites_of_calc=state_only)
+                "position_command", 1, self._calc_command,
+                prerequisites_of_calc=state_and_offset)
             self._estimates_port = self.DeclareVectorOutputPort(
                 "estimates", 2, self._calc_estimates, prerequisites_of_calc=state_only)
             self._reference_port = self.DeclareVectorOutputPort(
-                "reference", 1, self._calc_reference, prerequisites_of_calc=state_only)
+                "reference", 1, self._calc_reference, prerequisites_of_calc=state_and_offset)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._config, other._x0, converter=converter)
@@ -147,6 +158,9 @@ def AdaptiveImpedanceController_(T):
 
         def get_position_measured_input_port(self):
             return self._position_port
+
+        def get_reference_offset_input_port(self):
+            return self._offset_port
 
         def get_position_command_output_port(self):
             return self._command_port
@@ -165,9 +179,11 @@ def AdaptiveImpedanceController_(T):
             """Names of the discrete state, in the order of the Context's groups."""
             return ["x_p1", "x_p2", "k_e_hat", "x_e_hat"]
 
-        def _reference(self, k_e_hat, x_e_hat):
+        def _reference(self, context, k_e_hat, x_e_hat):
             if self._config.adaptation.enabled:
                 return reference_from_estimates(self._config.f_d, k_e_hat, x_e_hat)
+            if self._offset_port.HasValue(context):
+                return self._config.x_d + self._offset_port.Eval(context)[0]
             return self._config.x_d
 
         def _update(self, context, discrete_state):
@@ -190,7 +206,7 @@ def AdaptiveImpedanceController_(T):
 
         def _calc_command(self, context, output):
             x_p1, _, k_e_hat, x_e_hat = self._read(context, self._state)
-            output.SetAtIndex(0, self._reference(k_e_hat, x_e_hat) + x_p1)
+            output.SetAtIndex(0, self._reference(context, k_e_hat, x_e_hat) + x_p1)
 
         def _calc_estimates(self, context, output):
             s = self._read(context, self._state)
@@ -199,7 +215,7 @@ def AdaptiveImpedanceController_(T):
 
         def _calc_reference(self, context, output):
             _, _, k_e_hat, x_e_hat = self._read(context, self._state)
-            output.SetAtIndex(0, self._reference(k_e_hat, x_e_hat))
+            output.SetAtIndex(0, self._reference(context, k_e_hat, x_e_hat))
 
     return Impl
 

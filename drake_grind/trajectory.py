@@ -6,16 +6,18 @@ controller correct the current point along the tool axis, and compensates the
 NEXT taught point with the surface offset estimated so far::
 
     taught points     X_i                         (nominal surface, tool axis z_i into it)
-    compensation      c_{i+1} = c_i + (x - f / k_nom)   measured when point i is passed
-    nominal pose      X_n(t) = interp(X_i + c_i z_i, X_{i+1} + c_{i+1} z_{i+1}; s(t))
-    controller input  x = (p_WT - p_n(t)) . z_n(t)       (0 on the nominal surface)
+    nominal pose      X_n(t) = interp(X_i, X_{i+1}; s(t))      (feed speed along the path)
+    controller input  x = (p_WT - p_n(t)) . z_n(t)             (0 on the nominal surface)
+    compensation      c_{i+1} = x - f / k_nom                  measured when point i is passed
+    reference_offset  c(t) ramps from c_i to c_{i+1} over the segment to point i+1
 
-``x - f / k_nom`` is where the surface lies along the tool axis, relative to
-the compensated nominal path, from the measured position and force and a
-nominal stiffness ``k_nom``: the real part's offset that the next point should
-anticipate. The compensation ramps in over the segment to the next point (no
-jump of the target). With ``compensate=False`` the nominal path is the taught
-path itself (the paper's "fixed trajectory").
+``x - f / k_nom`` is where the surface lies along the tool axis from the
+measured position and force and a nominal stiffness ``k_nom``: the real part's
+offset, which the next point anticipates. The controller's fixed (plain
+impedance) reference becomes ``x_d + c(t)``; the adaptive reference ignores
+it, since its estimate ``x^_e``, carried from point to point, already is that
+compensation (a shifted path on top would count the offset twice). With
+``compensate=False`` the offset stays 0 (the paper's "fixed trajectory").
 """
 
 from __future__ import annotations
@@ -89,6 +91,7 @@ class TrajectoryManager(LeafSystem):
         - index
         - progress
         - compensation
+        - reference_offset
         - tcp_position_W
 
     See the module docstring for the law. Every controller period the manager
@@ -100,8 +103,8 @@ class TrajectoryManager(LeafSystem):
     segment (from point i to i+1); ``progress`` the fraction of path length done.
 
     State: ``[last passed index, c_i, c_{i+1}, learnt offsets count]``; the
-    compensations of every point are logged through the ``compensation`` port
-    (``[c_i, c_{i+1}]``, m).
+    compensations are logged through the ``compensation`` port
+    (``[c_i, c_{i+1}]``, m) and fed to the controller as ``reference_offset``.
     """
 
     def __init__(self, X_WT_taught: list, X_ST: RigidTransform, tool_body_index, *,
@@ -160,6 +163,11 @@ class TrajectoryManager(LeafSystem):
             "compensation", 2,
             lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).value()[1:3]),
             prerequisites_of_calc={self.xd_ticket()})
+        self._offset_port = self.DeclareVectorOutputPort(
+            "reference_offset", 1,
+            lambda c, o: o.SetAtIndex(0, self._offset(c.get_time(),
+                                                      c.get_discrete_state(self._state).value())),
+            prerequisites_of_calc=xd_t)
 
     # Port getters.
     def get_body_poses_input_port(self):
@@ -195,6 +203,9 @@ class TrajectoryManager(LeafSystem):
     def get_tcp_position_W_output_port(self):
         return self._tcp_port
 
+    def get_reference_offset_output_port(self):
+        return self._offset_port
+
     @property
     def timing(self) -> PathTiming:
         return self._timing
@@ -203,20 +214,24 @@ class TrajectoryManager(LeafSystem):
     def taught_poses(self) -> list:
         return list(self._X)
 
-    def _nominal(self, t: float, state) -> RigidTransform:
+    def _offset(self, t: float, state) -> float:
+        """The compensation c(t), m: ramps from c_i to c_{i+1} over the segment after the
+        point where c_{i+1} was learnt."""
         i, frac = self._timing.locate(t)
-        c_i, c_next = float(state[1]), float(state[2])
         passed = int(state[0])
-        # The compensation applies from the segment after the point where it was learnt.
+        c_i, c_next = float(state[1]), float(state[2])
         if i > passed:
-            c_i = c_next
-        c = c_i + frac * (c_next - c_i) if i == passed else c_next
+            return c_next
+        return c_i + frac * (c_next - c_i)
+
+    def _nominal(self, t: float, state=None) -> RigidTransform:
+        """The taught path interpolated at time t (position linear, orientation slerp)."""
+        i, frac = self._timing.locate(t)
         X0, X1 = self._X[i], self._X[i + 1]
         p = (1.0 - frac) * self._p[i] + frac * self._p[i + 1]
         R = (RotationMatrix(X0.rotation().ToQuaternion().slerp(frac, X1.rotation().ToQuaternion()))
              if frac > 0 else X0.rotation())
-        z = R.col(2)
-        return RigidTransform(R, p + c * z)
+        return RigidTransform(R, p)
 
     def _calc_nominal(self, context, output):
         output.set_value(self._nominal(context.get_time(),
@@ -242,7 +257,7 @@ class TrajectoryManager(LeafSystem):
             f = self._force_port.Eval(context)[0]
             if self._compensate and f > self._threshold:
                 x = self._measured.Eval(context)[0]
-                new_next = c_now + (x - f / self._k_nom)
+                new_next = x - f / self._k_nom
                 s[3] += 1.0
             s[0], s[1], s[2] = float(i), c_now, new_next
             discrete_state.get_mutable_vector(self._state).SetFromVector(s)

@@ -43,13 +43,45 @@ def test_show_prints_every_key(capsys):
         assert key in text
 
 
-def test_run_reports_requirement_table(tmp_path, capsys):
-    assert main(["run", "--out", str(tmp_path)]) == 0
+def test_paper_reports_requirement_table(tmp_path, capsys):
+    assert main(["paper", "--out", str(tmp_path)]) == 0
     text = capsys.readouterr().out
     assert text.count(" met") >= 2 and "NOT met" not in text
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert [row["scenario"] for row in summary] == ["position-step", "stiffness-step"]
     assert all(row["requirement_met"] for row in summary)
+
+
+SMALL_PATCH = ["--set", "workpiece.patch_mm=[800, 300, 60, 40]", "--set",
+               "compensation.mode=model"]
+
+
+def test_run_main_job_writes_its_outputs(tmp_path, capsys):
+    assert main(["run", "--out", str(tmp_path), "--no-meshcat", *SMALL_PATCH]) == 0
+    out = tmp_path / "blade-patch"
+    for name in ("force.png", "removal.png", "residual_marks.png", "path.png", "signals.csv",
+                 "metrics.json", "taught_points.csv", "scenario.yaml"):
+        assert (out / name).is_file(), name
+    m = json.loads((out / "metrics.json").read_text())
+    for key in ("force_fluctuation_max_N", "force_fluctuation_pct", "force_error_rms_N",
+                "efficiency_cm2_per_s", "residual_mark_height_um", "removal_depth_mean_um",
+                "removal_depth_std_um", "real_time_factor"):
+        assert m[key] is not None, key
+    # 16 N held within a few newtons on the moving path; some material removed.
+    assert abs(m["force_mean_N"] - 16.0) < 1.0 and m["force_fluctuation_max_N"] < 4.0
+    assert m["removal_depth_mean_um"] > 0.0
+    np.testing.assert_allclose(m["force_fluctuation_pct"],
+                               100 * m["force_fluctuation_max_N"] / 16.0, rtol=1e-12)
+    assert "max fluctuation" in capsys.readouterr().out
+
+
+def test_experiment_table(tmp_path, capsys):
+    assert main(["experiment", "--forces", "8", "--out", str(tmp_path), *SMALL_PATCH]) == 0
+    rows = json.loads((tmp_path / "experiment.json").read_text())
+    assert len(rows) == 1 and rows[0]["paper_fluctuation_max_N"] == 1.5
+    # The adaptive law beats the fixed impedance on the same displaced part.
+    assert rows[0]["adaptive_force_error_rms_N"] < rows[0]["fixed_force_error_rms_N"]
+    assert "paper efficiency" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("argv, match", [

@@ -17,7 +17,7 @@ from pathlib import Path
 import yaml
 from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 
-from drake_grind.config import ArmScenario, LineScenario
+from drake_grind.config import ArmScenario, JobScenario, LineScenario
 
 __all__ = [
     "ScenarioError",
@@ -32,7 +32,7 @@ __all__ = [
 _HERE = Path(__file__).parent
 
 #: The schema for each scenario ``kind`` (the YAML's optional top-level ``kind`` key).
-SCHEMAS: dict[str, type] = {"line": LineScenario, "arm": ArmScenario}
+SCHEMAS: dict[str, type] = {"line": LineScenario, "arm": ArmScenario, "job": JobScenario}
 
 
 class ScenarioError(ValueError):
