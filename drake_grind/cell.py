@@ -116,9 +116,20 @@ def solve_start_configuration(plant: MultibodyPlant, arm_model, X_WT: RigidTrans
                                 angle_tol)
     guess = home_joint_positions() if q_guess is None else np.asarray(q_guess)
     prog = ik.get_mutable_prog()
-    prog.SetInitialGuess(q, guess)
     prog.AddQuadraticErrorCost(np.eye(len(guess)) * 1e-3, guess, q)
-    result = Solve(prog)
+    # A local solver: also try the wrist turned half a turn (A6, then A4 and A6), which
+    # reaches the same tool axis with the tool rotated about it.
+    guesses = [guess]
+    for dq in ((0, 0, 0, 0, 0, np.pi), (0, 0, 0, 0, 0, -np.pi), (0, 0, 0, np.pi, 0, 0),
+               (0, 0, 0, -np.pi, 0, 0)):
+        guesses.append(guess + np.asarray(dq))
+    lo, hi = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    result = None
+    for g in guesses:
+        prog.SetInitialGuess(q, np.clip(g, lo, hi))
+        result = Solve(prog)
+        if result.is_success():
+            break
     if not result.is_success():
         p = X_WT.translation()
         raise ValueError(

@@ -555,15 +555,14 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
     try:
         sim.Initialize()
         rm0 = _removal_of(cell, ctx)
-        if rm0 is not None:
+        has_marks = rm0 is not None and rm0.marks is not None
+        if has_marks:
             history.append(1e6 * rm0.residual_mark_height())
         stops = sorted(set([*np.arange(chunk_s, t_end, chunk_s), *pass_ends, t_end]))
         for t in stops:
             sim.AdvanceTo(float(t))
-            if any(abs(t - pe) < 1e-9 for pe in pass_ends):
-                rm = _removal_of(cell, ctx)
-                if rm is not None:
-                    history.append(1e6 * rm.residual_mark_height())
+            if has_marks and any(abs(t - pe) < 1e-9 for pe in pass_ends):
+                history.append(1e6 * _removal_of(cell, ctx).residual_mark_height())
             if progress is not None:
                 progress(min(t / t_end, 1.0))
     except KeyboardInterrupt:
