@@ -84,19 +84,7 @@ def test_unreachable_path_names_the_first_bad_point():
         MakeGrindingJob(sc)
 
 
-def test_interrupted_job_keeps_what_it_computed(monkeypatch):
-    from pydrake.systems.analysis import Simulator
-
-    calls = {"n": 0}
-    original = Simulator.AdvanceTo
-
-    def flaky(self, t):
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise KeyboardInterrupt
-        return original(self, t)
-
-    monkeypatch.setattr(Simulator, "AdvanceTo", flaky)
+def test_interrupted_job_keeps_what_it_computed(interrupt_third_advance):
     r = run_job(load_scenario("blade-patch", ["workpiece.patch_mm=[800, 300, 60, 40]",
                                               "compensation.mode=model"]), chunk_s=0.5)
     assert not r.completed and "interrupted" in r.error

@@ -63,19 +63,7 @@ def test_plain_impedance_misses_f_d_by_the_formula():
                                steady_state_error(5.0, 2e4, 1e4, 0.0102, 0.010), rtol=1e-6)
 
 
-def test_interrupted_run_keeps_samples(monkeypatch):
-    from pydrake.systems.analysis import Simulator
-
-    calls = {"n": 0}
-    original = Simulator.AdvanceTo
-
-    def flaky(self, t):
-        calls["n"] += 1
-        if calls["n"] == 3:
-            raise KeyboardInterrupt
-        return original(self, t)
-
-    monkeypatch.setattr(Simulator, "AdvanceTo", flaky)
+def test_interrupted_run_keeps_samples(interrupt_third_advance):
     r = simulate_line(load_scenario("position-step"), chunk_s=0.25)
     assert not r.completed and "interrupted" in r.error
     # Two chunks of 0.25 s ran: samples 0..500 (t = 0 .. 0.5 s) are kept.
