@@ -421,7 +421,8 @@ class PathConfig:
     grinding_step_mm: float = 25.0  # between taught points along a track (paper: 25 mm)
     feed_step_mm: float = 20.0  # between taught points of the move to the next track (20 mm)
     hilbert_order: int = 3  # order of the Hilbert curve (kind hilbert)
-    feed_speed: float = 0.09  # TCP speed along the path, m/s (20 passes x 3 m in 672 s)
+    # TCP speed along the path, m/s (the paper: 20 passes of ~3 m in 672 s; our zigzag is 3.5 m)
+    feed_speed: float = 0.09
     approach_mm: float = 10.0  # start this far above the first taught point, mm
     dwell: float = 0.8  # time at the first point before moving (contact settles), s
     tilt_margin_deg: float = 0.0  # extra wheel tilt beyond theta_min, deg

@@ -470,8 +470,11 @@ def job_metrics(r: JobResult, wall_time_s: float | None, grinding_time_s: float)
     while the TCP moves along the path (the dwell at the first point, where the
     contact is made, is excluded); ``force_fluctuation_pct``: that over ``F_d``
     in percent, as the paper reports it (1.5 N at 4 N is 37.5 %);
-    ``force_error_rms_N`` over the same window; ``efficiency_cm2_per_s``: ground
-    area over the grinding time of all passes (the paper: 600 cm^2 / 672 s);
+    ``force_error_rms_N`` over the same window; ``efficiency_cm2_per_s``: the
+    patch area the wheel covers (patch area times the path's coverage with the
+    wheel's radius) over the grinding time of all passes, the paper's definition
+    (600 cm^2 / 672 s for 20 passes); ``ground_area_cm2``: the cells actually
+    cut (with milling marks, at first only the cusps);
     ``residual_mark_height_um`` after the last pass; ``removal_depth_mean_um``
     and ``removal_depth_std_um`` over the ground area; ``real_time_factor``.
     """
@@ -496,7 +499,10 @@ def job_metrics(r: JobResult, wall_time_s: float | None, grinding_time_s: float)
     if rm is not None:
         area = rm.ground_area()
         m["ground_area_cm2"] = 1e4 * area
-        m["efficiency_cm2_per_s"] = (1e4 * area / grinding_time_s) if grinding_time_s > 0 \
+        x0, y0, w, h = r.plan.patch
+        covered = w * h * r.plan.path.coverage(WHEEL_OUTER_RADIUS, r.plan.patch)
+        m["covered_area_cm2"] = 1e4 * covered
+        m["efficiency_cm2_per_s"] = (1e4 * covered / grinding_time_s) if grinding_time_s > 0 \
             else None
         m["residual_mark_height_um"] = float(r.residual_history_um[-1]) \
             if r.residual_history_um else None
@@ -671,8 +677,13 @@ def run_experiment(scenario: JobScenario, forces=(4.0, 8.0, 12.0, 16.0), *,
 
     The same disturbances (part offset and tilt, sensor noise and seed, marks)
     for every run; the fixed-impedance controller uses the reference
-    ``x_d = F_d / k_nominal`` on the taught path (zero error on the nominal part)
-    and the same dynamic trajectory. The tool is identified once and reused.
+    ``x_d = F_d / k_nominal`` along the tool axis from the taught point, plus
+    the trajectory manager's compensation of the next point. (That reference is
+    not zero-error even on the nominal part: the wheel is tilted by theta_min,
+    so its rim reaches deeper than the TCP; the compensation learns this with
+    the part's offset. Nothing is learnt before the first taught point is
+    passed, so the fixed controller's maximum fluctuation is its start-up.)
+    The tool is identified once and reused.
 
     Returns
     -------

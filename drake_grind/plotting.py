@@ -170,7 +170,8 @@ def plot_job_force(result, *, title: str | None = None) -> Figure:
     ax_f.set_ylabel("normal force [N]")
     ax_f.legend(loc="upper right", fontsize=8)
     ax_f.grid(True, alpha=0.3)
-    ax_c.plot(s[moving], 1e3 * result.compensation[moving, 1], label="compensation of next point")
+    ax_c.plot(s[moving], 1e3 * result.compensation[moving, 1],
+              label="learnt offset of the next point (fixed reference only)")
     ax_c.plot(s[moving], 1e3 * result.command[moving], lw=0.8,
               label="correction x_c along the tool axis")
     ax_c.set_ylabel("[mm]")
