@@ -26,6 +26,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 from drake_grind.config import FTSensorConfig, SurfaceConfig, SweepConfig
 
 __all__ = [
+    "measure_tool",
     "FTSensor",
     "EnvironmentSpring3D",
     "SurfaceGeometry",
@@ -534,10 +535,21 @@ class ToolAxisTarget(LeafSystem):
 
     def _calc_measured(self, context, abstract_value):
         X_WS = self._poses_port.Eval(context)[self._body]
-        X_WT = X_WS @ self._X_ST
-        Xn = self.nominal_pose(context.get_time())
-        x = float((X_WT.translation() - Xn.translation()) @ Xn.rotation().col(2))
-        abstract_value.set_value((x, kuka_abc_from_rotation(X_WS.rotation())))
+        abstract_value.set_value(
+            measure_tool(X_WS, self._X_ST, self.nominal_pose(context.get_time()))[:2])
+
+
+def measure_tool(X_WS: RigidTransform, X_ST: RigidTransform, X_WTn: RigidTransform):
+    """What the robot controller reports of the tool, from the measured sensor pose.
+
+    Returns ``(x, (A, B, C), p_WT)``: the TCP's offset along the nominal tool axis
+    from the nominal pose ``X_WTn`` (m), the sensor frame's KUKA angles (rad)
+    and the TCP position (m).
+    """
+    X_WT = X_WS @ X_ST
+    p = X_WT.translation()
+    x = float((p - X_WTn.translation()) @ X_WTn.rotation().col(2))
+    return x, kuka_abc_from_rotation(X_WS.rotation()), p
 
 
 def _axis_angle_matrix(axis: np.ndarray, angle: float) -> np.ndarray:

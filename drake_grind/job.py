@@ -26,7 +26,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from drake_grind.cell import WireCell, _add_arm_plant, solve_start_configuration
-from drake_grind.cell_systems import EnvironmentSpring3D, _cross
+from drake_grind.cell_systems import EnvironmentSpring3D, _axis_angle_matrix, _cross
 from drake_grind.config import JobScenario, SurfaceConfig
 from drake_grind.models import WHEEL_OUTER_RADIUS
 from drake_grind.paths import hilbert_path, spiral_path, tcp_poses, zigzag_path
@@ -120,15 +120,9 @@ def _placement(surface, patch, centre_W) -> RigidTransform:
     s = float(np.linalg.norm(axis))
     angle = math.atan2(s, float(n_c @ z))
     R = RotationMatrix() if s < 1e-12 else RotationMatrix(
-        _axis_angle(axis / s, angle))
+        _axis_angle_matrix(axis / s, angle))
     p = np.asarray(centre_W, dtype=float) - R.matrix() @ p_c
     return RigidTransform(R, p), p_c
-
-
-def _axis_angle(axis, angle) -> np.ndarray:
-    from pydrake.common.eigen_geometry import AngleAxis
-
-    return AngleAxis(angle, axis).rotation()
 
 
 def plan_job(scenario: JobScenario) -> JobPlan:

@@ -27,7 +27,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
-from drake_grind.cell_systems import kuka_abc_from_rotation
+from drake_grind.cell_systems import measure_tool
 
 __all__ = ["TrajectoryManager", "PathTiming"]
 
@@ -224,7 +224,7 @@ class TrajectoryManager(LeafSystem):
             return c_next
         return c_i + frac * (c_next - c_i)
 
-    def _nominal(self, t: float, state=None) -> RigidTransform:
+    def _nominal(self, t: float) -> RigidTransform:
         """The taught path interpolated at time t (position linear, orientation slerp)."""
         i, frac = self._timing.locate(t)
         X0, X1 = self._X[i], self._X[i + 1]
@@ -234,16 +234,12 @@ class TrajectoryManager(LeafSystem):
         return RigidTransform(R, p)
 
     def _calc_nominal(self, context, output):
-        output.set_value(self._nominal(context.get_time(),
-                                       context.get_discrete_state(self._state).value()))
+        output.set_value(self._nominal(context.get_time()))
 
     def _calc_measured(self, context, abstract_value):
         X_WS = self._poses_port.Eval(context)[self._body]
-        X_WT = X_WS @ self._X_ST
-        Xn = self._nominal(context.get_time(), context.get_discrete_state(self._state).value())
-        x = float((X_WT.translation() - Xn.translation()) @ Xn.rotation().col(2))
-        abstract_value.set_value((x, kuka_abc_from_rotation(X_WS.rotation()),
-                                  X_WT.translation()))
+        abstract_value.set_value(measure_tool(X_WS, self._X_ST,
+                                              self._nominal(context.get_time())))
 
     def _update(self, context, discrete_state):
         s = context.get_discrete_state(self._state).value().copy()
