@@ -163,8 +163,9 @@ def _job_summary(m: dict) -> str:
         return _fmt(m.get(key), unit, digits)
 
     return "\n".join([
-        f"  path {f('path_length_m', 'm')} over {m.get('taught_points')} taught points, "
-        f"{m.get('passes')} pass(es), grinding time {f('grinding_time_s', 's')}",
+        f"  path {f('path_length_m', 'm')} over {m.get('taught_points')} taught points "
+        f"(coverage {f('path_coverage')}), {m.get('passes')} pass(es), "
+        f"grinding time {f('grinding_time_s', 's')}",
         f"  force: mean {f('force_mean_N', 'N')}, max fluctuation "
         f"{f('force_fluctuation_max_N', 'N')} ({f('force_fluctuation_pct', '%')}), "
         f"RMS error {f('force_error_rms_N', 'N')}",

@@ -79,6 +79,9 @@ def _build_surface(scenario: JobScenario):
         surface = BladeSurface()
         default_patch = surface.paper_patch()
     elif wp.kind == "grid":
+        if not Path(wp.grid_file).is_file():
+            raise ValueError(f"workpiece.grid_file: no such file '{wp.grid_file}' "
+                             "(a CSV or NPY/NPZ height grid, z over x, y in mm)")
         surface = HeightGridSurface.load(wp.grid_file)
         (x0, x1), (y0, y1) = surface.x_range, surface.y_range
         default_patch = (x0 + 0.05 * (x1 - x0), y0 + 0.05 * (y1 - y0),
@@ -478,7 +481,9 @@ def job_metrics(r: JobResult, wall_time_s: float | None, grinding_time_s: float)
     moving = (r.t >= t0) & (r.progress < 1.0 - 1e-9)
     err = r.force[moving] - f_d
     m = {"f_d_N": f_d, "passes": sc.passes, "path_length_m": float(sum(r.plan.pass_lengths)),
-         "taught_points": int(len(r.plan.X_WT_all)), "samples": int(r.t.size),
+         "taught_points": int(len(r.plan.X_WT_all)),
+         "path_coverage": float(r.plan.path.coverage(WHEEL_OUTER_RADIUS, r.plan.patch)),
+         "samples": int(r.t.size),
          "t_end_s": float(r.t[-1]) if r.t.size else 0.0}
     if err.size:
         m["force_fluctuation_max_N"] = float(np.abs(err).max())
@@ -494,7 +499,7 @@ def job_metrics(r: JobResult, wall_time_s: float | None, grinding_time_s: float)
         area = rm.ground_area()
         m["ground_area_cm2"] = 1e4 * area
         x0, y0, w, h = r.plan.patch
-        covered = w * h * r.plan.path.coverage(WHEEL_OUTER_RADIUS, r.plan.patch)
+        covered = w * h * m["path_coverage"]
         m["covered_area_cm2"] = 1e4 * covered
         m["efficiency_cm2_per_s"] = (1e4 * covered / grinding_time_s) if grinding_time_s > 0 \
             else None

@@ -74,6 +74,30 @@ def test_patch_leaving_the_surface_is_a_clear_error():
         plan_job(load_scenario("blade-patch", ["workpiece.patch_mm=[900, 300, 200, 100]"]))
 
 
+def test_missing_height_grid_names_the_field():
+    with pytest.raises(ValueError, match="workpiece.grid_file: no such file"):
+        plan_job(load_scenario("blade-patch", ["workpiece.kind=grid",
+                                               "workpiece.grid_file=/no/such/blade.csv"]))
+
+
+def test_user_height_grid_runs_through_the_planner(tmp_path):
+    # A user's surface: a gentle 2 m-radius trough sampled every 10 mm, in mm.
+    from drake_grind.workpiece import HeightGridSurface
+
+    x = np.arange(0.0, 301.0, 10.0)
+    y = np.arange(0.0, 201.0, 10.0)
+    X, Y = np.meshgrid(x, y)
+    Z = 2000.0 - np.sqrt(2000.0**2 - (Y - 100.0) ** 2)
+    path = tmp_path / "trough.csv"
+    HeightGridSurface.from_arrays(x, y, Z).save(path)
+    plan = plan_job(load_scenario("blade-patch", [
+        "workpiece.kind=grid", f"workpiece.grid_file={path}",
+        "workpiece.patch_mm=[50, 50, 200, 100]"]))
+    # Tilt = theta_min of the 2 m radius everywhere (D / (4 R) to first order).
+    np.testing.assert_allclose(plan.taught.tilt_angle, 0.075 / (4 * 2.0), rtol=0.02)
+    assert plan.path.coverage(0.0375, plan.patch) > 0.95
+
+
 def test_unreachable_path_names_the_first_bad_point():
     sc = load_scenario("blade-patch", [
         "workpiece.kind=plate", "workpiece.patch_mm=[-400, -100, 800, 200]",
