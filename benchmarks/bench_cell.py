@@ -33,10 +33,10 @@ from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 from drake_grind.cell import (
     MakeGrindingCell,
     _add_arm_plant,
+    make_robot_interface,
     solve_start_configuration,
     start_pose,
 )
-from drake_grind.cell_systems import RobotInterface
 from drake_grind.scenarios import load_scenario
 
 
@@ -46,11 +46,7 @@ def build_ceiling(scenario):
     plant.Finalize()
     _, X_WT0 = start_pose(scenario)
     q0 = solve_start_configuration(plant, arm, X_WT0)
-    robot = builder.AddSystem(RobotInterface(
-        plant, arm.arm, arm.tcp_frame, q0, period=scenario.arm.interface_period,
-        max_correction_m=1e-3 * scenario.arm.max_correction_per_cycle_mm,
-        max_acceleration=scenario.arm.max_acceleration,
-        tracking_error_limit_m=1e-3 * scenario.arm.tracking_error_limit_mm))
+    robot = builder.AddSystem(make_robot_interface(plant, arm, q0, scenario.arm))
     nominal = builder.AddSystem(ConstantValueSource(AbstractValue.Make(X_WT0)))
     corr = builder.AddSystem(ConstantVectorSource(np.zeros(3)))
     builder.Connect(nominal.get_output_port(), robot.get_X_WT_nominal_input_port())

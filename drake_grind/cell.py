@@ -38,7 +38,7 @@ from drake_grind.cell_systems import (
     SurfaceGeometry,
     ToolAxisTarget,
 )
-from drake_grind.config import ArmScenario
+from drake_grind.config import ArmConfig, ArmScenario
 from drake_grind.gravity import GravityCompensator, ToolGravityModel, identify_tool_gravity
 from drake_grind.models import (
     WHEEL_OUTER_RADIUS,
@@ -59,6 +59,7 @@ __all__ = [
     "SensorRig",
     "CELL_LOGGED_SIGNALS",
     "WireCell",
+    "make_robot_interface",
     "diagram_graphviz",
 ]
 
@@ -363,6 +364,15 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
                     logging=logging, identification=identification)
 
 
+def make_robot_interface(plant, arm_model, q0, arm: ArmConfig) -> RobotInterface:
+    """The robot interface of ``arm`` (its rate, correction limits, lag limit; SI)."""
+    return RobotInterface(
+        plant, arm_model.arm, arm_model.tcp_frame, q0, period=arm.interface_period,
+        max_correction_m=1e-3 * arm.max_correction_per_cycle_mm,
+        max_acceleration=arm.max_acceleration,
+        tracking_error_limit_m=1e-3 * arm.tracking_error_limit_mm)
+
+
 def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, environment,
              target, initial_position: float, meshcat=None, logging: bool = True,
              identification=None, extra_logs: dict | None = None,
@@ -412,11 +422,8 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     controller = builder.AddNamedSystem(
         "controller", AdaptiveImpedanceController(scenario.controller, initial_position))
     target = builder.AddNamedSystem("target", target)
-    robot = builder.AddNamedSystem("robot_interface", RobotInterface(
-        plant, arm_model.arm, arm_model.tcp_frame, q0, period=scenario.arm.interface_period,
-        max_correction_m=1e-3 * scenario.arm.max_correction_per_cycle_mm,
-        max_acceleration=scenario.arm.max_acceleration,
-        tracking_error_limit_m=1e-3 * scenario.arm.tracking_error_limit_mm))
+    robot = builder.AddNamedSystem("robot_interface",
+                                   make_robot_interface(plant, arm_model, q0, scenario.arm))
 
     builder.Connect(plant.get_body_poses_output_port(), env.get_body_poses_input_port())
     builder.Connect(plant.get_body_spatial_velocities_output_port(),

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses as dc
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -14,6 +13,7 @@ from drake_grind.cell import CELL_LOGGED_SIGNALS, GrindingCell, MakeGrindingCell
 from drake_grind.config import ArmScenario
 from drake_grind.discretise import END_TIME_SLACK
 from drake_grind.metrics import first_contact_index, line_metrics
+from drake_grind.running import advance_keeping_partial, chunk_stops, save_meshcat_recording
 
 __all__ = ["CellResult", "simulate_cell", "cell_metrics"]
 
@@ -161,26 +161,14 @@ def simulate_cell(scenario: ArmScenario, *, progress: Callable[[float], None] | 
     cell.set_initial_state(context)
     if cell.visualizer is not None and meshcat_html is not None:
         cell.visualizer.StartRecording(set_transforms_while_recording=False)
-    completed, error = True, None
-    wall0 = time.perf_counter()
-    try:
-        simulator.Initialize()
-        t = 0.0
-        t_final = scenario.duration + END_TIME_SLACK * scenario.controller.period
-        while t < t_final:
-            t = min(t + chunk_s, t_final)
-            simulator.AdvanceTo(t)
-            if progress is not None:
-                progress(min(t / scenario.duration, 1.0))
-    except KeyboardInterrupt:
-        completed, error = False, f"interrupted at t = {context.get_time():.3f} s"
-    except Exception as e:  # keep what was computed, report why it stopped
-        completed, error = False, f"failed at t = {context.get_time():.3f} s: {e}"
-    wall = time.perf_counter() - wall0
+    t_final = scenario.duration + END_TIME_SLACK * scenario.controller.period
+    outcome = advance_keeping_partial(
+        simulator, chunk_stops(t_final, chunk_s),
+        on_stop=None if progress is None else (lambda t: progress(min(t / scenario.duration,
+                                                                      1.0))))
+    completed, error, wall = outcome.completed, outcome.error, outcome.wall_time_s
     if cell.visualizer is not None and meshcat_html is not None:
-        cell.visualizer.StopRecording()
-        cell.visualizer.PublishRecording()
-        Path(meshcat_html).write_text(cell.meshcat.StaticHtml())
+        save_meshcat_recording(cell.visualizer, cell.meshcat, meshcat_html)
 
     logs = {name: diagram.GetSubsystemByName(f"log_{name}").FindLog(context)
             for name in CELL_LOGGED_SIGNALS}

@@ -14,7 +14,6 @@ from __future__ import annotations
 import copy
 import dataclasses as dc
 import math
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -31,6 +30,7 @@ from drake_grind.config import JobScenario, SurfaceConfig
 from drake_grind.models import WHEEL_OUTER_RADIUS
 from drake_grind.paths import hilbert_path, spiral_path, tcp_poses, zigzag_path
 from drake_grind.removal_map import MillingMarks, RemovalMap
+from drake_grind.running import advance_keeping_partial, chunk_stops, save_meshcat_recording
 from drake_grind.trajectory import TrajectoryManager
 from drake_grind.workpiece import BladeSurface, HeightGridSurface, Plane
 
@@ -555,30 +555,25 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
     if cell.visualizer is not None:
         cell.visualizer.StartRecording(set_transforms_while_recording=False)
     history = []
-    completed, error = True, None
-    wall0 = time.perf_counter()
-    try:
-        sim.Initialize()
+    state = {"has_marks": False}
+
+    def start():
         rm0 = _removal_of(cell, ctx)
-        has_marks = rm0 is not None and rm0.marks is not None
-        if has_marks:
+        state["has_marks"] = rm0 is not None and rm0.marks is not None
+        if state["has_marks"]:
             history.append(1e6 * rm0.residual_mark_height())
-        stops = sorted(set([*np.arange(chunk_s, t_end, chunk_s), *pass_ends, t_end]))
-        for t in stops:
-            sim.AdvanceTo(float(t))
-            if has_marks and any(abs(t - pe) < 1e-9 for pe in pass_ends):
-                history.append(1e6 * _removal_of(cell, ctx).residual_mark_height())
-            if progress is not None:
-                progress(min(t / t_end, 1.0))
-    except KeyboardInterrupt:
-        completed, error = False, f"interrupted at t = {ctx.get_time():.3f} s"
-    except Exception as e:  # keep what was computed, report why it stopped
-        completed, error = False, f"failed at t = {ctx.get_time():.3f} s: {e}"
-    wall = time.perf_counter() - wall0
+
+    def stop(t):
+        if state["has_marks"] and any(abs(t - pe) < 1e-9 for pe in pass_ends):
+            history.append(1e6 * _removal_of(cell, ctx).residual_mark_height())
+        if progress is not None:
+            progress(min(t / t_end, 1.0))
+
+    outcome = advance_keeping_partial(sim, chunk_stops(t_end, chunk_s, pass_ends),
+                                      on_start=start, on_stop=stop)
+    completed, error, wall = outcome.completed, outcome.error, outcome.wall_time_s
     if cell.visualizer is not None:
-        cell.visualizer.StopRecording()
-        cell.visualizer.PublishRecording()
-        Path(meshcat_html).write_text(meshcat.StaticHtml())
+        save_meshcat_recording(cell.visualizer, meshcat, meshcat_html)
 
     names = ["force", "force_measured", "position", "command", "estimates", "index",
              "progress", "compensation", "tcp_position"]

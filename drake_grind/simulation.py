@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses as dc
-import time
 from collections.abc import Callable
 
 import numpy as np
@@ -13,6 +12,7 @@ from drake_grind.config import LineScenario
 from drake_grind.discretise import END_TIME_SLACK
 from drake_grind.line_loop import LOGGED_SIGNALS, MakeLineLoop
 from drake_grind.metrics import line_metrics
+from drake_grind.running import advance_keeping_partial, chunk_stops
 
 __all__ = ["LineResult", "simulate_line"]
 
@@ -91,22 +91,12 @@ def simulate_line(scenario: LineScenario, *, progress: Callable[[float], None] |
     diagram = MakeLineLoop(scenario)
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
-    completed, error = True, None
-    wall0 = time.perf_counter()
-    try:
-        simulator.Initialize()
-        t = 0.0
-        t_final = scenario.duration + END_TIME_SLACK * scenario.controller.period
-        while t < t_final:
-            t = min(t + chunk_s, t_final)
-            simulator.AdvanceTo(t)
-            if progress is not None:
-                progress(t / scenario.duration)
-    except KeyboardInterrupt:
-        completed, error = False, f"interrupted at t = {context.get_time():.3f} s"
-    except Exception as e:  # keep what was computed, report why it stopped
-        completed, error = False, f"failed at t = {context.get_time():.3f} s: {e}"
-    wall = time.perf_counter() - wall0
+    t_final = scenario.duration + END_TIME_SLACK * scenario.controller.period
+    outcome = advance_keeping_partial(
+        simulator, chunk_stops(t_final, chunk_s),
+        on_stop=None if progress is None else (lambda t: progress(min(t / scenario.duration,
+                                                                      1.0))))
+    completed, error, wall = outcome.completed, outcome.error, outcome.wall_time_s
 
     logs = {name: diagram.GetSubsystemByName(f"log_{name}").FindLog(context)
             for name in LOGGED_SIGNALS}
