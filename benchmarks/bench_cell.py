@@ -30,7 +30,7 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 
-from drake_grind.cell import (
+from drake_grind.cell.grinding_cell import (
     MakeGrindingCell,
     _add_arm_plant,
     make_robot_interface,

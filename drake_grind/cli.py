@@ -81,7 +81,7 @@ def _write_outputs(result, out: Path, fmt: str, diagram=None) -> list[Path]:
     mj.write_text(json.dumps(result.metrics, indent=2) + "\n")
     written.append(mj)
     if diagram is not None:
-        from drake_grind.cell import diagram_graphviz
+        from drake_grind.cell.grinding_cell import diagram_graphviz
 
         written += diagram_graphviz(diagram, out / "diagram")
     return written
@@ -130,8 +130,8 @@ def _simulate(source: str, overrides, out: Path | None, fmt: str, quiet: bool = 
     if isinstance(scenario, JobScenario):
         return _run_job(scenario, out, fmt, meshcat_html, quiet=quiet)
     if isinstance(scenario, ArmScenario):
-        from drake_grind.cell import MakeGrindingCell
-        from drake_grind.cell_simulation import simulate_cell
+        from drake_grind.cell.grinding_cell import MakeGrindingCell
+        from drake_grind.cell.simulation import simulate_cell
 
         meshcat = None
         if meshcat_html:

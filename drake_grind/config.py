@@ -179,7 +179,7 @@ class LineScenario:
 # --------------------------------------------------------------------------------------
 
 SURFACE_KINDS = ("plate", "concave_cylinder")
-# Defaults of the joint servos; kept in step with drake_grind.models (a test checks).
+# Defaults of the joint servos; kept in step with drake_grind.cell.robot_models (a test checks).
 DEFAULT_JOINT_KP = (1.0e6, 1.0e6, 5.0e5, 1.0e5, 1.0e5, 5.0e4)
 DEFAULT_JOINT_KD = (1.2e4, 1.2e4, 4.4e3, 3.5e2, 3.7e2, 5.4e1)
 COMPENSATION_MODES = ("identified", "model", "none")

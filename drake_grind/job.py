@@ -3,7 +3,7 @@
 Pieces (each its own module): the workpiece surface (:mod:`drake_grind.workpiece`),
 the scan path and its taught TCP poses (:mod:`drake_grind.paths`), the dynamic
 trajectory (:mod:`drake_grind.trajectory`), the Preston removal height map
-(:mod:`drake_grind.removal_map`) and the cell (:func:`drake_grind.cell.WireCell`).
+(:mod:`drake_grind.removal_map`) and the cell (:func:`drake_grind.cell.grinding_cell.WireCell`).
 This module places the patch in front of the robot, adds the real (displaced)
 part, the contact with its current surface and the material removal, and runs
 the job pass by pass.
@@ -24,10 +24,10 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
-from drake_grind.cell import WireCell, _add_arm_plant, solve_start_configuration
+from drake_grind.cell.grinding_cell import WireCell, _add_arm_plant, solve_start_configuration
 from drake_grind.cell_systems import EnvironmentSpring3D, _axis_angle_matrix, _cross
 from drake_grind.config import JobScenario, SurfaceConfig
-from drake_grind.models import WHEEL_OUTER_RADIUS
+from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS
 from drake_grind.paths import hilbert_path, spiral_path, tcp_poses, zigzag_path
 from drake_grind.removal_map import MillingMarks, RemovalMap
 from drake_grind.running import advance_keeping_partial, chunk_stops, save_meshcat_recording
@@ -597,7 +597,7 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
     result.metrics = job_metrics(result, wall, grinding)
     result.metrics["completed"] = completed
     if cell.identification is not None:
-        from drake_grind.cell_simulation import identification_report
+        from drake_grind.cell.simulation import identification_report
 
         result.metrics.update(identification_report(cell))
     result.identification = cell.identification

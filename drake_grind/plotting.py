@@ -83,7 +83,7 @@ def plot_cell_result(result, *, title: str | None = None) -> Figure:
 
     Parameters
     ----------
-    result : drake_grind.cell_simulation.CellResult
+    result : drake_grind.cell.simulation.CellResult
         A finished (or partial) run.
     title : str, optional
         Figure title; defaults to the scenario's description.

@@ -11,7 +11,7 @@
     measuring frame S; Drake's reaction force of this joint (F_CJc_Jc) is the sensor reading.
   tool: 3.5 kg in all, including the bowl wheel. Frame S (above); the spindle is in line with
     +z; the wheel's end face (outer radius 37.5 mm, inner 22.5 mm; drawn as a solid disc) is at
-    z = 0.22 m, where drake_grind.models puts the TCP frame. A side motor housing on +x and a
+    z = 0.22 m, where drake_grind.cell.robot_models puts the TCP frame. A side motor housing on +x and a
     smaller air inlet on -x put the centre of mass off the axis, at (23.8, 0, 86.8) mm in S;
     envelope 210 x 120 x 220 mm (x, y, z), wheel included. One uniform density over the
     tool's primitives (a hollow housing averaged with its wheel); the inertia is that of these

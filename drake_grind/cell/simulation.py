@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from drake_grind.cell import CELL_LOGGED_SIGNALS, GrindingCell, MakeGrindingCell
+from drake_grind.cell.grinding_cell import CELL_LOGGED_SIGNALS, GrindingCell, MakeGrindingCell
 from drake_grind.config import ArmScenario
 from drake_grind.discretise import END_TIME_SLACK
 from drake_grind.metrics import first_contact_index, line_metrics

@@ -58,7 +58,7 @@ from drake_grind._validation import (
 )
 
 #: The repository's ``urdf/`` folder: the ROS package ``drake_grind``.
-MODELS_DIR = Path(__file__).resolve().parents[1] / "urdf"
+MODELS_DIR = Path(__file__).resolve().parents[2] / "urdf"
 #: ROS package name of :data:`MODELS_DIR` (its ``package.xml``).
 PACKAGE_NAME = "drake_grind"
 KR16_URL = f"package://{PACKAGE_NAME}/kr16/kr16.urdf"
@@ -411,7 +411,7 @@ def concave_cylinder_urdf(radius: float, length: float = 0.4, arc_deg: float = 1
         '<?xml version="1.0"?>',
         "<!--",
         "  Concave cylindrical trough for drake_grind, written by",
-        f"  drake_grind.models.concave_cylinder_urdf(radius={radius!r}, length={length!r},",
+        f"  drake_grind.cell.robot_models.concave_cylinder_urdf(radius={radius!r}, length={length!r},",
         f"  arc_deg={arc_deg!r}, thickness={thickness!r}, staves={staves}).",
         "  Frame: origin on the cylinder axis (= x), trough open towards +z, lowest point of",
         "  the inner surface at (0, 0, -radius). Visual only; welded to the world.",

@@ -8,12 +8,12 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.math import SpatialForce, SpatialVelocity
 
-from drake_grind.cell import MakeGrindingCell, MakeSensorRig, identify_tool_in_cell
-from drake_grind.cell_simulation import simulate_cell
+from drake_grind.cell.grinding_cell import MakeGrindingCell, MakeSensorRig, identify_tool_in_cell
+from drake_grind.cell.simulation import simulate_cell
 from drake_grind.cell_systems import EnvironmentSpring3D, FTSensor, SurfaceGeometry
 from drake_grind.config import ArmScenario, FTSensorConfig, Step, SurfaceConfig
 from drake_grind.gravity import ToolGravityModel
-from drake_grind.models import home_joint_positions
+from drake_grind.cell.robot_models import home_joint_positions
 from drake_grind.scenarios import ScenarioError, load_scenario
 from drake_grind.simulation import simulate_line
 
@@ -22,7 +22,8 @@ TOOL_MASS = 3.5  # kg, the paper's Table 2 (tool and wheel)
 
 
 def test_config_servo_defaults_match_models():
-    from drake_grind import config, models
+    from drake_grind import config
+    from drake_grind.cell import robot_models as models
 
     assert config.DEFAULT_JOINT_KP == models.DEFAULT_JOINT_KP
     assert config.DEFAULT_JOINT_KD == models.DEFAULT_JOINT_KD
@@ -295,7 +296,7 @@ def test_unreachable_path_stops_the_run_with_a_clear_error_and_keeps_samples():
 
 
 def test_diagram_is_named_and_exports_ports(tmp_path):
-    from drake_grind.cell import diagram_graphviz
+    from drake_grind.cell.grinding_cell import diagram_graphviz
 
     cell = MakeGrindingCell(load_scenario("arm-position-step", ["compensation.mode=model"]))
     names = {s.get_name() for s in cell.diagram.GetSystems()}

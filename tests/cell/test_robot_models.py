@@ -1,4 +1,4 @@
-"""Tests of drake_grind.models: the arm, sensor, tool and fixture models."""
+"""Tests of drake_grind.cell.robot_models: the arm, sensor, tool and fixture models."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from pydrake.multibody.tree import CalcSpatialInertia, JacobianWrtVariable, Spat
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_grind import models
+from drake_grind.cell import robot_models as models
 
 
 def _plant(time_step: float = 1e-3):

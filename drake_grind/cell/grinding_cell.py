@@ -40,7 +40,7 @@ from drake_grind.cell_systems import (
 )
 from drake_grind.config import ArmConfig, ArmScenario
 from drake_grind.gravity import GravityCompensator, ToolGravityModel, identify_tool_gravity
-from drake_grind.models import (
+from drake_grind.cell.robot_models import (
     WHEEL_OUTER_RADIUS,
     add_fixture,
     add_grinding_arm,
