@@ -12,7 +12,7 @@ range; the systems call it, so a bad value is caught before a simulation runs.
 
 import dataclasses as dc
 
-from drake_grind._validation import (
+from drake_grind.validation import (
     check_choice,
     check_finite,
     check_int_range,

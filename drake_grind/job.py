@@ -1,6 +1,6 @@
 """The grinding job: a scan path over a patch of the blade, run through the cell.
 
-Pieces (each its own module): the workpiece surface (:mod:`drake_grind.workpiece`),
+Pieces (each its own module): the workpiece surface (:mod:`drake_grind.models.workpiece`),
 the scan path and its taught TCP poses (:mod:`drake_grind.paths`), the dynamic
 trajectory (:mod:`drake_grind.trajectory`), the Preston removal height map
 (:mod:`drake_grind.removal_map`) and the cell (:func:`drake_grind.cell.grinding_cell.WireCell`).
@@ -25,14 +25,14 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder, LeafSystem
 
 from drake_grind.cell.grinding_cell import WireCell, _add_arm_plant, solve_start_configuration
+from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS
 from drake_grind.cell_systems import EnvironmentSpring3D, _axis_angle_matrix, _cross
 from drake_grind.config import JobScenario, SurfaceConfig
-from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS
+from drake_grind.models.workpiece import BladeSurface, HeightGridSurface, Plane
 from drake_grind.paths import hilbert_path, spiral_path, tcp_poses, zigzag_path
 from drake_grind.removal_map import MillingMarks, RemovalMap
 from drake_grind.running import advance_keeping_partial, chunk_stops, save_meshcat_recording
 from drake_grind.trajectory import TrajectoryManager
-from drake_grind.workpiece import BladeSurface, HeightGridSurface, Plane
 
 __all__ = [
     "JobPlan",
@@ -614,10 +614,10 @@ def write_job_outputs(result: JobResult, out, *, fmt: str = "csv") -> list[Path]
     """
     import json
 
+    from drake_grind.models.workpiece import plot_zones
     from drake_grind.plotting import plot_job_force
     from drake_grind.removal_map import plot_removal, plot_residual_marks
     from drake_grind.scenarios import scenario_to_yaml
-    from drake_grind.workpiece import plot_zones
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

@@ -54,7 +54,8 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_grind._validation import (
+from drake_grind.models.contact import PAPER_WHEEL_DIAMETER, min_tilt_angle
+from drake_grind.validation import (
     check_choice,
     check_finite,
     check_finite_array,
@@ -62,7 +63,6 @@ from drake_grind._validation import (
     check_positive,
     check_range,
 )
-from drake_grind.contact import PAPER_WHEEL_DIAMETER, min_tilt_angle
 
 __all__ = [
     "PAPER_PATCH",
@@ -693,7 +693,7 @@ def tcp_poses(surface, path: ScanPath, *, wheel_diameter: float = PAPER_WHEEL_DI
     unit tangent direction of the larger ``|k|``:
 
     * Tilt ``theta = max(min_tilt_angle(R, D), 0) + margin`` with ``R = 1/|k|``
-      (paper Eq. 3, :func:`drake_grind.contact.min_tilt_angle`); ``R = inf``
+      (paper Eq. 3, :func:`drake_grind.models.contact.min_tilt_angle`); ``R = inf``
       where ``k = 0``, so a flat point is tilted by the margin only.
     * Tool axis ``z = -cos(theta) n + sin(theta) d``: the untilted axis
       ``-n`` (into the workpiece) rotated by ``theta`` about ``a = d x n``,

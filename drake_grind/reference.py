@@ -29,8 +29,9 @@ import math
 import numpy as np
 
 from drake_grind.config import LineScenario
-from drake_grind.discretise import END_TIME_SLACK, second_order_zoh
-from drake_grind.impedance import discrete_coefficients, printed_eq38_coefficients
+from drake_grind.models.discretise import second_order_zoh
+from drake_grind.models.impedance import discrete_coefficients, printed_eq38_coefficients
+from drake_grind.running import END_TIME_SLACK
 
 __all__ = ["simulate_line_reference", "sample_count"]
 

@@ -38,9 +38,9 @@ simulation (Fig. 7b) suggests. The removed volume per step is therefore
 exactly ``K_p F_n <v> dt`` whatever the contact (for a sector inside the
 patch), with ``<v>`` the weighted mean speed over it. With a contact band
 (below) a step is split into sub-steps at which the contact set is
-re-evaluated. :func:`drake_grind.removal.contact_pressure`,
-:func:`~drake_grind.removal.sliding_speed` and
-:func:`~drake_grind.removal.preston_removal_rate` do the arithmetic.
+re-evaluated. :func:`drake_grind.models.removal.contact_pressure`,
+:func:`~drake_grind.models.removal.sliding_speed` and
+:func:`~drake_grind.models.removal.preston_removal_rate` do the arithmetic.
 
 Contact sector (paper Fig. 8)
 -----------------------------
@@ -99,7 +99,7 @@ Defaults and how they were derived
   ``K_p F <v> T / A``. Setting that equal to the mean material height of the
   default marks (16.7 um for ``H = 50 um``, ``W = 2 mm``) with ``F = 16 N``,
   ``T = 672 s`` (20 passes), ``A = 0.06 m^2``, ``<v>`` the annulus-mean spin
-  speed at 140 rev/s (26.9 m/s, :func:`drake_grind.removal.mean_sliding_speed`)
+  speed at 140 rev/s (26.9 m/s, :func:`drake_grind.models.removal.mean_sliding_speed`)
   plus the feed gives ``K_p = 16.7e-6 * 0.06 / (16 * 27.0 * 672)``. Check: a
   160 x 100 mm map ground by 20 zigzag passes at 20 mm spacing, 16 N, 2 deg
   tilt and these defaults (0.5 mm cells) takes the marks in its middle from
@@ -133,16 +133,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from drake_grind._validation import (
-    check_choice,
-    check_finite,
-    check_finite_array,
-    check_nonnegative,
-    check_positive,
-    check_range,
-)
-from drake_grind.contact import BowlWheel, contact_sector_area
-from drake_grind.removal import (
+from drake_grind.models.contact import BowlWheel, contact_sector_area
+from drake_grind.models.removal import (
     PAPER_GRINDING_TIME,
     PAPER_PATCH_AREA,
     contact_pressure,
@@ -151,6 +143,14 @@ from drake_grind.removal import (
     mean_sliding_speed,
     preston_removal_rate,
     sliding_speed,
+)
+from drake_grind.validation import (
+    check_choice,
+    check_finite,
+    check_finite_array,
+    check_nonnegative,
+    check_positive,
+    check_range,
 )
 
 __all__ = [
@@ -331,7 +331,7 @@ def calibrate_preston_coefficient(depth, normal_force, duration, area, spin_rps,
         K_p = depth * A / (F * (<v> + v_f) * T)
 
     with ``<v>`` the annulus-mean spin speed
-    (:func:`drake_grind.removal.mean_sliding_speed`).
+    (:func:`drake_grind.models.removal.mean_sliding_speed`).
 
     Parameters
     ----------
@@ -738,7 +738,7 @@ class RemovalMap:
             edges: ``clip(d / resolution + 1/2, 0, 1)`` of the signed distance
             ``d`` of the cell centre to each edge), radii, angle and area. The
             grid area of a sector inside the patch matches
-            :func:`~drake_grind.contact.contact_sector_area` within 0.1 % at
+            :func:`~drake_grind.models.contact.contact_sector_area` within 0.1 % at
             1 mm cells (0.03 % seen).
         """
         c = _xy("tcp_xy", tcp_xy)
@@ -980,7 +980,8 @@ class RemovalMap:
         return Uniformity(float(g.std() / g.mean()), float(frac))
 
     def efficiency(self, duration, threshold=None, region=None) -> float:
-        """Ground area per unit time, m^2/s (:func:`drake_grind.removal.grinding_efficiency`).
+        """Ground area per unit time, m^2/s (see
+        :func:`drake_grind.models.removal.grinding_efficiency`).
 
         Parameters
         ----------

@@ -13,7 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["RunOutcome", "chunk_stops", "advance_keeping_partial", "save_meshcat_recording"]
+__all__ = ["END_TIME_SLACK", "RunOutcome", "chunk_stops", "advance_keeping_partial",
+           "save_meshcat_recording"]
+
+#: Fraction of a period added to a run's end time, so that the periodic event at
+#: ``N * T`` is reached although ``N * T`` may round to just above the duration
+#: in floating point (``700 * 0.001 = 0.7000000000000001``).
+END_TIME_SLACK = 1e-6
 
 
 @dc.dataclass

@@ -18,15 +18,15 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from drake_grind._scalar import if_then_else, smax
-from drake_grind.adaptive import estimator_step, reference_from_estimates
 from drake_grind.config import (
     ControllerConfig,
     EnvironmentConfig,
     RobotLoopConfig,
 )
-from drake_grind.discretise import second_order_zoh
-from drake_grind.impedance import discrete_coefficients, printed_eq38_coefficients
+from drake_grind.models.adaptive import estimator_step, reference_from_estimates
+from drake_grind.models.discretise import second_order_zoh
+from drake_grind.models.impedance import discrete_coefficients, printed_eq38_coefficients
+from drake_grind.models.scalar import if_then_else, smax
 
 __all__ = [
     "AdaptiveImpedanceController",

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from drake_grind import adaptive, impedance
 from drake_grind.analysis import symbolic
 from drake_grind.analysis.symbolic import SYM
+from drake_grind.models import adaptive, impedance
 
 # Table 1 of the paper, exact so that sympy can give exact poles.
 M, B, KD = 3, 500, 20000

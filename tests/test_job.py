@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from drake_grind.impedance import equivalent_stiffness
 from drake_grind.job import plan_job, run_job
+from drake_grind.models.impedance import equivalent_stiffness
 from drake_grind.scenarios import load_scenario
 
 F_D = 16.0
@@ -82,7 +82,7 @@ def test_missing_height_grid_names_the_field():
 
 def test_user_height_grid_runs_through_the_planner(tmp_path):
     # A user's surface: a gentle 2 m-radius trough sampled every 10 mm, in mm.
-    from drake_grind.workpiece import HeightGridSurface
+    from drake_grind.models.workpiece import HeightGridSurface
 
     x = np.arange(0.0, 301.0, 10.0)
     y = np.arange(0.0, 201.0, 10.0)

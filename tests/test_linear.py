@@ -10,7 +10,7 @@ from drake_grind.analysis.linear import (
     plain_impedance_at_rest,
     printed_eq38_margin_sweep,
 )
-from drake_grind.impedance import corrected_stability_limit, printed_eq38_stability_limit
+from drake_grind.models.impedance import corrected_stability_limit, printed_eq38_stability_limit
 from drake_grind.scenarios import load_scenario
 from drake_grind.simulation import simulate_line
 

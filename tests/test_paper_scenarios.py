@@ -53,7 +53,7 @@ def test_without_contact_gate_there_is_no_impact():
 
 
 def test_plain_impedance_misses_f_d_by_the_formula():
-    from drake_grind.impedance import steady_state_error
+    from drake_grind.models.impedance import steady_state_error
 
     s = load_scenario("stiffness-step", ["controller.adaptation.enabled=false",
                                          "controller.x_d=0.0102"])

@@ -9,7 +9,7 @@ import pytest
 from matplotlib.figure import Figure
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from drake_grind.contact import min_tilt_angle
+from drake_grind.models.contact import min_tilt_angle
 from drake_grind.paths import (
     PAPER_PATCH,
     GrindSurface,

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from drake_grind.contact import BowlWheel, contact_sector_area
-from drake_grind.removal import (
+from drake_grind.models.contact import BowlWheel, contact_sector_area
+from drake_grind.models.removal import (
     PAPER_GRINDING_TIME,
     PAPER_PATCH_AREA,
     grinding_efficiency_cm2_per_s,

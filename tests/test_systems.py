@@ -6,7 +6,6 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, Linearize
 
-from drake_grind.adaptive import estimator_step
 from drake_grind.analysis.linear import linearize_discrete
 from drake_grind.config import (
     ControllerConfig,
@@ -14,7 +13,8 @@ from drake_grind.config import (
     RobotLoopConfig,
     Step,
 )
-from drake_grind.impedance import discrete_coefficients
+from drake_grind.models.adaptive import estimator_step
+from drake_grind.models.impedance import discrete_coefficients
 from drake_grind.systems import AdaptiveImpedanceController, EnvironmentSpring, RobotPositionLoop
 
 

@@ -23,9 +23,9 @@ from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoD
 from pydrake.systems.analysis import Simulator
 
 from drake_grind.config import LineScenario
-from drake_grind.impedance import zero_error_reference
 from drake_grind.line_loop import MakeLineLoop
 from drake_grind.metrics import settling_time
+from drake_grind.models.impedance import zero_error_reference
 
 __all__ = [
     "linearize_discrete",

@@ -3,8 +3,8 @@
 Every result here is DERIVED from the model it rests on (the impedance ODE,
 the spring environment, the gradient law, backward differences), not typed
 in; the tests compare the derivations with the closed forms of EQUATIONS.md
-and with the numeric functions of :mod:`drake_grind.impedance` and
-:mod:`drake_grind.adaptive`.
+and with the numeric functions of :mod:`drake_grind.models.impedance` and
+:mod:`drake_grind.models.adaptive`.
 
 Sign convention (EQUATIONS.md): ``x`` is the tool position along the contact
 normal, positive INTO the workpiece; ``f = k_e max(x - x_e, 0)``;

@@ -31,6 +31,13 @@ from pydrake.solvers import Solve
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, RandomSource
 
+from drake_grind.cell.robot_models import (
+    WHEEL_OUTER_RADIUS,
+    add_fixture,
+    add_grinding_arm,
+    home_joint_positions,
+    set_joint_pd_gains,
+)
 from drake_grind.cell_systems import (
     EnvironmentSpring3D,
     FTSensor,
@@ -39,14 +46,7 @@ from drake_grind.cell_systems import (
     ToolAxisTarget,
 )
 from drake_grind.config import ArmConfig, ArmScenario
-from drake_grind.gravity import GravityCompensator, ToolGravityModel, identify_tool_gravity
-from drake_grind.cell.robot_models import (
-    WHEEL_OUTER_RADIUS,
-    add_fixture,
-    add_grinding_arm,
-    home_joint_positions,
-    set_joint_pd_gains,
-)
+from drake_grind.models.gravity import GravityCompensator, ToolGravityModel, identify_tool_gravity
 from drake_grind.systems import AdaptiveImpedanceController
 
 __all__ = [
@@ -282,7 +282,7 @@ def identify_tool_in_cell(scenario: ArmScenario, q_center, *, progress=None):
     (A4, A5, A6 turned by up to 90, 50 and 90 degrees; seeded), waits for the
     transient to die out, and averages ``compensation.samples_per_pose`` readings
     of the same sensor model (bias, noise, quantisation) at each; the least
-    squares of :func:`drake_grind.gravity.identify_tool_gravity` does the rest.
+    squares of :func:`drake_grind.models.gravity.identify_tool_gravity` does the rest.
 
     Returns
     -------

@@ -49,7 +49,7 @@ from pydrake.multibody.tree import (
     PdControllerGains,
 )
 
-from drake_grind._validation import (
+from drake_grind.validation import (
     check_choice,
     check_finite_array,
     check_nonnegative,
@@ -411,7 +411,8 @@ def concave_cylinder_urdf(radius: float, length: float = 0.4, arc_deg: float = 1
         '<?xml version="1.0"?>',
         "<!--",
         "  Concave cylindrical trough for drake_grind, written by",
-        f"  drake_grind.cell.robot_models.concave_cylinder_urdf(radius={radius!r}, length={length!r},",
+        f"  drake_grind.cell.robot_models.concave_cylinder_urdf(radius={radius!r}, "
+        f"length={length!r},",
         f"  arc_deg={arc_deg!r}, thickness={thickness!r}, staves={staves}).",
         "  Frame: origin on the cylinder axis (= x), trough open towards +z, lowest point of",
         "  the inner surface at (0, 0, -radius). Visual only; welded to the world.",

@@ -11,9 +11,13 @@ from pydrake.systems.analysis import Simulator
 
 from drake_grind.cell.grinding_cell import CELL_LOGGED_SIGNALS, GrindingCell, MakeGrindingCell
 from drake_grind.config import ArmScenario
-from drake_grind.discretise import END_TIME_SLACK
 from drake_grind.metrics import first_contact_index, line_metrics
-from drake_grind.running import advance_keeping_partial, chunk_stops, save_meshcat_recording
+from drake_grind.running import (
+    END_TIME_SLACK,
+    advance_keeping_partial,
+    chunk_stops,
+    save_meshcat_recording,
+)
 
 __all__ = ["CellResult", "simulate_cell", "cell_metrics"]
 

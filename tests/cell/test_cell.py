@@ -9,11 +9,11 @@ from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.math import SpatialForce, SpatialVelocity
 
 from drake_grind.cell.grinding_cell import MakeGrindingCell, MakeSensorRig, identify_tool_in_cell
+from drake_grind.cell.robot_models import home_joint_positions
 from drake_grind.cell.simulation import simulate_cell
 from drake_grind.cell_systems import EnvironmentSpring3D, FTSensor, SurfaceGeometry
 from drake_grind.config import ArmScenario, FTSensorConfig, Step, SurfaceConfig
-from drake_grind.gravity import ToolGravityModel
-from drake_grind.cell.robot_models import home_joint_positions
+from drake_grind.models.gravity import ToolGravityModel
 from drake_grind.scenarios import ScenarioError, load_scenario
 from drake_grind.simulation import simulate_line
 

@@ -1,9 +1,9 @@
-"""drake_grind.impedance: closed forms, discretisation, and the formula against a simulation."""
+"""drake_grind.models.impedance: closed forms, discretisation, the formula against a simulation."""
 
 import numpy as np
 import pytest
 
-from drake_grind import impedance as imp
+from drake_grind.models import impedance as imp
 from drake_grind.scenarios import load_scenario
 from drake_grind.simulation import simulate_line
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_grind._validation import check_finite, check_nonnegative, check_positive
+from drake_grind.validation import check_finite, check_nonnegative, check_positive
 
 __all__ = [
     "steady_state_error",

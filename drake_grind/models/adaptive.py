@@ -32,8 +32,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from drake_grind._scalar import if_then_else, smax
-from drake_grind._validation import check_finite, check_positive
+from drake_grind.models.scalar import if_then_else, smax
+from drake_grind.validation import check_finite, check_positive
 
 __all__ = [
     "estimate_force",

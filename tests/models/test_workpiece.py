@@ -1,4 +1,4 @@
-"""Tests for drake_grind.workpiece (graph surfaces, curvature zones of paper Section 5, Fig. 19b).
+"""Tests for drake_grind.models.workpiece (graph surfaces, curvature zones of Section 5, Fig. 19b).
 
 Sign convention under test (module docstring): curvature is positive where the surface is
 concave seen from the tool (bends toward the outward normal), and ``k1 >= k2`` by value.
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from drake_grind.workpiece import (
+from drake_grind.models.workpiece import (
     CURVATURE_ZONES_PER_MM,
     BladeSurface,
     Cylinder,

@@ -37,7 +37,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from drake_grind._validation import check_positive, check_range
+from drake_grind.validation import check_positive, check_range
 
 __all__ = [
     "PAPER_WHEEL_DIAMETER",

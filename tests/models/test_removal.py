@@ -1,4 +1,4 @@
-"""Tests for drake_grind.removal (paper Section 2.3, Eq. 4-9, and the Section 5 efficiency)."""
+"""Tests for drake_grind.models.removal (paper Section 2.3, Eq. 4-9, Section 5 efficiency)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from drake_grind.contact import BowlWheel, contact_sector_area
-from drake_grind.removal import (
+from drake_grind.models.contact import BowlWheel, contact_sector_area
+from drake_grind.models.removal import (
     DEFAULT_MU,
     PAPER_GRINDING_TIME,
     PAPER_MU_RANGE,

@@ -39,8 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from drake_grind._validation import check_range
-from drake_grind.contact import (
+from drake_grind.models.contact import (
     _as_array,
     _nonnegative_array,
     _out,
@@ -48,6 +47,7 @@ from drake_grind.contact import (
     _require,
     contact_sector_area,
 )
+from drake_grind.validation import check_range
 
 __all__ = [
     "PAPER_MU_RANGE",
@@ -96,7 +96,7 @@ def contact_pressure(force, area):
     force : float or array_like
         Normal force ``F``, N, >= 0.
     area : float or array_like
-        Contact area ``A``, m^2, > 0 (e.g. :func:`drake_grind.contact.contact_sector_area`).
+        Contact area ``A``, m^2, > 0 (e.g. :func:`drake_grind.models.contact.contact_sector_area`).
 
     Returns
     -------
@@ -232,7 +232,7 @@ def mean_removal_rate(k_p, force, r_inner, r_outer, angle, spin_rate):
     """Area-mean Preston rate over an annular-sector patch at uniform pressure, m/s.
 
     ``<dh/dt> = K_p * F / A * <v>`` with ``A = theta_c (R2^2 - R1^2) / 2``
-    (:func:`drake_grind.contact.contact_sector_area`) and ``<v>`` from
+    (:func:`drake_grind.models.contact.contact_sector_area`) and ``<v>`` from
     :func:`mean_sliding_speed`. Closed form::
 
         <dh/dt> = K_p F (8 pi n / 3) (R2^3 - R1^3) / (theta_c (R2^2 - R1^2)^2)

@@ -25,7 +25,7 @@ and a convex one ``k1 = 0``, ``k2 = -1/R``.
 The paper sorts the blade into three zones by "absolute curvature" (EQUATIONS.md
 Section 5). It does not say which curvature; here it is the larger principal
 magnitude ``max(|k1|, |k2|)`` (:meth:`GraphSurface.max_abs_curvature`): that is
-what decides the wheel's gap and minimum tilt (:mod:`drake_grind.contact`) in the
+what decides the wheel's gap and minimum tilt (:mod:`drake_grind.models.contact`) in the
 worst direction of feed. The zones, in 1/mm as printed in the paper::
 
     Zone 1   0.001   to 0.0033   (R 303 mm to 1 m)
@@ -52,7 +52,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_grind._validation import (
+from drake_grind.validation import (
     check_choice,
     check_finite,
     check_finite_array,
@@ -253,7 +253,7 @@ class GraphSurface(abc.ABC):
 
         The larger principal magnitude, ``|H| + (k1 - k2) / 2``: the tightest
         bend in any direction, which sets the wheel's worst-case gap and tilt
-        (:func:`drake_grind.contact.min_tilt_angle` with ``R = 1/k``).
+        (:func:`drake_grind.models.contact.min_tilt_angle` with ``R = 1/k``).
         """
         forms, _ = self._forms(x, y)
         h, r = self._hr(*forms)

@@ -7,12 +7,7 @@ import math
 import numpy as np
 import scipy.linalg
 
-__all__ = ["second_order_zoh", "END_TIME_SLACK"]
-
-#: Fraction of a period added to a run's end time, so that the periodic event at
-#: ``N * T`` is reached although ``N * T`` may round to just above the duration
-#: in floating point (``700 * 0.001 = 0.7000000000000001``).
-END_TIME_SLACK = 1e-6
+__all__ = ["second_order_zoh"]
 
 
 def second_order_zoh(bandwidth_hz: float, damping_ratio: float, period: float):

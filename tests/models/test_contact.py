@@ -1,4 +1,4 @@
-"""Tests for drake_grind.contact (paper Section 2.2, Eq. 1-3, Figs. 5 and 8)."""
+"""Tests for drake_grind.models.contact (paper Section 2.2, Eq. 1-3, Figs. 5 and 8)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from drake_grind.contact import (
+from drake_grind.models.contact import (
     ASSUMED_INNER_DIAMETER,
     PAPER_WHEEL_DIAMETER,
     BowlWheel,

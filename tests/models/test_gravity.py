@@ -1,4 +1,4 @@
-"""Tests of drake_grind.gravity: F/T sensor gravity compensation (EQUATIONS.md 4.1)."""
+"""Tests of drake_grind.models.gravity: F/T sensor gravity compensation (EQUATIONS.md 4.1)."""
 
 import math
 
@@ -8,7 +8,7 @@ from pydrake.math import RollPitchYaw, RotationMatrix
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_grind.gravity import (
+from drake_grind.models.gravity import (
     IDENTIFICATION_POSES_ABC_DEG,
     GravityCompensator,
     ToolGravityModel,

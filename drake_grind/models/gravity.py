@@ -41,7 +41,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
-from drake_grind._validation import check_finite, check_positive, check_range
+from drake_grind.validation import check_finite, check_positive, check_range
 
 __all__ = [
     "STANDARD_GRAVITY",
