@@ -32,7 +32,7 @@ from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 
 from drake_grind.cell.grinding_cell import (
     MakeGrindingCell,
-    _add_arm_plant,
+    add_arm_plant,
     make_robot_interface,
     solve_start_configuration,
     start_pose,
@@ -42,7 +42,7 @@ from drake_grind.scenarios import load_scenario
 
 def build_ceiling(scenario):
     builder = DiagramBuilder()
-    plant, _, arm = _add_arm_plant(builder, scenario)
+    plant, _, arm = add_arm_plant(builder, scenario)
     plant.Finalize()
     _, X_WT0 = start_pose(scenario)
     q0 = solve_start_configuration(plant, arm, X_WT0)

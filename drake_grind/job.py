@@ -2,8 +2,9 @@
 
 Pieces (each its own module): the workpiece surface (:mod:`drake_grind.models.workpiece`),
 the scan path and its taught TCP poses (:mod:`drake_grind.paths`), the dynamic
-trajectory (:mod:`drake_grind.trajectory`), the Preston removal height map
-(:mod:`drake_grind.removal_map`) and the cell (:func:`drake_grind.cell.grinding_cell.WireCell`).
+trajectory (:mod:`drake_grind.systems.trajectory_manager`), the Preston removal height map
+(:mod:`drake_grind.models.removal_map`) and the cell
+(:func:`drake_grind.cell.grinding_cell.WireCell`).
 This module places the patch in front of the robot, adds the real (displaced)
 part, the contact with its current surface and the material removal, and runs
 the job pass by pass.
@@ -18,28 +19,27 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.value import AbstractValue
+from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.geometry import Box
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.framework import DiagramBuilder
 
-from drake_grind.cell.grinding_cell import WireCell, _add_arm_plant, solve_start_configuration
+from drake_grind.cell.grinding_cell import WireCell, add_arm_plant, solve_start_configuration
 from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS
-from drake_grind.cell_systems import EnvironmentSpring3D, _axis_angle_matrix, _cross
 from drake_grind.config import JobScenario, SurfaceConfig
+from drake_grind.models.penetration import WorkpieceGeometry
+from drake_grind.models.removal_map import MillingMarks, RemovalMap
 from drake_grind.models.workpiece import BladeSurface, HeightGridSurface, Plane
 from drake_grind.paths import hilbert_path, spiral_path, tcp_poses, zigzag_path
-from drake_grind.removal_map import MillingMarks, RemovalMap
 from drake_grind.running import advance_keeping_partial, chunk_stops, save_meshcat_recording
-from drake_grind.trajectory import TrajectoryManager
+from drake_grind.systems.environment_spring_3d import WorkpieceSpring3D
+from drake_grind.systems.material_removal import MaterialRemoval
+from drake_grind.systems.trajectory_manager import TrajectoryManager
 
 __all__ = [
     "JobPlan",
     "plan_job",
-    "WorkpieceGeometry",
-    "WorkpieceSpring3D",
-    "MaterialRemoval",
     "MakeGrindingJob",
     "JobResult",
     "run_job",
@@ -122,8 +122,7 @@ def _placement(surface, patch, centre_W) -> RigidTransform:
     axis = np.cross(n_c, z)
     s = float(np.linalg.norm(axis))
     angle = math.atan2(s, float(n_c @ z))
-    R = RotationMatrix() if s < 1e-12 else RotationMatrix(
-        _axis_angle_matrix(axis / s, angle))
+    R = RotationMatrix() if s < 1e-12 else RotationMatrix(AngleAxis(angle, axis / s))
     p = np.asarray(centre_W, dtype=float) - R.matrix() @ p_c
     return RigidTransform(R, p), p_c
 
@@ -163,129 +162,6 @@ def plan_job(scenario: JobScenario) -> JobPlan:
 # ----------------------------------------------------------------------------------
 # The part in the cell: contact with its current surface, and removal.
 # ----------------------------------------------------------------------------------
-
-class WorkpieceGeometry:
-    """Penetration of points into the real part: its graph surface plus the removal map.
-
-    ``depth = (f(x, y) + h(x, y) - z) / sqrt(1 + |grad f|^2)`` in the real part's
-    frame (the normal distance to first order in the local slope), ``h`` the
-    material still standing on the nominal surface (milling marks minus what
-    was removed).
-    """
-
-    def __init__(self, surface, X_WP_real: RigidTransform):
-        self.surface = surface
-        self.X_WP = X_WP_real
-        self.R_WP = X_WP_real.rotation().matrix()
-        self.p_WP = X_WP_real.translation()
-
-    def to_part(self, points_W: np.ndarray) -> np.ndarray:
-        return (points_W - self.p_WP) @ self.R_WP
-
-    def penetration(self, points_W: np.ndarray, removal_map=None):
-        q = self.to_part(points_W)
-        x, y, z = q[:, 0], q[:, 1], q[:, 2]
-        f = self.surface.height(x, y)
-        fx, fy = self.surface.gradient(x, y)
-        if removal_map is not None:
-            f = f + removal_map.height_at(x, y)
-        scale = 1.0 / np.sqrt(1.0 + fx * fx + fy * fy)
-        depth = (f - z) * scale
-        normals_P = np.column_stack([-fx * scale, -fy * scale, scale])
-        return depth, normals_P @ self.R_WP.T
-
-
-class WorkpieceSpring3D(EnvironmentSpring3D):
-    """:class:`EnvironmentSpring3D` against the real part's current surface.
-
-    Adds the abstract input ``removal_map`` (the :class:`MaterialRemoval`
-    state), so that what has been removed changes the force.
-    """
-
-    def __init__(self, surface_config: SurfaceConfig, geometry: WorkpieceGeometry,
-                 tool_body_index, X_ST, wheel_outer_radius):
-        super().__init__(surface_config, geometry, tool_body_index, X_ST, wheel_outer_radius)
-        self._map_port = self.DeclareAbstractInputPort("removal_map", AbstractValue.Make(None))
-
-    def get_removal_map_input_port(self):
-        return self._map_port
-
-    def _penetration(self, context, pts_W, x_e):
-        m = self._map_port.Eval(context) if self._map_port.HasValue(context) else None
-        return self._geometry.penetration(pts_W, m)
-
-
-class MaterialRemoval(LeafSystem):
-    """Preston removal on the patch's height map, integrated while the wheel grinds.
-
-    .. pydrake_system::
-
-        name: MaterialRemoval
-        input_ports:
-        - body_poses
-        - body_spatial_velocities
-        - normal_force
-        output_ports:
-        - removal_map
-
-    Every ``period`` the wheel's TCP is located in the real part's frame; with
-    the true normal force ``F_n``, the tool's tilt from the local normal and
-    the feed velocity, :meth:`RemovalMap.apply` removes ``k_p (F_n / A) v dt``
-    under the contact patch. The map is the system's abstract state (copied by
-    the simulator at each update); ``removal_map`` outputs it for the contact.
-    """
-
-    def __init__(self, removal_map: RemovalMap, geometry: WorkpieceGeometry, tool_body_index,
-                 X_ST: RigidTransform, *, period: float):
-        super().__init__()
-        self._geometry = geometry
-        self._body = int(tool_body_index)
-        self._X_ST = X_ST
-        self._period = float(period)
-        self._poses = self.DeclareAbstractInputPort(
-            "body_poses", AbstractValue.Make([RigidTransform()]))
-        from drake_grind.cell_systems import _zero_spatial_velocity
-
-        self._vels = self.DeclareAbstractInputPort(
-            "body_spatial_velocities", AbstractValue.Make([_zero_spatial_velocity()]))
-        self._force = self.DeclareVectorInputPort("normal_force", 1)
-        self._map_state = self.DeclareAbstractState(AbstractValue.Make(removal_map))
-        self.DeclarePeriodicUnrestrictedUpdateEvent(self._period, 0.0, self._update)
-        self._map_port = self.DeclareStateOutputPort("removal_map", self._map_state)
-
-    def get_body_poses_input_port(self):
-        return self._poses
-
-    def get_body_spatial_velocities_input_port(self):
-        return self._vels
-
-    def get_normal_force_input_port(self):
-        return self._force
-
-    def get_removal_map_output_port(self):
-        return self._map_port
-
-    def _update(self, context, state):
-        f_n = float(self._force.Eval(context)[0])
-        if f_n <= 0.0:
-            return
-        X_WS = self._poses.Eval(context)[self._body]
-        X_WT = X_WS @ self._X_ST
-        g = self._geometry
-        q = g.to_part(X_WT.translation()[None, :])[0]
-        z_T_P = g.R_WP.T @ X_WT.rotation().col(2)
-        n_P = g.surface.normal(q[0], q[1])
-        n_P = np.asarray(n_P, dtype=float).reshape(3)
-        tilt = math.acos(min(1.0, max(-1.0, float(-z_T_P @ n_P))))
-        V = self._vels.Eval(context)[self._body]
-        v_T = V.translational() + _cross(V.rotational(), X_WT.translation() -
-                                         X_WS.translation())
-        v_P = g.R_WP.T @ v_T
-        speed = math.hypot(v_P[0], v_P[1])
-        travel = (v_P[0] / speed, v_P[1] / speed) if speed > 1e-6 else (1.0, 0.0)
-        m = state.get_mutable_abstract_state(int(self._map_state)).get_value()
-        m.apply((q[0], q[1]), travel, f_n, self._period, tilt=tilt, feed_speed=speed)
-
 
 # ----------------------------------------------------------------------------------
 # The cell for the job.
@@ -341,7 +217,7 @@ def MakeGrindingJob(scenario: JobScenario, meshcat=None, *, plan: JobPlan | None
     """
     plan = plan or plan_job(scenario)
     builder = DiagramBuilder()
-    plant, scene_graph, arm_model = _add_arm_plant(builder, scenario)
+    plant, scene_graph, arm_model = add_arm_plant(builder, scenario)
     _add_part_visual(plant, plan)
     plant.Finalize()
     approach = 1e-3 * scenario.path.approach_mm
@@ -614,9 +490,9 @@ def write_job_outputs(result: JobResult, out, *, fmt: str = "csv") -> list[Path]
     """
     import json
 
+    from drake_grind.models.removal_map import plot_removal, plot_residual_marks
     from drake_grind.models.workpiece import plot_zones
     from drake_grind.plotting import plot_job_force
-    from drake_grind.removal_map import plot_removal, plot_residual_marks
     from drake_grind.scenarios import scenario_to_yaml
 
     out = Path(out)

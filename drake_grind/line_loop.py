@@ -6,7 +6,9 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_grind.config import LineScenario
-from drake_grind.systems import AdaptiveImpedanceController, EnvironmentSpring, RobotPositionLoop
+from drake_grind.systems.adaptive_impedance import AdaptiveImpedanceController
+from drake_grind.systems.environment_spring import EnvironmentSpring
+from drake_grind.systems.robot_position_loop import RobotPositionLoop
 
 __all__ = ["MakeLineLoop", "LOGGED_SIGNALS"]
 

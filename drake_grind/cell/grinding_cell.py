@@ -38,16 +38,15 @@ from drake_grind.cell.robot_models import (
     home_joint_positions,
     set_joint_pd_gains,
 )
-from drake_grind.cell_systems import (
-    EnvironmentSpring3D,
-    FTSensor,
-    RobotInterface,
-    SurfaceGeometry,
-    ToolAxisTarget,
-)
 from drake_grind.config import ArmConfig, ArmScenario
-from drake_grind.models.gravity import GravityCompensator, ToolGravityModel, identify_tool_gravity
-from drake_grind.systems import AdaptiveImpedanceController
+from drake_grind.models.gravity import ToolGravityModel, identify_tool_gravity
+from drake_grind.models.penetration import SurfaceGeometry
+from drake_grind.systems.adaptive_impedance import AdaptiveImpedanceController
+from drake_grind.systems.environment_spring_3d import EnvironmentSpring3D
+from drake_grind.systems.ft_sensor import FTSensor
+from drake_grind.systems.gravity_compensator import GravityCompensator
+from drake_grind.systems.robot_interface import RobotInterface
+from drake_grind.systems.tool_axis_target import ToolAxisTarget
 
 __all__ = [
     "GrindingCell",
@@ -189,7 +188,7 @@ def _true_gravity_model(arm_model, scenario: ArmScenario) -> ToolGravityModel:
                             torque_bias_S=tuple(scenario.sensor.torque_bias_Nm))
 
 
-def _add_arm_plant(builder, scenario: ArmScenario):
+def add_arm_plant(builder, scenario: ArmScenario):
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, scenario.arm.plant_time_step)
     plant.set_name("plant")
     # Live output ports: the reaction force at the measuring weld is that of the
@@ -254,7 +253,7 @@ def MakeSensorRig(scenario: ArmScenario, *, seed_offset: int = 7919) -> SensorRi
     from pydrake.systems.analysis import Simulator
 
     builder = DiagramBuilder()
-    plant, _, arm_model = _add_arm_plant(builder, scenario)
+    plant, _, arm_model = add_arm_plant(builder, scenario)
     plant.Finalize()
     n = plant.num_positions()
     hold = builder.AddNamedSystem("hold", ConstantVectorSource(np.zeros(2 * n)))
@@ -336,7 +335,7 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
     """
     scenario.validate()
     builder = DiagramBuilder()
-    plant, scene_graph, arm_model = _add_arm_plant(builder, scenario)
+    plant, scene_graph, arm_model = add_arm_plant(builder, scenario)
     X_WS0, X_WT0 = start_pose(scenario)
     z0 = X_WS0.rotation().col(2)
     x0 = X_WS0.rotation().col(0)

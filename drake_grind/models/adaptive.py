@@ -32,7 +32,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from drake_grind.models.scalar import if_then_else, smax
+from pydrake.math import max as drake_max
+
+from drake_grind.models.scalar import if_then_else
 from drake_grind.validation import check_finite, check_positive
 
 __all__ = [
@@ -82,7 +84,7 @@ def estimator_step(k_e_hat, x_e_hat, x, f, *, r1, r2, T, k_e_min, contact_force_
     are held while ``f <= contact_force_threshold``.
     """
     dk, dx = estimator_derivatives(k_e_hat, x_e_hat, x, f, r1, r2)
-    k_new = smax(k_e_hat + T * dk, k_e_min)
+    k_new = drake_max(k_e_hat + T * dk, k_e_min)
     x_new = x_e_hat + T * dx
     if gate_on_contact:
         in_contact = f > contact_force_threshold

@@ -38,20 +38,19 @@ import dataclasses as dc
 import math
 
 import numpy as np
-from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.math import RollPitchYaw, RotationMatrix
 
 from drake_grind.validation import check_finite, check_positive, check_range
 
 __all__ = [
     "STANDARD_GRAVITY",
-    "GravityCompensator",
     "IDENTIFICATION_POSES_ABC_DEG",
     "IdentificationResult",
     "ToolGravityModel",
     "identification_poses_abc",
     "identify_tool_gravity",
     "identify_tool_gravity_abc",
+    "gravity_direction_from_abc",
     "kuka_abc_to_rotation",
     "rotation_to_kuka_abc",
     "simulate_sensor_readings",
@@ -81,20 +80,14 @@ def kuka_abc_to_rotation(a: float, b: float, c: float) -> np.ndarray:
     Returns
     -------
     ndarray, shape (3, 3)
-        ``R_BS``; its columns are S's axes expressed in B. Equal to Drake's
-        ``RollPitchYaw(c, b, a).ToRotationMatrix().matrix()``.
+        ``R_BS``; its columns are S's axes expressed in B: Drake's
+        ``RollPitchYaw(c, b, a).ToRotationMatrix().matrix()`` (roll = C, pitch = B,
+        yaw = A).
     """
     a = check_finite("a", a)
     b = check_finite("b", b)
     c = check_finite("c", c)
-    sa, ca = math.sin(a), math.cos(a)
-    sb, cb = math.sin(b), math.cos(b)
-    sc, cc = math.sin(c), math.cos(c)
-    return np.array([
-        [ca * cb, ca * sb * sc - sa * cc, ca * sb * cc + sa * sc],
-        [sa * cb, sa * sb * sc + ca * cc, sa * sb * cc - ca * sc],
-        [-sb, cb * sc, cb * cc],
-    ])
+    return RollPitchYaw(c, b, a).ToRotationMatrix().matrix()
 
 
 def _as_matrix(name: str, R) -> np.ndarray:
@@ -121,6 +114,10 @@ def _check_rotation(name: str, M: np.ndarray) -> None:
 def rotation_to_kuka_abc(R) -> tuple[float, float, float]:
     """KUKA angles ``(A, B, C)`` of ``R_BS = Rz(A) Ry(B) Rx(C)``, rad.
 
+    Drake's ``RollPitchYaw(R)`` (yaw = A, pitch = B, roll = C), with KUKA's choice at
+    the gimbal lock (below). A ``RotationMatrix`` is taken as it is (it is a rotation
+    by construction; this is the path of the 1 kHz callbacks); an array is checked first.
+
     Parameters
     ----------
     R : array_like, shape (3, 3), or pydrake.math.RotationMatrix
@@ -136,16 +133,20 @@ def rotation_to_kuka_abc(R) -> tuple[float, float, float]:
     At the gimbal lock ``B = +-90 deg`` (``|cos B| < 1e-9``) only ``A - C``
     (``B = +90``) or ``A + C`` (``B = -90``) is defined. The choice made here
     is ``C = 0``, so that ``A`` carries the whole rotation about the base's
-    vertical: ``A = atan2(-R[0, 1], R[1, 1])``. The sensor-frame weight does
-    not depend on it (at ``B = +-90`` it is ``[+-G, 0, 0]`` for any A, C).
+    vertical: ``A = atan2(-R[0, 1], R[1, 1])`` (Drake splits it between yaw and
+    roll). The sensor-frame weight does not depend on it (at ``B = +-90`` it is
+    ``[+-G, 0, 0]`` for any A, C).
     """
-    M = _as_matrix("R", R)
-    _check_rotation("R", M)
-    cos_b = math.hypot(M[0, 0], M[1, 0])
-    b = math.atan2(-M[2, 0], cos_b)
-    if cos_b < _GIMBAL_LOCK_COS_B:
+    if not isinstance(R, RotationMatrix):
+        M = _as_matrix("R", R)
+        _check_rotation("R", M)
+        R = RotationMatrix(M)
+    rpy = RollPitchYaw(R)
+    b = rpy.pitch_angle()
+    if abs(math.cos(b)) < _GIMBAL_LOCK_COS_B:
+        M = R.matrix()
         return math.atan2(-M[0, 1], M[1, 1]), b, 0.0
-    return math.atan2(M[1, 0], M[0, 0]), b, math.atan2(M[2, 1], M[2, 2])
+    return rpy.yaw_angle(), b, rpy.roll_angle()
 
 
 # ---------------------------------------------------------------------------
@@ -188,8 +189,13 @@ def _gravity_direction_from_R(R) -> tuple[float, float, float]:
     return -r0, -r1, -r2
 
 
-def _gravity_direction_from_abc(a, b, c) -> tuple[float, float, float]:
-    """Unit gravity direction in S, ``[sin B, -cos B sin C, -cos B cos C]``."""
+def gravity_direction_from_abc(a, b, c) -> tuple[float, float, float]:
+    """Unit gravity direction in S, ``[sin B, -cos B sin C, -cos B cos C]``.
+
+    Written out (minus the third row of ``kuka_abc_to_rotation``) because it runs in
+    the compensator's 1 kHz callback: 0.35 us a call here against 1.8 us through
+    ``RollPitchYaw(c, b, a).ToRotationMatrix()`` (measured, Python 3.11, drake 1.51).
+    """
     for name, v in (("a", a), ("b", b), ("c", c)):
         if not math.isfinite(v):
             raise ValueError(f"KUKA angle {name} is {v}; it must be finite (rad)")
@@ -258,10 +264,16 @@ class ToolGravityModel:
 
         ``F_G^S = [G sin B, -G cos B sin C, -G cos B cos C]`` (independent of A).
         """
-        return np.array(self._wrench_from_g(*_gravity_direction_from_abc(a, b, c)))
+        return np.array(self._wrench_from_g(*gravity_direction_from_abc(a, b, c)))
 
     # -- compensation -----------------------------------------------------
-    def _subtract(self, w: list[float], g: tuple[float, float, float]) -> list[float]:
+    def compensate_direction(self, w: list[float], g: tuple[float, float, float]) -> list[float]:
+        """``W_e = W_m - W_G - bias`` for the unit gravity direction ``g`` in S (plain floats).
+
+        ``w`` is the reading as 6 floats; ``g`` may also be an apparent-gravity direction
+        (gravity minus the tool's acceleration over g0, for inertia compensation). This is
+        the per-sample path of :class:`drake_grind.systems.GravityCompensator`.
+        """
         gw = self._wrench_from_g(*g)
         bf, bt = self.force_bias_S, self.torque_bias_S
         return [w[0] - gw[0] - bf[0], w[1] - gw[1] - bf[1], w[2] - gw[2] - bf[2],
@@ -284,12 +296,12 @@ class ToolGravityModel:
             about S's origin.
         """
         w = _read_vector("wrench_measured", wrench_measured, 6)
-        return np.array(self._subtract(w, _gravity_direction_from_R(R_BS)))
+        return np.array(self.compensate_direction(w, _gravity_direction_from_R(R_BS)))
 
     def compensate_abc(self, wrench_measured, a: float, b: float, c: float) -> np.ndarray:
         """As :meth:`compensate`, with the orientation as KUKA angles A, B, C (rad)."""
         w = _read_vector("wrench_measured", wrench_measured, 6)
-        return np.array(self._subtract(w, _gravity_direction_from_abc(a, b, c)))
+        return np.array(self.compensate_direction(w, gravity_direction_from_abc(a, b, c)))
 
     @staticmethod
     def normal_force(wrench_compensated) -> float:
@@ -550,125 +562,3 @@ def identify_tool_gravity_abc(poses_abc, wrenches, *,
         raise ValueError("poses_abc has non-finite entries")
     return identify_tool_gravity([kuka_abc_to_rotation(*p) for p in poses], wrenches,
                                  min_tilt_spread_deg=min_tilt_spread_deg)
-
-
-# ---------------------------------------------------------------------------
-# Drake system
-# ---------------------------------------------------------------------------
-
-class GravityCompensator(LeafSystem):
-    """Removes the tool's weight and the sensor bias from a raw F/T reading.
-
-    .. pydrake_system::
-
-        name: GravityCompensator
-        input_ports:
-        - wrench_measured
-        - sensor_abc
-        output_ports:
-        - wrench_compensated
-        - normal_force
-
-    Stateless, direct feedthrough, evaluated whenever an output is asked for
-    (at the sensor's rate when fed by a sampled sensor)::
-
-        g_S   = [sin B, -cos B sin C, -cos B cos C]        (gravity direction in S)
-        W_G   = [G g_S, c x (G g_S)]
-        W_e   = W_m - W_G - [b_F, b_T]                    (wrench_compensated, 6)
-        f_n   = -W_e[2]                                    (normal_force, 1)
-
-    ``wrench_measured`` is ``[Fx, Fy, Fz, Tx, Ty, Tz]`` in the sensor frame S
-    (N, N m; the wrench the tool exerts on the sensor); ``sensor_abc`` is the
-    robot's KUKA ``(A, B, C)``, rad, with ``R_BS = Rz(A) Ry(B) Rx(C)``.
-    ``wrench_compensated`` is the wrench the workpiece exerts on the tool, in S;
-    ``normal_force`` is compression positive (the tool axis +z points into the
-    workpiece). Both outputs read one cache entry, so the compensation runs once
-    per input change. Inertia of the tool is neglected (static model, as in the
-    paper). A non-finite input raises ``ValueError`` naming the port and time.
-    With ``model=None`` the reading passes through uncompensated (to show what
-    compensation buys).
-
-    With ``inertia=True`` (beyond the paper) an input ``tool_acceleration_S``
-    (the tool's acceleration in S, m/s^2, gravity not included, e.g. from the
-    accelerometer of a sensor with a built-in IMU) is declared and the tool's
-    inertial force ``-m a`` and its moment ``c x (-m a)`` are removed too, with
-    ``m = G / g0``: ``g_S`` above becomes ``g_S - a / g0``. Neglected: the
-    difference between the acceleration at the sensor and at the centre of mass
-    (``alpha x c + omega x (omega x c)``) and the rotational inertia
-    (``I alpha + omega x I omega``), both small at grinding speeds.
-    """
-
-    def __init__(self, model: ToolGravityModel | None, *, inertia: bool = False):
-        super().__init__()
-        if model is not None and not isinstance(model, ToolGravityModel):
-            raise ValueError("model must be a ToolGravityModel or None (no compensation), "
-                             f"got {type(model).__name__}")
-        self._model = model
-        self._wrench_port = self.DeclareVectorInputPort("wrench_measured", 6)
-        self._abc_port = self.DeclareVectorInputPort("sensor_abc", 3)
-        self._inertia = bool(inertia)
-        tickets = {self._wrench_port.ticket(), self._abc_port.ticket()}
-        if self._inertia:
-            self._accel_port = self.DeclareVectorInputPort("tool_acceleration_S", 3)
-            tickets.add(self._accel_port.ticket())
-        allocate = AbstractValue.Make(BasicVector(6))
-        self._cache = self.DeclareCacheEntry(
-            "wrench_compensated", ValueProducer(allocate=allocate.Clone, calc=self._calc_cache),
-            tickets)
-        uses_cache = {self._cache.ticket()}
-        self._wrench_out = self.DeclareVectorOutputPort(
-            "wrench_compensated", 6, self._calc_wrench, prerequisites_of_calc=uses_cache)
-        self._normal_out = self.DeclareVectorOutputPort(
-            "normal_force", 1, self._calc_normal, prerequisites_of_calc=uses_cache)
-
-    # Port getters (Drake style: never reach a port by index).
-    def get_wrench_measured_input_port(self):
-        return self._wrench_port
-
-    def get_sensor_abc_input_port(self):
-        return self._abc_port
-
-    def get_tool_acceleration_S_input_port(self):
-        """Only with ``inertia=True``: the tool's centre-of-mass acceleration in S, m/s^2."""
-        return self._accel_port
-
-    def get_wrench_compensated_output_port(self):
-        return self._wrench_out
-
-    def get_normal_force_output_port(self):
-        return self._normal_out
-
-    @property
-    def model(self) -> ToolGravityModel | None:
-        return self._model
-
-    @staticmethod
-    def _read_input(port, context) -> list[float]:
-        vals = port.Eval(context).tolist()
-        for i, v in enumerate(vals):
-            if not math.isfinite(v):
-                raise ValueError(f"input '{port.get_name()}'[{i}] is {v} at "
-                                 f"t = {context.get_time():.6f} s; the input must be finite")
-        return vals
-
-    def _calc_cache(self, context, value):
-        w = self._read_input(self._wrench_port, context)
-        a, b, c = self._read_input(self._abc_port, context)
-        if self._model is None:
-            value.get_mutable_value().SetFromVector(w)
-            return
-        g = _gravity_direction_from_abc(a, b, c)
-        if self._inertia:
-            # The sensor feels the tool's weight minus its inertia, m (g - a): the
-            # "apparent gravity" direction is g_dir - a / g0 (what an accelerometer
-            # in the sensor reads, with its sign flipped).
-            ax, ay, az = self._read_input(self._accel_port, context)
-            g = (g[0] - ax / STANDARD_GRAVITY, g[1] - ay / STANDARD_GRAVITY,
-                 g[2] - az / STANDARD_GRAVITY)
-        value.get_mutable_value().SetFromVector(self._model._subtract(w, g))
-
-    def _calc_wrench(self, context, output):
-        output.SetFromVector(self._cache.Eval(context).value())
-
-    def _calc_normal(self, context, output):
-        output.SetAtIndex(0, -self._cache.Eval(context)[2])

@@ -1,7 +1,9 @@
-"""Scalar helpers that work for float, AutoDiffXd and symbolic.Expression alike.
+"""A branch that works for float, AutoDiffXd and symbolic.Expression alike.
 
 Systems written with ``TemplateSystem`` must not branch with a Python ``if`` on
-a value that may be symbolic; these helpers dispatch on the scalar type.
+a value that may be symbolic; :func:`if_then_else` dispatches on the scalar type.
+For the maximum and minimum use ``pydrake.math.max`` / ``min``, which serve every
+scalar type.
 """
 
 from __future__ import annotations
@@ -22,13 +24,3 @@ def if_then_else(cond, a, b):
         return _sym_if_then_else(cond, Expression(a) if not isinstance(a, Expression) else a,
                                  Expression(b) if not isinstance(b, Expression) else b)
     return a if cond else b
-
-
-def smax(a, b):
-    """Maximum of two scalars of any Drake scalar type."""
-    return if_then_else(a >= b, a, b)
-
-
-def smin(a, b):
-    """Minimum of two scalars of any Drake scalar type."""
-    return if_then_else(a <= b, a, b)

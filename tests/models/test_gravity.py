@@ -10,7 +10,6 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_grind.models.gravity import (
     IDENTIFICATION_POSES_ABC_DEG,
-    GravityCompensator,
     ToolGravityModel,
     identification_poses_abc,
     identify_tool_gravity,
@@ -19,6 +18,7 @@ from drake_grind.models.gravity import (
     rotation_to_kuka_abc,
     simulate_sensor_readings,
 )
+from drake_grind.systems.gravity_compensator import GravityCompensator
 
 G = 3.5 * 9.81  # the paper's 3.5 kg tool, N
 COM = (0.012, -0.008, 0.085)  # off-axis centre of mass in S, m
@@ -441,9 +441,9 @@ def test_compensator_ports_and_feedthrough():
 class _CountingModel(ToolGravityModel):
     calls = []
 
-    def _subtract(self, w, g):
+    def compensate_direction(self, w, g):
         _CountingModel.calls.append(1)
-        return super()._subtract(w, g)
+        return super().compensate_direction(w, g)
 
 
 def test_compensator_computes_once_for_both_outputs():

@@ -27,7 +27,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
-from drake_grind.cell_systems import measure_tool
+from drake_grind.systems._common import measure_tool
 
 __all__ = ["TrajectoryManager", "PathTiming"]
 

@@ -1,4 +1,4 @@
-"""Tests for drake_grind.removal_map (paper Section 2, Figs. 1 and 8, Eq. 4; Section 5)."""
+"""Tests for drake_grind.models.removal_map (paper Section 2, Figs. 1 and 8, Eq. 4; Section 5)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ from drake_grind.models.removal import (
     grinding_efficiency_cm2_per_s,
     mean_sliding_speed,
 )
-from drake_grind.removal_map import (
+from drake_grind.models.removal_map import (
     DEFAULT_CONTACT_BAND,
     DEFAULT_PRESTON_COEFFICIENT,
     DEFAULT_SPIN_RPS,

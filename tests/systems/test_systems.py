@@ -15,7 +15,9 @@ from drake_grind.config import (
 )
 from drake_grind.models.adaptive import estimator_step
 from drake_grind.models.impedance import discrete_coefficients
-from drake_grind.systems import AdaptiveImpedanceController, EnvironmentSpring, RobotPositionLoop
+from drake_grind.systems.adaptive_impedance import AdaptiveImpedanceController
+from drake_grind.systems.environment_spring import EnvironmentSpring
+from drake_grind.systems.robot_position_loop import RobotPositionLoop
 
 
 def _controller_after_one_update(cfg, f, x, x0=0.0):

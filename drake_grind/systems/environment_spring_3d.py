@@ -1,0 +1,199 @@
+"""The 3-D contact of the bowl wheel's face with the workpiece, applied to the tool body.
+
+:class:`EnvironmentSpring3D` presses against a fixture surface (plate or concave
+cylinder, :class:`~drake_grind.models.penetration.SurfaceGeometry`);
+:class:`WorkpieceSpring3D` against the real part's current surface (its graph surface
+plus the removal map, :class:`~drake_grind.models.penetration.WorkpieceGeometry`), so
+that what has been ground away changes the force.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
+from drake_grind.config import SurfaceConfig
+from drake_grind.models.penetration import SurfaceGeometry, WorkpieceGeometry
+from drake_grind.systems._common import cross, schedule_value, zero_spatial_velocity
+
+__all__ = ["EnvironmentSpring3D", "WorkpieceSpring3D"]
+
+
+class EnvironmentSpring3D(LeafSystem):
+    """Contact of the bowl wheel's face with the workpiece surface, applied to the tool body.
+
+    .. pydrake_system::
+
+        name: EnvironmentSpring3D
+        input_ports:
+        - body_poses
+        - body_spatial_velocities
+        output_ports:
+        - applied_spatial_force
+        - contact_force_W
+        - contact_force_S
+        - normal_force
+        - surface
+
+    ``rim_points`` points on the wheel's outer rim and its centre are tested
+    against the surface (:class:`SurfaceGeometry`, scheduled ``x_e(t)``).
+    With ``d`` the deepest penetration::
+
+        f_n = max(k_e(t) d + b_e d', 0)                if d > 0, else 0
+        F   = f_n n - mu f_n v_t / max(|v_t|, eps)     (on the tool, world frame)
+
+    applied at the penetration-weighted centroid of the penetrating points,
+    ``n`` the surface's outward normal there and ``v_t`` the tangential
+    velocity of that point. ``contact_force_S`` is ``F`` expressed in the
+    tool (sensor) frame S, for comparison with the compensated sensor;
+    ``surface`` is ``[k_e(t), x_e(t)]``. One cache entry serves all outputs.
+    """
+
+    def __init__(self, config: SurfaceConfig, geometry: SurfaceGeometry, tool_body_index,
+                 X_ST: RigidTransform, wheel_outer_radius: float):
+        super().__init__()
+        config.validate()
+        self._config = config
+        self._geometry = geometry
+        self._body = tool_body_index
+        self._X_ST = X_ST
+        n = config.rim_points
+        th = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
+        rim_T = np.column_stack([wheel_outer_radius * np.cos(th),
+                                 wheel_outer_radius * np.sin(th), np.zeros(n)])
+        pts_T = np.vstack([[0.0, 0.0, 0.0], rim_T])
+        self._pts_S = (X_ST.rotation().matrix() @ pts_T.T).T + X_ST.translation()
+        self._poses_port = self.DeclareAbstractInputPort(
+            "body_poses", AbstractValue.Make([RigidTransform()]))
+        self._vel_port = self.DeclareAbstractInputPort(
+            "body_spatial_velocities", AbstractValue.Make([zero_spatial_velocity()]))
+        self._cache = self.DeclareCacheEntry(
+            "contact", ValueProducer(allocate=AbstractValue.Make(_NO_CONTACT).Clone,
+                                     calc=self._calc_contact),
+            prerequisites_of_calc={self.all_input_ports_ticket(), self.time_ticket()})
+        self._force_port = self.DeclareAbstractOutputPort(
+            "applied_spatial_force", lambda: AbstractValue.Make([ExternallyAppliedSpatialForce()]),
+            self._calc_applied, prerequisites_of_calc={self._cache.ticket()})
+        dep = {self._cache.ticket()}
+        self._fw_port = self.DeclareVectorOutputPort(
+            "contact_force_W", 3, lambda c, o: o.SetFromVector(self._contact(c)["F_W"]),
+            prerequisites_of_calc=dep)
+        self._fs_port = self.DeclareVectorOutputPort(
+            "contact_force_S", 3, lambda c, o: o.SetFromVector(self._contact(c)["F_S"]),
+            prerequisites_of_calc=dep)
+        self._fn_port = self.DeclareVectorOutputPort(
+            "normal_force", 1, lambda c, o: o.SetAtIndex(0, self._contact(c)["f_n"]),
+            prerequisites_of_calc=dep)
+        self._surface_port = self.DeclareVectorOutputPort(
+            "surface", 2, self._calc_surface, prerequisites_of_calc={self.time_ticket()})
+
+    def get_body_poses_input_port(self):
+        return self._poses_port
+
+    def get_body_spatial_velocities_input_port(self):
+        return self._vel_port
+
+    def get_applied_spatial_force_output_port(self):
+        return self._force_port
+
+    def get_contact_force_W_output_port(self):
+        return self._fw_port
+
+    def get_contact_force_S_output_port(self):
+        return self._fs_port
+
+    def get_normal_force_output_port(self):
+        return self._fn_port
+
+    def get_surface_output_port(self):
+        return self._surface_port
+
+    def _scheduled(self, t):
+        cfg = self._config
+        return (schedule_value(t, cfg.k_e, cfg.k_e_steps),
+                schedule_value(t, cfg.x_e, cfg.x_e_steps))
+
+    def _contact(self, context) -> dict:
+        return self._cache.Eval(context)
+
+    def _penetration(self, context, pts_W, x_e):
+        """Depth and outward normals of the wheel's test points (subclasses may override)."""
+        return self._geometry.penetration(pts_W, x_e)
+
+    def _calc_contact(self, context, abstract_value):
+        k_e, x_e = self._scheduled(context.get_time())
+        X_WS = self._poses_port.Eval(context)[int(self._body)]
+        R_WS = X_WS.rotation().matrix()
+        p_WS = X_WS.translation()
+        pts_W = self._pts_S @ R_WS.T + p_WS
+        depth, normals = self._penetration(context, pts_W, x_e)
+        d = float(depth.max())
+        if d <= 0.0:
+            abstract_value.set_value(_NO_CONTACT)
+            return
+        w = np.maximum(depth, 0.0)
+        w_sum = float(w.sum())
+        p_c = (w @ pts_W) / w_sum
+        if normals.ndim == 1:
+            n = normals
+        else:
+            n = (w @ normals) / w_sum
+            n = n / math.sqrt(float(n @ n))
+        V = self._vel_port.Eval(context)[int(self._body)]
+        v_c = V.translational() + cross(V.rotational(), p_c - p_WS)
+        v_n = float(v_c @ n)  # > 0: moving out of the surface
+        cfg = self._config
+        f_n = max(k_e * d - cfg.b_e * v_n, 0.0)
+        F = f_n * n
+        if cfg.mu > 0.0 and f_n > 0.0:
+            v_t = v_c - v_n * n
+            speed = math.sqrt(float(v_t @ v_t))
+            F = F - cfg.mu * f_n * v_t / max(speed, cfg.sliding_speed_eps)
+        abstract_value.set_value({
+            "f_n": f_n, "F_W": F, "F_S": R_WS.T @ F, "p_BoBq_B": R_WS.T @ (p_c - p_WS),
+            "depth": d})
+
+    def _calc_applied(self, context, output):
+        c = self._contact(context)
+        if c["f_n"] <= 0.0:
+            output.set_value([])
+            return
+        f = ExternallyAppliedSpatialForce()
+        f.body_index = self._body
+        f.p_BoBq_B = c["p_BoBq_B"]
+        f.F_Bq_W = SpatialForce(np.zeros(3), c["F_W"])
+        output.set_value([f])
+
+    def _calc_surface(self, context, output):
+        k_e, x_e = self._scheduled(context.get_time())
+        output.SetFromVector([k_e, x_e])
+
+
+_NO_CONTACT = {"f_n": 0.0, "F_W": np.zeros(3), "F_S": np.zeros(3), "p_BoBq_B": np.zeros(3),
+               "depth": 0.0}
+
+
+class WorkpieceSpring3D(EnvironmentSpring3D):
+    """:class:`EnvironmentSpring3D` against the real part's current surface.
+
+    Adds the abstract input ``removal_map`` (the :class:`MaterialRemoval`
+    state), so that what has been removed changes the force.
+    """
+
+    def __init__(self, surface_config: SurfaceConfig, geometry: WorkpieceGeometry,
+                 tool_body_index, X_ST, wheel_outer_radius):
+        super().__init__(surface_config, geometry, tool_body_index, X_ST, wheel_outer_radius)
+        self._map_port = self.DeclareAbstractInputPort("removal_map", AbstractValue.Make(None))
+
+    def get_removal_map_input_port(self):
+        return self._map_port
+
+    def _penetration(self, context, pts_W, x_e):
+        m = self._map_port.Eval(context) if self._map_port.HasValue(context) else None
+        return self._geometry.penetration(pts_W, m)

@@ -1,0 +1,212 @@
+"""The robot's Cartesian interface (a KUKA RSI-like cycle): TCP target -> differential IK
+-> joint servo set-point, with the correction's speed and acceleration limited."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.multibody.inverse_kinematics import (
+    DifferentialInverseKinematicsParameters,
+    DifferentialInverseKinematicsStatus,
+    DoDifferentialInverseKinematics,
+)
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.framework import LeafSystem
+
+__all__ = ["RobotInterface"]
+
+
+class RobotInterface(LeafSystem):
+    """The robot's Cartesian interface: TCP target -> differential IK -> joint command.
+
+    .. pydrake_system::
+
+        name: RobotInterface
+        input_ports:
+        - X_WT_nominal
+        - correction_T
+        output_ports:
+        - desired_state
+        - actuation_feedforward
+        - correction_applied
+        - limited_cycles
+
+    Every ``interface_period`` (a KUKA RSI cycle is 4 ms), with ``d`` the
+    requested correction (in the nominal tool frame) and ``d_prev`` the last
+    one applied::
+
+        u        = (d - d_prev) / dt, limited to |u| <= max_correction / dt, to the
+                   stopping speed sqrt(2 a_max |d - d_prev|), and to
+                   |u - u_prev| <= a_max dt                       (limited cycles counted)
+        d_prev  <- d_prev + dt u
+        X_target = X_WT_nominal * translation(d_prev)
+        V        = [log(R_target R_cmd^T) / dt ; (p_target - p_cmd) / dt]
+        v_next    = DoDifferentialInverseKinematics(q_cmd, V, J(q_cmd))  (joint limits)
+        q_cmd    <- q_cmd + dt v_next
+
+    Output ``desired_state = [q_cmd - (1 - s) dt v_next, v_next]``, ``s`` the
+    fraction of the current cycle elapsed (the set-point ramps from the previous
+    command to the new one, as a robot's interpolator does), drives the plant's
+    joint PD servos; ``actuation_feedforward = -tau_g(q_cmd)`` holds the payload's weight
+    (as a KUKA controller does from the tool's load data), so that the servos
+    track without a weight-induced offset. If DiffIK finds no solution, or the
+    commanded TCP lags its target by more than ``tracking_error_limit`` (an unreachable target or a
+    singularity), the update raises ``RuntimeError`` saying where and why.
+
+    State: ``[q_cmd (n), v_next (n), d_prev (3), limited_cycles (1), u_ff (n),
+    u_prev (3), t_update (1)]``. A
+    private plant Context is used as scratch space for kinematics only (it
+    holds nothing between updates).
+    """
+
+    def __init__(self, plant, arm_instance, tcp_frame, q0, *, period: float,
+                 max_correction_m: float, max_acceleration: float,
+                 tracking_error_limit_m: float):
+        super().__init__()
+        self._plant = plant
+        self._arm = arm_instance
+        self._frame = tcp_frame
+        self._scratch = plant.CreateDefaultContext()
+        self._period = float(period)
+        self._max_step = float(max_correction_m)
+        self._a_max = float(max_acceleration)
+        self._limit = float(tracking_error_limit_m)
+        n = plant.num_positions(arm_instance)
+        if plant.num_positions() != n:
+            raise ValueError("RobotInterface expects the arm to own every position of the plant")
+        self._n = n
+        params = DifferentialInverseKinematicsParameters(n, n)
+        params.set_time_step(self._period)
+        params.set_joint_position_limits((plant.GetPositionLowerLimits(),
+                                          plant.GetPositionUpperLimits()))
+        params.set_joint_velocity_limits((plant.GetVelocityLowerLimits(),
+                                          plant.GetVelocityUpperLimits()))
+        params.set_joint_centering_gain(np.zeros((n, n)))
+        self._params = params
+        q0 = np.asarray(q0, dtype=float)
+        plant.SetPositions(self._scratch, q0)
+        u_ff0 = -plant.CalcGravityGeneralizedForces(self._scratch)
+        self._state = self.DeclareDiscreteState(
+            np.concatenate([q0, np.zeros(n), np.zeros(3), [0.0], u_ff0, np.zeros(3), [-period]]))
+        self._nominal_port = self.DeclareAbstractInputPort(
+            "X_WT_nominal", AbstractValue.Make(RigidTransform()))
+        self._correction_port = self.DeclareVectorInputPort("correction_T", 3)
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
+        xd = {self.xd_ticket()}
+        self._desired_port = self.DeclareVectorOutputPort(
+            "desired_state", 2 * n, self._calc_desired_state,
+            prerequisites_of_calc={self.xd_ticket(), self.time_ticket()})
+        self._tcp_port = self.DeclareVectorOutputPort(
+            "correction_applied", 3,
+            lambda c, o: o.SetFromVector(
+                c.get_discrete_state(self._state).value()[2 * n:2 * n + 3]),
+            prerequisites_of_calc=xd)
+        self._limited_port = self.DeclareVectorOutputPort(
+            "limited_cycles", 1,
+            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._state).value()[2 * n + 3]),
+            prerequisites_of_calc=xd)
+        self._ff_port = self.DeclareVectorOutputPort(
+            "actuation_feedforward", n,
+            lambda c, o: o.SetFromVector(
+                c.get_discrete_state(self._state).value()[2 * n + 4:3 * n + 4]),
+            prerequisites_of_calc=xd)
+
+    def get_X_WT_nominal_input_port(self):
+        return self._nominal_port
+
+    def get_correction_T_input_port(self):
+        return self._correction_port
+
+    def get_desired_state_output_port(self):
+        return self._desired_port
+
+    def get_correction_applied_output_port(self):
+        return self._tcp_port
+
+    def get_actuation_feedforward_output_port(self):
+        return self._ff_port
+
+    def get_limited_cycles_output_port(self):
+        return self._limited_port
+
+    def _calc_desired_state(self, context, output):
+        # Interpolate within the cycle, as the robot's own interpolator does: the
+        # set-point ramps from the previous command to the new one over the cycle.
+        n = self._n
+        s = context.get_discrete_state(self._state).value()
+        q, v = s[:n], s[n:2 * n]
+        # Elapsed fraction since the last update (stored in the state), so that at an
+        # update instant the plant sees the end of the old ramp, not its start.
+        frac = min(max((context.get_time() - s[3 * n + 7]) / self._period, 0.0), 1.0)
+        output.SetFromVector(np.concatenate([q - (1.0 - frac) * self._period * v, v]))
+
+    def _update(self, context, discrete_state):
+        n = self._n
+        s = context.get_discrete_state(self._state).value()
+        q = s[:n]
+        d_prev = s[2 * n:2 * n + 3]
+        limited = s[2 * n + 3]
+        u_prev = s[3 * n + 4:3 * n + 7]
+        X_nom = self._nominal_port.Eval(context)
+        d, u, was_limited = self._limit_motion(self._correction_port.Eval(context), d_prev,
+                                               u_prev)
+        limited += was_limited
+        X_des = X_nom @ RigidTransform(d)
+        p_des = X_des.translation()
+        plant, ctx = self._plant, self._scratch
+        plant.SetPositions(ctx, q)
+        X_cmd = plant.CalcRelativeTransform(ctx, plant.world_frame(), self._frame)
+        R_err = X_des.rotation() @ X_cmd.rotation().inverse()
+        aa = R_err.ToAngleAxis()
+        w = aa.axis() * aa.angle() / self._period
+        v = (p_des - X_cmd.translation()) / self._period
+        J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, self._frame,
+                                              np.zeros(3), plant.world_frame(),
+                                              plant.world_frame())
+        result = DoDifferentialInverseKinematics(q, np.zeros(n), np.concatenate([w, v]), J,
+                                                 self._params)
+        t = context.get_time()
+        if result.status == DifferentialInverseKinematicsStatus.kNoSolutionFound:
+            sv = np.linalg.svd(J, compute_uv=False)
+            raise RuntimeError(
+                f"robot interface: no joint motion reaches the TCP target at t = {t:.3f} s "
+                f"(target p = {np.round(p_des, 4).tolist()} m; smallest singular value of "
+                f"the Jacobian {sv[-1]:.2e}): the target is out of reach or at a singularity")
+        v_next = np.asarray(result.joint_velocities).ravel()
+        q_next = q + self._period * v_next
+        plant.SetPositions(ctx, q_next)
+        p_cmd = plant.CalcRelativeTransform(ctx, plant.world_frame(), self._frame).translation()
+        lag = float(np.linalg.norm(p_des - p_cmd))
+        if lag > self._limit:
+            lo, hi = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+            margin = np.minimum(q_next - lo, hi - q_next)
+            j = int(np.argmin(margin))
+            raise RuntimeError(
+                f"robot interface: the TCP cannot follow its target at t = {t:.3f} s "
+                f"(lag {1e3 * lag:.1f} mm > {1e3 * self._limit:.1f} mm; target p = "
+                f"{np.round(p_des, 4).tolist()} m; joint {j + 1} is {np.degrees(margin[j]):.1f} "
+                f"deg from its limit): the target is out of reach or at a singularity")
+        u_ff = -plant.CalcGravityGeneralizedForces(ctx)  # ctx holds q_next
+        discrete_state.get_mutable_vector(self._state).SetFromVector(
+            np.concatenate([q_next, v_next, d, [limited], u_ff, u, [t]]))
+
+    def _limit_motion(self, p_goal, p_prev, v_prev):
+        """Next applied correction under the interface's speed and acceleration limits."""
+        dt = self._period
+        step = p_goal - p_prev
+        dist = math.sqrt(float(step @ step))
+        v_want = step / dt
+        speed_cap = min(self._max_step / dt, math.sqrt(2.0 * self._a_max * dist))
+        limited = 0.0
+        if dist / dt > speed_cap:
+            v_want = step * (speed_cap / dist)
+            limited = 1.0
+        dv = v_want - v_prev
+        dv_norm = math.sqrt(float(dv @ dv))
+        if dv_norm > self._a_max * dt:
+            v_want = v_prev + dv * (self._a_max * dt / dv_norm)
+            limited = 1.0
+        return p_prev + dt * v_want, v_want, limited
