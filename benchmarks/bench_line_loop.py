@@ -1,8 +1,8 @@
 """Benchmark the Drake line loop against the plain-Python reference loop.
 
-Runs one scenario with :func:`drake_grind.simulation.simulate_line` (the Drake
+Runs one scenario with :func:`drake_grind.line.simulation.simulate_line` (the Drake
 diagram under ``Simulator``) and with
-:func:`drake_grind.reference.simulate_line_reference`, checks that the two
+:func:`drake_grind.line.reference.simulate_line_reference`, checks that the two
 force traces agree (exit status 1 if they differ by more than 1e-9 N), and
 prints wall time (best of ``--repeats``), real-time factor and microseconds per
 controller step of each, side by side. Timings are reported, never asserted.
@@ -22,9 +22,9 @@ import time
 
 import numpy as np
 
-from drake_grind.reference import simulate_line_reference
+from drake_grind.line.reference import simulate_line_reference
+from drake_grind.line.simulation import simulate_line
 from drake_grind.scenarios import load_scenario
-from drake_grind.simulation import simulate_line
 
 FORCE_TOLERANCE_N = 1e-9
 

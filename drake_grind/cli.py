@@ -118,8 +118,8 @@ def _summary(name: str, m: dict) -> str:
 def _simulate(source: str, overrides, out: Path | None, fmt: str, quiet: bool = False,
               meshcat_html: str | None = None):
     from drake_grind.config import ArmScenario
+    from drake_grind.line.simulation import simulate_line
     from drake_grind.scenarios import load_scenario
-    from drake_grind.simulation import simulate_line
 
     scenario = load_scenario(source, overrides)
     out = out or Path("grind_out") / scenario.name

@@ -12,7 +12,7 @@ def plot_line_result(result, *, title: str | None = None) -> Figure:
 
     Parameters
     ----------
-    result : drake_grind.simulation.LineResult
+    result : drake_grind.line.simulation.LineResult
         A finished (or partial) run.
     title : str, optional
         Figure title; defaults to the scenario's description.

@@ -23,7 +23,7 @@ from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoD
 from pydrake.systems.analysis import Simulator
 
 from drake_grind.config import LineScenario
-from drake_grind.line_loop import MakeLineLoop
+from drake_grind.line.loop import MakeLineLoop
 from drake_grind.metrics import settling_time
 from drake_grind.models.impedance import zero_error_reference
 

@@ -12,10 +12,10 @@ from drake_grind.cell.grinding_cell import MakeGrindingCell, MakeSensorRig, iden
 from drake_grind.cell.robot_models import home_joint_positions
 from drake_grind.cell.simulation import simulate_cell
 from drake_grind.config import ArmScenario, FTSensorConfig, Step, SurfaceConfig
+from drake_grind.line.simulation import simulate_line
 from drake_grind.models.gravity import ToolGravityModel
 from drake_grind.models.penetration import SurfaceGeometry
 from drake_grind.scenarios import ScenarioError, load_scenario
-from drake_grind.simulation import simulate_line
 from drake_grind.systems.environment_spring_3d import EnvironmentSpring3D
 from drake_grind.systems.ft_sensor import FTSensor
 

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
+from drake_grind.line.simulation import simulate_line
 from drake_grind.models import impedance as imp
 from drake_grind.scenarios import load_scenario
-from drake_grind.simulation import simulate_line
 
 M, B, K, T = 3.0, 500.0, 2.0e4, 1.0e-3  # Table 1
 

@@ -10,9 +10,9 @@ from drake_grind.analysis.linear import (
     plain_impedance_at_rest,
     printed_eq38_margin_sweep,
 )
+from drake_grind.line.simulation import simulate_line
 from drake_grind.models.impedance import corrected_stability_limit, printed_eq38_stability_limit
 from drake_grind.scenarios import load_scenario
-from drake_grind.simulation import simulate_line
 
 M, B, K, T = 3.0, 500.0, 2.0e4, 1.0e-3
 

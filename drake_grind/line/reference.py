@@ -1,9 +1,9 @@
-"""Plain-Python reference of the 1-D loop of :func:`drake_grind.line_loop.MakeLineLoop`.
+"""Plain-Python reference of the 1-D loop of :func:`drake_grind.line.loop.MakeLineLoop`.
 
 :func:`simulate_line_reference` runs the same discrete law with the same timing
 as the Drake diagram, step by step with Python floats and without Drake, so
 that it serves both as a test oracle for the diagram (it agrees with
-:func:`drake_grind.simulation.simulate_line` to the last bit in the shipped
+:func:`drake_grind.line.simulation.simulate_line` to the last bit in the shipped
 scenarios) and as a fast path for parameter sweeps.
 
 Timing (that of the diagram under Drake's ``Simulator``): every discrete update
@@ -72,7 +72,7 @@ def simulate_line_reference(scenario: LineScenario) -> dict[str, np.ndarray]:
     scenario : LineScenario
         The scenario (validated here). Robot models ``ideal``, ``delay`` and
         ``second_order`` are supported; the surface offset input of the
-        diagram is taken as 0 (as in :func:`drake_grind.simulation.simulate_line`).
+        diagram is taken as 0 (as in :func:`drake_grind.line.simulation.simulate_line`).
 
     Returns
     -------

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
+from drake_grind.line.simulation import simulate_line
 from drake_grind.scenarios import load_scenario
-from drake_grind.simulation import simulate_line
 
 REQUIREMENT_S = 0.5  # paper Section 3.4: back at F_d within 0.5 s
 

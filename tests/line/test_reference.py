@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from drake_grind.reference import sample_count, simulate_line_reference
+from drake_grind.line.reference import sample_count, simulate_line_reference
+from drake_grind.line.simulation import simulate_line
 from drake_grind.scenarios import load_scenario
-from drake_grind.simulation import simulate_line
 
 ATOL_FORCE = 1e-9  # N
 ATOL_POSITION = 1e-12  # m

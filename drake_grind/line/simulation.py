@@ -9,7 +9,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from drake_grind.config import LineScenario
-from drake_grind.line_loop import LOGGED_SIGNALS, MakeLineLoop
+from drake_grind.line.loop import LOGGED_SIGNALS, MakeLineLoop
 from drake_grind.metrics import line_metrics
 from drake_grind.running import END_TIME_SLACK, advance_keeping_partial, chunk_stops
 

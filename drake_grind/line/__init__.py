@@ -1,0 +1,8 @@
+"""The 1-D loop along the contact normal (paper Section 3.4).
+
+- :mod:`drake_grind.line.loop`: ``MakeLineLoop``, the controller, the robot's position loop
+  and the environment spring in one DiagramBuilder;
+- :mod:`drake_grind.line.simulation`: ``simulate_line`` runs a 1-D scenario in Drake and
+  returns its logs and metrics;
+- :mod:`drake_grind.line.reference`: the same loop in plain Python (the test oracle).
+"""
