@@ -37,7 +37,9 @@ import platform
 import sys
 import time
 
-from drake_grind.job import MakeGrindingJob, plan_job, run_job
+from drake_grind.job.grinding_job import MakeGrindingJob
+from drake_grind.job.planning import plan_job
+from drake_grind.job.run import run_job
 from drake_grind.scenarios import load_scenario
 
 SCENARIO = "blade-patch"

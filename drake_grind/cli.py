@@ -178,7 +178,8 @@ def _job_summary(m: dict) -> str:
 
 
 def _run_job(scenario, out: Path, fmt: str, meshcat_html, quiet: bool = False):
-    from drake_grind.job import run_job, write_job_outputs
+    from drake_grind.job.outputs import write_job_outputs
+    from drake_grind.job.run import run_job
 
     bar = None if quiet else _ProgressBar(scenario.name)
     if not quiet:
@@ -220,7 +221,7 @@ def cmd_run(args) -> int:
 
 def cmd_experiment(args) -> int:
     """Constant-force experiment: adaptive vs fixed impedance beside the paper's figures."""
-    from drake_grind.job import PAPER_EFFICIENCY_CM2_PER_S, run_experiment
+    from drake_grind.job.experiment import PAPER_EFFICIENCY_CM2_PER_S, run_experiment
     from drake_grind.scenarios import load_scenario
 
     scenario = load_scenario(args.scenario, args.set)

@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from drake_grind.job import plan_job, run_job
+from drake_grind.job.planning import plan_job
+from drake_grind.job.run import run_job
 from drake_grind.models.impedance import equivalent_stiffness
 from drake_grind.scenarios import load_scenario
 
@@ -102,7 +103,7 @@ def test_unreachable_path_names_the_first_bad_point():
     sc = load_scenario("blade-patch", [
         "workpiece.kind=plate", "workpiece.patch_mm=[-400, -100, 800, 200]",
         "workpiece.patch_centre_xyz=[1.25, 0.0, 0.4]", "compensation.mode=model"])
-    from drake_grind.job import MakeGrindingJob
+    from drake_grind.job.grinding_job import MakeGrindingJob
 
     with pytest.raises(ValueError, match=r"TCP pose \d+ at p_WT = .* mm is not reachable"):
         MakeGrindingJob(sc)

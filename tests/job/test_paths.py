@@ -1,4 +1,4 @@
-"""Tests for drake_grind.paths (paper Sections 2.2, 4.3 and 5.1)."""
+"""Tests for drake_grind.job.paths (paper Sections 2.2, 4.3 and 5.1)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,7 @@ import pytest
 from matplotlib.figure import Figure
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from drake_grind.models.contact import min_tilt_angle
-from drake_grind.paths import (
+from drake_grind.job.paths import (
     PAPER_PATCH,
     GrindSurface,
     ScanPath,
@@ -23,6 +22,7 @@ from drake_grind.paths import (
     zigzag_path,
     zigzag_path_mm,
 )
+from drake_grind.models.contact import min_tilt_angle
 
 D75 = 0.075
 R_WHEEL = D75 / 2.0

@@ -1,0 +1,63 @@
+"""The paper's constant-force experiment (Section 5): adaptive vs fixed impedance at
+4, 8, 12 and 16 N, beside the paper's figures.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Callable
+
+from drake_grind.config import JobScenario
+from drake_grind.job.run import run_job
+
+__all__ = ["PAPER_EXPERIMENT", "PAPER_EFFICIENCY_CM2_PER_S", "run_experiment"]
+
+
+#: The paper's Section 5 results: target force (N) -> max |fluctuation| (N) and percent.
+PAPER_EXPERIMENT = {4.0: (1.5, 37.5), 8.0: (1.5, 18.8), 12.0: (2.2, 18.3), 16.0: (2.7, 16.9)}
+#: The paper's grinding efficiency, cm^2/s (600 cm^2 in 11.2 min, 20 passes).
+PAPER_EFFICIENCY_CM2_PER_S = 0.89
+
+
+def run_experiment(scenario: JobScenario, forces=(4.0, 8.0, 12.0, 16.0), *,
+                   progress: Callable[[str, float], None] | None = None) -> list[dict]:
+    """The constant-force experiment: each force with the adaptive and the fixed impedance.
+
+    The same disturbances (part offset and tilt, sensor noise and seed, marks)
+    for every run; the fixed-impedance controller uses the reference
+    ``x_d = F_d / k_nominal`` along the tool axis from the taught point, plus
+    the trajectory manager's compensation of the next point. (That reference is
+    not zero-error even on the nominal part: the wheel is tilted by theta_min,
+    so its rim reaches deeper than the TCP; the compensation learns this with
+    the part's offset. Nothing is learnt before the first taught point is
+    passed, so the fixed controller's maximum fluctuation is its start-up.)
+    The tool is identified once and reused.
+
+    Returns
+    -------
+    list of dict
+        One row per force: the paper's figures and both controllers' metrics.
+    """
+    rows = []
+    identification = None
+    for f_d in forces:
+        row = {"f_d_N": float(f_d)}
+        paper = PAPER_EXPERIMENT.get(float(f_d))
+        row["paper_fluctuation_max_N"] = paper[0] if paper else None
+        row["paper_fluctuation_pct"] = paper[1] if paper else None
+        for label, adaptive in (("adaptive", True), ("fixed", False)):
+            sc = copy.deepcopy(scenario)
+            sc.controller.f_d = float(f_d)
+            sc.controller.adaptation.enabled = adaptive
+            sc.controller.x_d = float(f_d) / sc.path.k_nominal
+            cb = None if progress is None else (lambda x, lab=f"{f_d:g} N {label}":
+                                                progress(lab, x))
+            r = run_job(sc, progress=cb, identification=identification)
+            if identification is None:
+                identification = r.identification
+            m = r.metrics
+            for key in ("force_fluctuation_max_N", "force_fluctuation_pct", "force_error_rms_N",
+                        "efficiency_cm2_per_s", "residual_mark_height_um", "completed"):
+                row[f"{label}_{key}"] = m.get(key)
+        rows.append(row)
+    return rows

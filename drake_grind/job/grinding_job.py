@@ -1,0 +1,136 @@
+"""The cell for a grinding job: the displaced part, its contact with the current surface,
+the material removal and the trajectory manager, wired into the grinding cell.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.geometry import Box
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_grind.cell.grinding_cell import WireCell, add_arm_plant, solve_start_configuration
+from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS
+from drake_grind.config import JobScenario, SurfaceConfig
+from drake_grind.job.planning import JobPlan, plan_job
+from drake_grind.models.penetration import WorkpieceGeometry
+from drake_grind.models.removal_map import MillingMarks, RemovalMap
+from drake_grind.systems.environment_spring_3d import WorkpieceSpring3D
+from drake_grind.systems.material_removal import MaterialRemoval
+from drake_grind.systems.trajectory_manager import TrajectoryManager
+
+__all__ = ["JOB_LOGGED_SIGNALS", "MakeGrindingJob"]
+
+
+
+#: Logged signals of the job beyond the cell's own.
+JOB_LOGGED_SIGNALS = {
+    "index": ("target", "index"),
+    "progress": ("target", "progress"),
+    "compensation": ("target", "compensation"),
+    "tcp_position": ("target", "tcp_position_W"),
+}
+
+
+def _removal_map(scenario: JobScenario, plan: JobPlan) -> RemovalMap:
+    d, r = scenario.disturbances, scenario.removal
+    marks = (MillingMarks(H=1e-6 * d.mark_height_um, W=1e-3 * d.mark_width_mm)
+             if d.milling_marks and d.mark_height_um > 0 else None)
+    kwargs = {}
+    if r.k_p > 0:
+        kwargs["k_p"] = r.k_p
+    if r.spin_rps > 0:
+        kwargs["spin_rps"] = r.spin_rps
+    if d.wheel_wear_per_cm3 > 0:
+        kwargs["wear_rate"] = d.wheel_wear_per_cm3 * 1e6  # per cm^3 -> per m^3
+    return RemovalMap(plan.patch, resolution=1e-3 * r.resolution_mm, initial=marks, **kwargs)
+
+
+def _add_part_visual(plant, plan: JobPlan, tiles: int = 12) -> None:
+    """Tiles on the real part's patch, for Meshcat (visual only; contact is computed)."""
+    x0, y0, w, h = plan.patch
+    dx, dy = w / tiles, h / tiles
+    surf = plan.surface
+    for i in range(tiles):
+        for j in range(tiles):
+            x, y = x0 + (i + 0.5) * dx, y0 + (j + 0.5) * dy
+            p = np.asarray(surf.point(x, y), dtype=float).reshape(3)
+            n = np.asarray(surf.normal(x, y), dtype=float).reshape(3)
+            R = RotationMatrix.MakeFromOneVector(n, 2)
+            X_PG = RigidTransform(R, p - 0.005 * n)
+            plant.RegisterVisualGeometry(
+                plant.world_body(), plan.X_WP_real @ X_PG, Box(dx, dy, 0.01),
+                f"patch_{i}_{j}", np.array([0.55, 0.57, 0.6, 1.0]))
+
+
+def MakeGrindingJob(scenario: JobScenario, meshcat=None, *, plan: JobPlan | None = None,
+                    identification=None, logging: bool = True):
+    """Build the cell for a grinding job; returns ``(GrindingCell, JobPlan)``.
+
+    The TCP starts ``path.approach_mm`` above the first taught point, dwells
+    there ``path.dwell`` seconds while the controller makes contact, then the
+    :class:`TrajectoryManager` moves it along all passes at ``path.feed_speed``.
+    """
+    plan = plan or plan_job(scenario)
+    builder = DiagramBuilder()
+    plant, scene_graph, arm_model = add_arm_plant(builder, scenario)
+    _add_part_visual(plant, plan)
+    plant.Finalize()
+    approach = 1e-3 * scenario.path.approach_mm
+    X_first = plan.X_WT_all[0]
+    X_start = X_first @ RigidTransform([0.0, 0.0, -approach])
+    q0 = solve_start_configuration(plant, arm_model, X_start)
+    _check_path_reach(plant, arm_model, plan, q0)
+    geometry = WorkpieceGeometry(plan.surface, plan.X_WP_real)
+    wp = scenario.workpiece
+    surface_cfg = SurfaceConfig(kind="plate", k_e=wp.k_e, b_e=wp.b_e, mu=wp.mu, x_e=0.0)
+    env = WorkpieceSpring3D(surface_cfg, geometry, arm_model.tool_body.index(), arm_model.X_ST,
+                            WHEEL_OUTER_RADIUS)
+    ctrl = scenario.controller
+    target = TrajectoryManager(
+        plan.X_WT_all, arm_model.X_ST, arm_model.tool_body.index(),
+        feed_speed=scenario.path.feed_speed, start_time=scenario.path.dwell,
+        period=ctrl.period, k_nominal=scenario.path.k_nominal,
+        compensate=scenario.path.compensate_next,
+        contact_force_threshold=ctrl.adaptation.contact_force_threshold)
+    removal = None
+    if scenario.removal.enabled:
+        removal = builder.AddNamedSystem("removal", MaterialRemoval(
+            _removal_map(scenario, plan), geometry, arm_model.tool_body.index(),
+            arm_model.X_ST, period=scenario.removal.update_period))
+        builder.Connect(plant.get_body_poses_output_port(), removal.get_body_poses_input_port())
+        builder.Connect(plant.get_body_spatial_velocities_output_port(),
+                        removal.get_body_spatial_velocities_input_port())
+    cell = WireCell(builder, plant, scene_graph, arm_model, scenario, q0=q0, X_WT0=X_start,
+                    environment=env, target=target, initial_position=-approach,
+                    meshcat=meshcat, logging=logging, identification=identification,
+                    extra_logs=JOB_LOGGED_SIGNALS, before_build=_connect_removal(removal))
+    return cell, plan
+
+
+def _check_path_reach(plant, arm_model, plan: JobPlan, q_start) -> None:
+    """Every taught point of one pass must be reachable (IK within the joint limits)."""
+    from drake_grind.job.paths import check_reach
+
+    guess = {"q": q_start}
+
+    def reachable(X_WT) -> bool:
+        try:
+            guess["q"] = solve_start_configuration(plant, arm_model, X_WT, guess["q"])
+            return True
+        except ValueError:
+            return False
+
+    check_reach(plan.taught.X_WT, reachable)
+
+
+def _connect_removal(removal):
+    """Wire the removal system to the environment (which WireCell adds to the builder)."""
+
+    def connect(builder):
+        if removal is None:
+            return
+        env = builder.GetSubsystemByName("environment")
+        builder.Connect(env.get_normal_force_output_port(), removal.get_normal_force_input_port())
+        builder.Connect(removal.get_removal_map_output_port(), env.get_removal_map_input_port())
+    return connect
