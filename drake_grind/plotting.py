@@ -146,7 +146,7 @@ def plot_job_force(result, *, title: str | None = None) -> Figure:
 
     Parameters
     ----------
-    result : drake_grind.job.JobResult
+    result : drake_grind.job.run.JobResult
     title : str, optional
     """
     fig = Figure(figsize=(10, 6.5), layout="constrained")

@@ -24,8 +24,9 @@ from __future__ import annotations
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.trajectories import PiecewisePose
 
 from drake_grind.systems._common import measure_tool
 
@@ -33,43 +34,55 @@ __all__ = ["TrajectoryManager", "PathTiming"]
 
 
 class PathTiming:
-    """Arc-length timing of a polyline of taught points at a constant feed speed.
+    """Arc-length timing of taught TCP poses at a constant feed speed, and the pose between.
+
+    The TCP dwells at the first pose until ``start_time``, passes pose ``i`` at
+    ``t_i = start_time + s_i / feed_speed`` (``s_i`` the path length to it) and stops at
+    the last. Between the breaks ``t_i`` Drake's ``PiecewisePose.MakeLinear``
+    interpolates (position linear, orientation slerp); outside them it holds the end
+    poses.
 
     Parameters
     ----------
-    positions : ndarray (N, 3)
-        Taught TCP positions, m.
+    poses : sequence of RigidTransform
+        Taught TCP poses ``X_WT_i`` (at least 2; consecutive positions distinct).
     feed_speed : float
         Speed along the path, m/s.
     start_time : float
-        When the motion starts (the TCP dwells at the first point before), s.
+        When the motion starts, s.
     """
 
-    def __init__(self, positions: np.ndarray, feed_speed: float, start_time: float):
-        p = np.asarray(positions, dtype=float)
+    def __init__(self, poses, feed_speed: float, start_time: float):
+        poses = list(poses)
+        if len(poses) < 2:
+            raise ValueError(f"a path needs at least 2 taught points, got {len(poses)}")
+        p = np.array([X.translation() for X in poses])
         seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
+        same = np.flatnonzero(seg <= 0.0)
+        if same.size:
+            i = int(same[0])
+            raise ValueError(f"taught points {i} and {i + 1} coincide "
+                             f"(p = {np.round(p[i], 6).tolist()} m); remove the repeated point")
         self.cumulative = np.concatenate([[0.0], np.cumsum(seg)])
         self.length = float(self.cumulative[-1])
         self.feed_speed = float(feed_speed)
         self.start_time = float(start_time)
-        self.end_time = self.start_time + self.length / self.feed_speed
+        self.breaks = self.start_time + self.cumulative / self.feed_speed
+        self.end_time = float(self.breaks[-1])
+        self._pose = PiecewisePose.MakeLinear(self.breaks.tolist(), poses)
+
+    def pose(self, t: float) -> RigidTransform:
+        """The interpolated TCP pose at time t."""
+        return self._pose.GetPose(t)
 
     def locate(self, t: float) -> tuple[int, float]:
         """Segment index ``i`` (from point i to i+1) and the fraction along it at time t."""
-        s = min(max((t - self.start_time) * self.feed_speed, 0.0), self.length)
-        n = self.cumulative.size
-        if n < 2:
-            return 0, 0.0
-        i = int(np.searchsorted(self.cumulative, s, side="right")) - 1
-        i = min(max(i, 0), n - 2)
-        L = self.cumulative[i + 1] - self.cumulative[i]
-        frac = (s - self.cumulative[i]) / L if L > 0 else 1.0
-        return i, min(max(frac, 0.0), 1.0)
+        i = self._pose.get_segment_index(t)
+        t0, t1 = self.breaks[i], self.breaks[i + 1]
+        return i, min(max((t - t0) / (t1 - t0), 0.0), 1.0)
 
     def progress(self, t: float) -> float:
         """Fraction of the path length travelled at time t (0 to 1)."""
-        if self.length <= 0:
-            return 1.0
         return min(max((t - self.start_time) * self.feed_speed / self.length, 0.0), 1.0)
 
 
@@ -112,14 +125,10 @@ class TrajectoryManager(LeafSystem):
                  compensate: bool = True, contact_force_threshold: float = 0.5,
                  approach: float = 0.0):
         super().__init__()
-        if len(X_WT_taught) < 2:
-            raise ValueError(f"a path needs at least 2 taught points, got {len(X_WT_taught)}")
         self._X = list(X_WT_taught)
-        self._p = np.array([X.translation() for X in self._X])
-        self._z = np.array([X.rotation().col(2) for X in self._X])
         self._X_ST = X_ST
         self._body = int(tool_body_index)
-        self._timing = PathTiming(self._p, feed_speed, start_time)
+        self._timing = PathTiming(self._X, feed_speed, start_time)
         self._k_nom = float(k_nominal)
         self._compensate = bool(compensate)
         self._threshold = float(contact_force_threshold)
@@ -226,12 +235,7 @@ class TrajectoryManager(LeafSystem):
 
     def _nominal(self, t: float) -> RigidTransform:
         """The taught path interpolated at time t (position linear, orientation slerp)."""
-        i, frac = self._timing.locate(t)
-        X0, X1 = self._X[i], self._X[i + 1]
-        p = (1.0 - frac) * self._p[i] + frac * self._p[i + 1]
-        R = (RotationMatrix(X0.rotation().ToQuaternion().slerp(frac, X1.rotation().ToQuaternion()))
-             if frac > 0 else X0.rotation())
-        return RigidTransform(R, p)
+        return self._timing.pose(t)
 
     def _calc_nominal(self, context, output):
         output.set_value(self._nominal(context.get_time()))
