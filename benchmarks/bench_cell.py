@@ -32,11 +32,11 @@ from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
 
 from drake_grind.cell.grinding_cell import (
     MakeGrindingCell,
-    add_arm_plant,
     make_robot_interface,
     solve_start_configuration,
     start_pose,
 )
+from drake_grind.cell.robot_models import add_arm_plant
 from drake_grind.scenarios import load_scenario
 
 

@@ -221,7 +221,7 @@ def cmd_run(args) -> int:
 
 def cmd_experiment(args) -> int:
     """Constant-force experiment: adaptive vs fixed impedance beside the paper's figures."""
-    from drake_grind.job.experiment import PAPER_EFFICIENCY_CM2_PER_S, run_experiment
+    from drake_grind.job.experiment import experiment_table, run_experiment
     from drake_grind.scenarios import load_scenario
 
     scenario = load_scenario(args.scenario, args.set)
@@ -235,31 +235,12 @@ def cmd_experiment(args) -> int:
     print(f"{scenario.name}: {len(args.forces)} forces x 2 controllers, "
           f"{scenario.passes} pass(es) each ...", file=sys.stderr)
     rows = run_experiment(scenario, args.forces, progress=progress)
-    head = (f"{'F_d':>5s} | {'paper max':>9s} {'paper %':>7s} | {'adaptive max':>12s} "
-            f"{'%':>6s} {'RMS':>6s} | {'fixed max':>9s} {'%':>6s} {'RMS':>6s} | "
-            f"{'eff. cm2/s':>10s}")
-    lines = [head, "-" * len(head)]
-    for r in rows:
-        def g(k, fmt="{:.2f}", r=r):
-            v = r.get(k)
-            return "n/a" if v is None else fmt.format(v)
-
-        lines.append(
-            f"{r['f_d_N']:5.0f} | {g('paper_fluctuation_max_N'):>9s} "
-            f"{g('paper_fluctuation_pct', '{:.1f}'):>7s} | "
-            f"{g('adaptive_force_fluctuation_max_N'):>12s} "
-            f"{g('adaptive_force_fluctuation_pct', '{:.1f}'):>6s} "
-            f"{g('adaptive_force_error_rms_N'):>6s} | {g('fixed_force_fluctuation_max_N'):>9s} "
-            f"{g('fixed_force_fluctuation_pct', '{:.1f}'):>6s} "
-            f"{g('fixed_force_error_rms_N'):>6s} | "
-            f"{g('adaptive_efficiency_cm2_per_s'):>10s}")
-    lines.append(f"paper efficiency: {PAPER_EFFICIENCY_CM2_PER_S} cm2/s (600 cm2, 20 passes, "
-                 "11.2 min); fluctuation = max |f - F_d| while moving along the path")
-    print("\n".join(lines))
+    table = experiment_table(rows)
+    print(table)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "experiment.json").write_text(json.dumps(rows, indent=2) + "\n")
-    (out / "experiment.txt").write_text("\n".join(lines) + "\n")
+    (out / "experiment.txt").write_text(table + "\n")
     print(f"wrote {out / 'experiment.json'} and {out / 'experiment.txt'}")
     return 0
 

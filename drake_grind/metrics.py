@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 
-__all__ = ["settling_time", "first_contact_index", "line_metrics"]
+__all__ = ["settling_time", "first_contact_index", "line_metrics", "approach_speed",
+           "window_force_error"]
 
 
 def first_contact_index(force: np.ndarray, threshold: float = 0.0) -> int | None:
@@ -110,3 +111,43 @@ def line_metrics(t, force, k_e_hat, x_e_hat, *, f_d: float, band: float,
         m["wall_time_s"] = None
         m["real_time_factor"] = None
     return {k: _none_if_nan(v) for k, v in m.items()}
+
+
+def approach_speed(t, position, force, threshold: float = 0.0) -> float | None:
+    """Speed of the tool along the normal just before first contact, m/s.
+
+    The central-difference velocity (``numpy.gradient``) of ``position`` at the sample
+    before the first one with ``force > threshold``; None if there is no contact.
+
+    Examples
+    --------
+    >>> t = [0.0, 0.001, 0.002, 0.003]
+    >>> round(approach_speed(t, [0.0, 1.25e-5, 2.5e-5, 3.75e-5], [0, 0, 1, 2]), 6)
+    0.0125
+    """
+    t = np.asarray(t, dtype=float)
+    i = first_contact_index(force, threshold)
+    if i is None or t.size < 2:
+        return None
+    v = np.gradient(np.asarray(position, dtype=float), t)
+    return float(v[max(i - 1, 0)])
+
+
+def window_force_error(t, force, f_d: float, t0: float, t1: float) -> dict:
+    """Force error ``f_d - f`` over ``t0 <= t < t1``: RMS, largest magnitude and mean force.
+
+    Returns ``{"rms_N", "max_N", "mean_force_N"}`` (each None if the window is empty).
+
+    Examples
+    --------
+    >>> window_force_error([0, 1, 2, 3], [5.0, 4.0, 6.0, 9.0], 5.0, 1, 3)
+    {'rms_N': 1.0, 'max_N': 1.0, 'mean_force_N': 5.0}
+    """
+    t = np.asarray(t, dtype=float)
+    f = np.asarray(force, dtype=float)
+    sel = (t >= t0) & (t < t1)
+    if not sel.any():
+        return {"rms_N": None, "max_N": None, "mean_force_N": None}
+    e = f_d - f[sel]
+    return {"rms_N": float(np.sqrt(np.mean(e**2))), "max_N": float(np.abs(e).max()),
+            "mean_force_N": float(f[sel].mean())}

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from matplotlib.figure import Figure
 
-__all__ = ["plot_line_result", "plot_line_comparison", "plot_cell_result", "plot_job_force"]
+__all__ = ["plot_line_result", "plot_line_comparison", "plot_cell_result", "plot_job_force",
+           "plot_arm_vs_line"]
 
 
 def plot_line_result(result, *, title: str | None = None) -> Figure:
@@ -179,4 +180,35 @@ def plot_job_force(result, *, title: str | None = None) -> Figure:
     ax_c.legend(loc="upper right", fontsize=8)
     ax_c.grid(True, alpha=0.3)
     fig.suptitle(title if title is not None else sc.description)
+    return fig
+
+
+def plot_arm_vs_line(arm_result, line_result, *, t_step: float | None = None,
+                     title: str | None = None) -> Figure:
+    """True normal force through the arm against the 1-D model, with a zoom on the step.
+
+    ``t_step`` (s) defaults to the arm scenario's first surface step; without one the
+    zoom shows the first contact.
+    """
+    sc = arm_result.scenario
+    if t_step is None:
+        steps = sc.surface.step_times()
+        t_step = min(steps) if steps else arm_result.metrics.get("t_first_contact_s") or 0.0
+    fig = Figure(figsize=(12, 3.6), layout="constrained")
+    ax, ax_zoom = fig.subplots(1, 2, gridspec_kw={"width_ratios": [2, 1]})
+    for a in (ax, ax_zoom):
+        a.plot(arm_result.t, arm_result.force, label="arm: true normal force")
+        a.plot(line_result.t, line_result.force, "--", label="1-D model")
+        a.axhline(sc.controller.f_d, color="k", ls=":", lw=1, label="F_d")
+        a.grid(True, alpha=0.3)
+        a.set_xlabel("time [s]")
+    ax.set_ylabel("normal force [N]")
+    ax.set_title(title or f"{sc.name} vs {line_result.scenario.name}")
+    ax.legend(fontsize=8)
+    ax_zoom.set_xlim(t_step - 0.1, t_step + 0.5)
+    near = [r.force[r.t > t_step - 0.1] for r in (arm_result, line_result)]
+    near = [f for f in near if f.size]
+    if near:
+        ax_zoom.set_ylim(min(f.min() for f in near) - 0.5, max(f.max() for f in near) + 0.5)
+    ax_zoom.set_title(f"around t = {t_step:g} s")
     return fig

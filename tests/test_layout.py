@@ -55,7 +55,7 @@ def test_imports_follow_the_layers(path):
     mine = _layer(me)
     if mine == "__init__":
         return
-    for module, names, line in _imports(path):
+    for module, _names, line in _imports(path):
         theirs = _layer(module)
         if theirs == "__init__":
             continue

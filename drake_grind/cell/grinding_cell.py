@@ -26,20 +26,21 @@ from pydrake.common import RandomDistribution, RandomGenerator
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.inverse_kinematics import InverseKinematics
-from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.multibody.plant import MultibodyPlant
 from pydrake.solvers import Solve
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, RandomSource
+from pydrake.systems.primitives import LogVectorOutput, RandomSource
 
+from drake_grind.cell.identification import identify_tool_in_cell
 from drake_grind.cell.robot_models import (
     WHEEL_OUTER_RADIUS,
+    add_arm_plant,
     add_fixture,
-    add_grinding_arm,
     home_joint_positions,
-    set_joint_pd_gains,
+    static_sag,
 )
 from drake_grind.config import ArmConfig, ArmScenario
-from drake_grind.models.gravity import ToolGravityModel, identify_tool_gravity
+from drake_grind.models.gravity import ToolGravityModel
 from drake_grind.models.penetration import SurfaceGeometry
 from drake_grind.systems.adaptive_impedance import AdaptiveImpedanceController
 from drake_grind.systems.environment_spring_3d import EnvironmentSpring3D
@@ -53,9 +54,6 @@ __all__ = [
     "MakeGrindingCell",
     "start_pose",
     "solve_start_configuration",
-    "identify_tool_in_cell",
-    "MakeSensorRig",
-    "SensorRig",
     "CELL_LOGGED_SIGNALS",
     "WireCell",
     "make_robot_interface",
@@ -140,17 +138,6 @@ def solve_start_configuration(plant: MultibodyPlant, arm_model, X_WT: RigidTrans
     return result.GetSolution(q)
 
 
-def _static_sag(plant, arm_model, q, kp) -> np.ndarray:
-    """Joint positions at which the joint servos (stiffness kp) hold the tool's weight."""
-    ctx = plant.CreateDefaultContext()
-    q_eq = np.array(q, dtype=float)
-    for _ in range(3):
-        plant.SetPositions(ctx, q_eq)
-        tau_g = plant.CalcGravityGeneralizedForces(ctx)
-        q_eq = np.asarray(q) + tau_g / np.asarray(kp, dtype=float)
-    return q_eq
-
-
 @dc.dataclass
 class GrindingCell:
     """The built cell and what a user needs to run and inspect it."""
@@ -186,125 +173,6 @@ def _true_gravity_model(arm_model, scenario: ArmScenario) -> ToolGravityModel:
     return ToolGravityModel(weight=arm_model.tool_mass * g, com_S=tuple(arm_model.tool_com_S),
                             force_bias_S=tuple(scenario.sensor.force_bias_N),
                             torque_bias_S=tuple(scenario.sensor.torque_bias_Nm))
-
-
-def add_arm_plant(builder, scenario: ArmScenario):
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, scenario.arm.plant_time_step)
-    plant.set_name("plant")
-    # Live output ports: the reaction force at the measuring weld is that of the
-    # step about to be taken from the current state, so the sensor has a true
-    # reading at initialisation too (sampled ports are zero until the first step).
-    plant.SetUseSampledOutputPorts(False)
-    arm_model = add_grinding_arm(plant)
-    set_joint_pd_gains(plant, arm_model, scenario.arm.joint_kp, scenario.arm.joint_kd)
-    return plant, scene_graph, arm_model
-
-
-@dc.dataclass
-class SensorRig:
-    """The arm and its F/T sensor alone, held in static poses (for identification and tests)."""
-
-    diagram: Diagram
-    plant: MultibodyPlant
-    arm_model: object
-    sensor: FTSensor
-    hold: ConstantVectorSource
-    simulator: object
-    scenario: ArmScenario
-
-    def read_static(self, q, *, settle_s: float = 0.1, samples: int = 1):
-        """Hold joint positions ``q`` (rad), wait ``settle_s``, average ``samples`` readings.
-
-        The arm is started at the configuration where its servos hold the
-        tool's weight, so it is at rest from the start.
-
-        Returns
-        -------
-        (R_WS, wrench) : (ndarray (3, 3), ndarray (6,))
-            The sensor frame's orientation and the mean ``wrench_measured``.
-        """
-        plant, sim = self.plant, self.simulator
-        ctx = sim.get_mutable_context()
-        n = plant.num_positions()
-        q = np.asarray(q, dtype=float)
-        plant_ctx = plant.GetMyMutableContextFromRoot(ctx)
-        self.hold.get_mutable_source_value(self.hold.GetMyMutableContextFromRoot(ctx)
-                                           ).SetFromVector(np.concatenate([q, np.zeros(n)]))
-        plant.SetPositions(plant_ctx, _static_sag(plant, self.arm_model, q,
-                                                  self.scenario.arm.joint_kp))
-        plant.SetVelocities(plant_ctx, np.zeros(n))
-        sim.AdvanceTo(ctx.get_time() + settle_s)
-        T = 1.0 / self.scenario.sensor.rate_hz
-        acc = np.zeros(6)
-        sensor_ctx = self.sensor.GetMyContextFromRoot(ctx)
-        for _ in range(samples):
-            sim.AdvanceTo(ctx.get_time() + T)
-            acc += self.sensor.get_wrench_measured_output_port().Eval(sensor_ctx)
-        R = plant.EvalBodyPoseInWorld(plant_ctx, self.arm_model.tool_body).rotation().matrix()
-        return R, acc / samples
-
-
-def MakeSensorRig(scenario: ArmScenario, *, seed_offset: int = 7919) -> SensorRig:
-    """The arm, its joint servos holding a set-point, and the F/T sensor model; no contact.
-
-    The sensor noise is seeded with ``sensor.seed + seed_offset`` (so that an
-    identification does not reuse the noise of the run it serves).
-    """
-    from pydrake.systems.analysis import Simulator
-
-    builder = DiagramBuilder()
-    plant, _, arm_model = add_arm_plant(builder, scenario)
-    plant.Finalize()
-    n = plant.num_positions()
-    hold = builder.AddNamedSystem("hold", ConstantVectorSource(np.zeros(2 * n)))
-    builder.Connect(hold.get_output_port(), plant.get_desired_state_input_port(arm_model.arm))
-    sensor = builder.AddNamedSystem(
-        "ft_sensor", FTSensor(scenario.sensor, arm_model.measuring_joint.index()))
-    noise = builder.AddNamedSystem(
-        "ft_noise", RandomSource(RandomDistribution.kGaussian, 6, 1.0 / scenario.sensor.rate_hz))
-    builder.Connect(plant.get_reaction_forces_output_port(),
-                    sensor.get_reaction_forces_input_port())
-    builder.Connect(noise.get_output_port(), sensor.get_noise_input_port())
-    diagram = builder.Build()
-    sim = Simulator(diagram)
-    ctx = sim.get_mutable_context()
-    noise.SetRandomContext(noise.GetMyMutableContextFromRoot(ctx),
-                           RandomGenerator(scenario.sensor.seed + seed_offset))
-    return SensorRig(diagram=diagram, plant=plant, arm_model=arm_model, sensor=sensor,
-                     hold=hold, simulator=sim, scenario=scenario)
-
-
-def identify_tool_in_cell(scenario: ArmScenario, q_center, *, progress=None):
-    """Identify tool weight, centre of mass and sensor bias from static poses of the arm.
-
-    The arm holds ``compensation.poses`` wrist configurations around ``q_center``
-    (A4, A5, A6 turned by up to 90, 50 and 90 degrees; seeded), waits for the
-    transient to die out, and averages ``compensation.samples_per_pose`` readings
-    of the same sensor model (bias, noise, quantisation) at each; the least
-    squares of :func:`drake_grind.models.gravity.identify_tool_gravity` does the rest.
-
-    Returns
-    -------
-    IdentificationResult
-    """
-    rig = MakeSensorRig(scenario)
-    plant = rig.plant
-    rng = np.random.default_rng(scenario.sensor.seed)
-    cfg = scenario.compensation
-    lo, hi = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
-    R_list, wrenches = [], []
-    q_center = np.asarray(q_center, dtype=float)
-    for i in range(cfg.poses):
-        q = q_center.copy()
-        if i > 0:
-            q[3:6] += np.radians(rng.uniform([-90, -50, -90], [90, 50, 90]))
-        q = np.clip(q, lo + 0.05, hi - 0.05)
-        R, w = rig.read_static(q, samples=cfg.samples_per_pose)
-        R_list.append(R)
-        wrenches.append(w)
-        if progress is not None:
-            progress((i + 1) / cfg.poses)
-    return identify_tool_gravity(R_list, wrenches)
 
 
 def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
@@ -388,7 +256,7 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     ``before_build(builder)``, if given, is called just before ``Build`` (to
     connect systems added by the caller to the environment or the target).
     """
-    q0_static = _static_sag(plant, arm_model, q0, scenario.arm.joint_kp)
+    q0_static = static_sag(plant, q0, scenario.arm.joint_kp)
     true_model = _true_gravity_model(arm_model, scenario)
     mode = scenario.compensation.mode
     if mode == "model":

@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
-from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.multibody.tree import (
     Body,
     FixedOffsetFrame,
@@ -123,7 +123,7 @@ def make_parser(plant: MultibodyPlant) -> Parser:
 
     Examples
     --------
-    >>> from pydrake.multibody.plant import MultibodyPlant
+    >>> from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
     >>> plant = MultibodyPlant(time_step=1e-3)
     >>> make_parser(plant).package_map().Contains("drake_grind")
     True
@@ -492,3 +492,32 @@ def add_fixture(plant: MultibodyPlant, kind: str, X_WF: RigidTransform, *,
         parser.SetAutoRenaming(renaming)
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(kind, instance), X_WF)
     return instance
+
+
+def add_arm_plant(builder, scenario):
+    """Add the discrete plant (``scenario.arm.plant_time_step``) with its SceneGraph, the arm,
+    sensor and grinder, and the joint servos (``scenario.arm.joint_kp`` / ``joint_kd``).
+
+    Returns ``(plant, scene_graph, arm_model)``; the plant is not finalised.
+    """
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, scenario.arm.plant_time_step)
+    plant.set_name("plant")
+    # Live output ports: the reaction force at the measuring weld is that of the
+    # step about to be taken from the current state, so the sensor has a true
+    # reading at initialisation too (sampled ports are zero until the first step).
+    plant.SetUseSampledOutputPorts(False)
+    arm_model = add_grinding_arm(plant)
+    set_joint_pd_gains(plant, arm_model, scenario.arm.joint_kp, scenario.arm.joint_kd)
+    return plant, scene_graph, arm_model
+
+
+def static_sag(plant, q, kp) -> np.ndarray:
+    """Joint positions at which the joint servos (stiffness ``kp``, N m/rad) hold the tool's
+    weight when commanded to ``q`` (rad): ``q + tau_g(q_eq) / kp``, three fixed-point steps."""
+    ctx = plant.CreateDefaultContext()
+    q_eq = np.array(q, dtype=float)
+    for _ in range(3):
+        plant.SetPositions(ctx, q_eq)
+        tau_g = plant.CalcGravityGeneralizedForces(ctx)
+        q_eq = np.asarray(q) + tau_g / np.asarray(kp, dtype=float)
+    return q_eq

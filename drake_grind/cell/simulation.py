@@ -10,6 +10,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from drake_grind.cell.grinding_cell import CELL_LOGGED_SIGNALS, GrindingCell, MakeGrindingCell
+from drake_grind.cell.identification import identification_report
 from drake_grind.config import ArmScenario
 from drake_grind.metrics import first_contact_index, line_metrics
 from drake_grind.running import (
@@ -195,18 +196,3 @@ def simulate_cell(scenario: ArmScenario, *, progress: Callable[[float], None] | 
     if cell.identification is not None:
         result.metrics.update(identification_report(cell))
     return result
-
-
-def identification_report(cell: GrindingCell) -> dict:
-    """Identified vs true tool weight, centre of mass and sensor bias (errors in SI)."""
-    est, true = cell.identification.model, cell.true_gravity_model
-    return {
-        "identified_weight_N": est.weight,
-        "identification_weight_error_N": est.weight - true.weight,
-        "identification_com_error_mm": 1e3 * float(np.linalg.norm(
-            np.subtract(est.com_S, true.com_S))),
-        "identification_force_bias_error_N": float(np.linalg.norm(
-            np.subtract(est.force_bias_S, true.force_bias_S))),
-        "identification_torque_bias_error_Nm": float(np.linalg.norm(
-            np.subtract(est.torque_bias_S, true.torque_bias_S))),
-    }

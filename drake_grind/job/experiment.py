@@ -10,7 +10,7 @@ from collections.abc import Callable
 from drake_grind.config import JobScenario
 from drake_grind.job.run import run_job
 
-__all__ = ["PAPER_EXPERIMENT", "PAPER_EFFICIENCY_CM2_PER_S", "run_experiment"]
+__all__ = ["PAPER_EXPERIMENT", "PAPER_EFFICIENCY_CM2_PER_S", "run_experiment", "experiment_table"]
 
 
 #: The paper's Section 5 results: target force (N) -> max |fluctuation| (N) and percent.
@@ -61,3 +61,34 @@ def run_experiment(scenario: JobScenario, forces=(4.0, 8.0, 12.0, 16.0), *,
                 row[f"{label}_{key}"] = m.get(key)
         rows.append(row)
     return rows
+
+
+def experiment_table(rows: list[dict]) -> str:
+    """The experiment's rows (:func:`run_experiment`) as a text table beside the paper's.
+
+    Columns: ``F_d``; the paper's max fluctuation (N, %); the adaptive and the fixed
+    impedance's max fluctuation (N, % of F_d) and RMS error (N); the adaptive run's
+    residual mark height (um) and efficiency (cm^2/s). A missing value prints ``n/a``.
+    """
+    head = (f"{'F_d':>5s} | {'paper max':>9s} {'paper %':>7s} | {'adaptive max':>12s} "
+            f"{'%':>6s} {'RMS':>6s} | {'fixed max':>9s} {'%':>6s} {'RMS':>6s} | "
+            f"{'marks um':>8s} | {'eff. cm2/s':>10s}")
+    lines = [head, "-" * len(head)]
+    for r in rows:
+        def g(k, fmt="{:.2f}", r=r):
+            v = r.get(k)
+            return "n/a" if v is None else fmt.format(v)
+
+        lines.append(
+            f"{r['f_d_N']:5.0f} | {g('paper_fluctuation_max_N'):>9s} "
+            f"{g('paper_fluctuation_pct', '{:.1f}'):>7s} | "
+            f"{g('adaptive_force_fluctuation_max_N'):>12s} "
+            f"{g('adaptive_force_fluctuation_pct', '{:.1f}'):>6s} "
+            f"{g('adaptive_force_error_rms_N'):>6s} | {g('fixed_force_fluctuation_max_N'):>9s} "
+            f"{g('fixed_force_fluctuation_pct', '{:.1f}'):>6s} "
+            f"{g('fixed_force_error_rms_N'):>6s} | "
+            f"{g('adaptive_residual_mark_height_um'):>8s} | "
+            f"{g('adaptive_efficiency_cm2_per_s'):>10s}")
+    lines.append(f"paper efficiency: {PAPER_EFFICIENCY_CM2_PER_S} cm2/s (600 cm2, 20 passes, "
+                 "11.2 min); fluctuation = max |f - F_d| while moving along the path")
+    return "\n".join(lines)

@@ -9,8 +9,8 @@ from pydrake.geometry import Box
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_grind.cell.grinding_cell import WireCell, add_arm_plant, solve_start_configuration
-from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS
+from drake_grind.cell.grinding_cell import WireCell, solve_start_configuration
+from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS, add_arm_plant
 from drake_grind.config import JobScenario, SurfaceConfig
 from drake_grind.job.planning import JobPlan, plan_job
 from drake_grind.models.penetration import WorkpieceGeometry

@@ -12,7 +12,7 @@ from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS
 if TYPE_CHECKING:
     from drake_grind.job.run import JobResult
 
-__all__ = ["job_metrics"]
+__all__ = ["job_metrics", "corrected_points", "fluctuation_from_point"]
 
 
 def job_metrics(r: JobResult, wall_time_s: float | None, grinding_time_s: float) -> dict:
@@ -76,3 +76,48 @@ def job_metrics(r: JobResult, wall_time_s: float | None, grinding_time_s: float)
     else:
         m["wall_time_s"] = m["real_time_factor"] = None
     return m
+
+
+def corrected_points(r: JobResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Where the TCP was, along each taught tool axis, as it passed the taught points.
+
+    The samples are: the start of the motion (taught point 0, at ``path.dwell``), each
+    sample at which the trajectory manager's segment index steps up (taught point
+    ``index`` has just been passed) and, if the path was finished, the first sample at
+    the end (the last taught point).
+
+    Returns
+    -------
+    ids : ndarray of int
+        Taught point of each passage (into ``r.plan.X_WT_all``).
+    samples : ndarray of int
+        Sample index of each passage.
+    distance : ndarray
+        ``(p_TCP - p_taught) . z_taught``, m: the correction along the tool axis
+        (positive into the part).
+    """
+    k0 = int(np.argmax(r.t >= r.scenario.path.dwell))
+    ks = [k0] + list(np.flatnonzero(np.diff(r.index) > 0) + 1)
+    ids = [0] + [int(r.index[k]) for k in ks[1:]]
+    end = np.flatnonzero(r.progress >= 1.0 - 1e-9)
+    if end.size:
+        ks.append(int(end[0]))
+        ids.append(len(r.taught_W) - 1)
+    ks, ids = np.array(ks, dtype=int), np.array(ids, dtype=int)
+    z = np.array([X.rotation().col(2) for X in r.plan.X_WT_all])
+    dist = np.einsum("ij,ij->i", r.tcp_position[ks] - r.taught_W[ids], z[ids])
+    return ids, ks, dist
+
+
+def fluctuation_from_point(r: JobResult, first_point: int = 2) -> float | None:
+    """Largest ``|f - F_d|`` while moving, from taught point ``first_point`` on, N.
+
+    With the default 2: after the offset learnt at point 1 has ramped in over segment 1,
+    i.e. the fixed impedance's fluctuation once the compensation of the next point acts
+    (its start-up, before anything is learnt, is left out). None if no sample qualifies.
+    """
+    sel = ((r.t >= r.scenario.path.dwell) & (r.progress < 1.0 - 1e-9)
+           & (r.index >= first_point))
+    if not sel.any():
+        return None
+    return float(np.abs(r.force[sel] - r.scenario.controller.f_d).max())

@@ -145,7 +145,7 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
     result.metrics = job_metrics(result, wall, grinding)
     result.metrics["completed"] = completed
     if cell.identification is not None:
-        from drake_grind.cell.simulation import identification_report
+        from drake_grind.cell.identification import identification_report
 
         result.metrics.update(identification_report(cell))
     result.identification = cell.identification

@@ -13,13 +13,15 @@ The 3-D contact (:mod:`drake_grind.systems.environment_spring_3d`) and the remov
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_grind.config import SurfaceConfig
 
-__all__ = ["SurfaceGeometry", "WorkpieceGeometry"]
+__all__ = ["SurfaceGeometry", "WorkpieceGeometry", "wheel_points_T", "wheel_depth"]
 
 
 class SurfaceGeometry:
@@ -95,3 +97,38 @@ class WorkpieceGeometry:
         depth = (f - z) * scale
         normals_P = np.column_stack([-fx * scale, -fy * scale, scale])
         return depth, normals_P @ self.R_WP.T
+
+
+def wheel_points_T(outer_radius: float, rim_points: int) -> np.ndarray:
+    """The wheel's test points in the TCP frame T: the face centre, then ``rim_points``
+    points evenly on the outer rim (``z = 0``, the end face), shape ``(rim_points + 1, 3)``, m.
+
+    The 3-D contact checks these for penetration (the deepest one sets the force).
+    """
+    th = np.linspace(0.0, 2.0 * math.pi, rim_points, endpoint=False)
+    rim_T = np.column_stack([outer_radius * np.cos(th), outer_radius * np.sin(th),
+                             np.zeros(rim_points)])
+    return np.vstack([[0.0, 0.0, 0.0], rim_T])
+
+
+def wheel_depth(geometry: WorkpieceGeometry, poses_WT, outer_radius: float,
+                rim_points: int = 24) -> np.ndarray:
+    """Deepest penetration (m, > 0 inside) of the wheel's face into the part at each TCP pose.
+
+    Parameters
+    ----------
+    geometry : WorkpieceGeometry
+        The placed part (nominal or real).
+    poses_WT : sequence of RigidTransform
+        TCP poses ``X_WT`` (e.g. the taught points).
+    outer_radius : float
+        Outer radius of the wheel's end face, m.
+    rim_points : int
+        Points on the rim (the contact model's default is 24).
+    """
+    pts_T = wheel_points_T(outer_radius, rim_points)
+    out = []
+    for X in poses_WT:
+        pts_W = (X.rotation().matrix() @ pts_T.T).T + X.translation()
+        out.append(float(geometry.penetration(pts_W)[0].max()))
+    return np.array(out)

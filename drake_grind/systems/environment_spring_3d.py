@@ -19,7 +19,7 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from drake_grind.config import SurfaceConfig
-from drake_grind.models.penetration import SurfaceGeometry, WorkpieceGeometry
+from drake_grind.models.penetration import SurfaceGeometry, WorkpieceGeometry, wheel_points_T
 from drake_grind.systems._common import cross, schedule_value, zero_spatial_velocity
 
 __all__ = ["EnvironmentSpring3D", "WorkpieceSpring3D"]
@@ -63,11 +63,7 @@ class EnvironmentSpring3D(LeafSystem):
         self._geometry = geometry
         self._body = tool_body_index
         self._X_ST = X_ST
-        n = config.rim_points
-        th = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
-        rim_T = np.column_stack([wheel_outer_radius * np.cos(th),
-                                 wheel_outer_radius * np.sin(th), np.zeros(n)])
-        pts_T = np.vstack([[0.0, 0.0, 0.0], rim_T])
+        pts_T = wheel_points_T(wheel_outer_radius, config.rim_points)
         self._pts_S = (X_ST.rotation().matrix() @ pts_T.T).T + X_ST.translation()
         self._poses_port = self.DeclareAbstractInputPort(
             "body_poses", AbstractValue.Make([RigidTransform()]))

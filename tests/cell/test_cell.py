@@ -8,7 +8,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.math import SpatialForce, SpatialVelocity
 
-from drake_grind.cell.grinding_cell import MakeGrindingCell, MakeSensorRig, identify_tool_in_cell
+from drake_grind.cell.grinding_cell import MakeGrindingCell
+from drake_grind.cell.identification import MakeSensorRig, identify_tool_in_cell
 from drake_grind.cell.robot_models import home_joint_positions
 from drake_grind.cell.simulation import simulate_cell
 from drake_grind.config import ArmScenario, FTSensorConfig, Step, SurfaceConfig

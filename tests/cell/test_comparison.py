@@ -1,0 +1,36 @@
+"""The arm against its 1-D counterpart (drake_grind.cell.comparison)."""
+
+import pytest
+
+from drake_grind.cell.comparison import compare_with_line, line_counterpart
+from drake_grind.scenarios import load_scenario
+
+
+def test_line_counterpart_carries_the_controller_surface_and_steps():
+    arm = load_scenario("arm-position-step", ["surface.b_e=3.0", "controller.f_d=7.0"])
+    line = line_counterpart(arm)
+    assert line.controller == arm.controller
+    assert line.controller is not arm.controller
+    env = line.environment
+    assert (env.k_e, env.x_e, env.b_e) == (15000.0, 0.010, 3.0)
+    assert [(s.time, s.value) for s in env.x_e_steps] == [(2.5, 0.009)]
+    assert (line.duration, line.settle_band) == (arm.duration, arm.settle_band)
+    assert (line.robot.model, line.robot.x0) == ("ideal", 0.0)
+    # the shipped 1-D scenario of the same case is this one
+    assert line.controller.impedance == load_scenario("position-step").controller.impedance
+
+
+def test_a_sweep_has_no_1d_counterpart():
+    with pytest.raises(ValueError, match="sweep.enabled"):
+        line_counterpart(load_scenario("arm-reorient"))
+
+
+def test_arm_approaches_at_the_interface_limit_and_the_line_much_faster():
+    arm = load_scenario("arm-position-step", ["duration=1.2", "surface.x_e_steps=[]",
+                                              "compensation.mode=model"])
+    cmp = compare_with_line(arm)
+    arm_row, line_row = cmp.rows["arm (true force)"], cmp.rows["1-D model"]
+    # the robot interface limits the correction to 0.05 mm per 4 ms cycle = 12.5 mm/s
+    assert arm_row["approach_mm_per_s"] == pytest.approx(12.5, rel=0.02)
+    assert line_row["approach_mm_per_s"] > 10 * arm_row["approach_mm_per_s"]
+    assert arm_row["t_first_contact_s"] == pytest.approx(0.81, abs=0.01)
