@@ -6,6 +6,7 @@
     drake-grind experiment                   # constant force at 4/8/12/16 N, adaptive vs fixed
     drake-grind paper                        # the paper's Section 3.4 simulations vs 0.5 s
     drake-grind simulate SCENARIO [--out DIR] [--set key=value ...] [--meshcat-html FILE]
+    drake-grind faults [SCENARIO] [--out DIR] # each fault class, supervisor on and off
     drake-grind show SCENARIO [--set ...]    # the fully resolved YAML: every key you can --set
     drake-grind list                         # shipped scenarios
 
@@ -87,12 +88,32 @@ def _write_outputs(result, out: Path, fmt: str, diagram=None) -> list[Path]:
     return written
 
 
+#: Exit codes: the run completed; it was interrupted or failed (partial outputs written);
+#: a bad input (one error line); the safety supervisor stopped it (outputs written).
+EXIT_COMPLETED, EXIT_INCOMPLETE, EXIT_BAD_INPUT, EXIT_STOPPED = 0, 1, 2, 3
+
+
+def _exit_code(m: dict) -> int:
+    status = m.get("status", "completed" if m.get("completed", True) else "failed")
+    if status == "completed":
+        return EXIT_COMPLETED
+    return EXIT_STOPPED if status.startswith("stopped") else EXIT_INCOMPLETE
+
+
+def _safety_line(m: dict) -> str:
+    log = m.get("safety_event_log") or []
+    shown = "; ".join(f"{e['t_s']:.3f} s {e['message']}" for e in log[:3])
+    more = f"; ... ({len(log) - 3} more)" if len(log) > 3 else ""
+    return (f"  approach speed max {_fmt(m.get('approach_speed_max_mm_per_s'), 'mm/s')}; "
+            f"safety events {m.get('safety_events', 0)}" + (f": {shown}{more}" if log else ""))
+
+
 def _summary(name: str, m: dict) -> str:
     has_step = m.get("peak_force_after_step_N") is not None
     lines = [
-        f"{name}: {'completed' if m.get('completed', True) else 'INCOMPLETE'}",
+        f"{name}: {m.get('status', 'completed' if m.get('completed', True) else 'INCOMPLETE')}",
         f"  first contact at {_fmt(m.get('t_first_contact_s'), 's')}, "
-        f"impact peak {_fmt(m.get('peak_force_N'), 'N')}",
+        f"impact peak {_fmt(m.get('impact_peak_N', m.get('peak_force_N')), 'N')}",
         f"  settling (±band of F_d) after contact {_fmt(m.get('settling_time_contact_s'), 's')}, "
         f"after step "
         f"{_fmt(m.get('settling_time_step_s'), 's') if has_step else 'n/a (no step)'}",
@@ -100,6 +121,7 @@ def _summary(name: str, m: dict) -> str:
         f"k^_e = {_fmt(m.get('k_e_hat_final_N_per_m'), 'N/m', 6)}, "
         f"x^_e = {_fmt(m.get('x_e_hat_final_m'), 'm', 5)}, "
         f"contact lost: {_fmt(m.get('contact_lost'))}",
+        _safety_line(m),
         f"  real-time factor {_fmt(m.get('real_time_factor'), 'x')}",
     ]
     if "gravity_residual_max_N" in m:
@@ -152,10 +174,15 @@ def _simulate(source: str, overrides, out: Path | None, fmt: str, quiet: bool = 
     if not quiet:
         print(_summary(scenario.name, result.metrics))
         print(f"  wrote {', '.join(str(p) for p in written)}")
-    if not result.completed:
-        print(f"drake-grind: warning: {result.error}; outputs hold the partial run",
-              file=sys.stderr)
+    _warn_incomplete(result)
     return result
+
+
+def _warn_incomplete(result) -> None:
+    if not result.completed:
+        t_end = result.t[-1] if getattr(result, "t", None) is not None and result.t.size else 0.0
+        print(f"drake-grind: {result.error}; the outputs hold the run up to t = {t_end:.3f} s",
+              file=sys.stderr)
 
 
 def _job_summary(m: dict) -> str:
@@ -163,6 +190,9 @@ def _job_summary(m: dict) -> str:
         return _fmt(m.get(key), unit, digits)
 
     return "\n".join([
+        f"  first contact at {f('t_first_contact_s', 's')}, impact peak "
+        f"{f('impact_peak_N', 'N')}",
+        _safety_line(m),
         f"  path {f('path_length_m', 'm')} over {m.get('taught_points')} taught points "
         f"(coverage {f('path_coverage')}), {m.get('passes')} pass(es), "
         f"grinding time {f('grinding_time_s', 's')}",
@@ -190,13 +220,10 @@ def _run_job(scenario, out: Path, fmt: str, meshcat_html, quiet: bool = False):
     if meshcat_html:
         written.append(Path(meshcat_html))
     if not quiet:
-        state = "completed" if result.completed else f"INCOMPLETE ({result.error})"
-        print(f"{scenario.name}: {state}")
+        print(f"{scenario.name}: {result.metrics.get('status', 'completed')}")
         print(_job_summary(result.metrics))
         print(f"  wrote {', '.join(str(p) for p in written)}")
-    if not result.completed:
-        print(f"drake-grind: warning: {result.error}; outputs hold the partial run",
-              file=sys.stderr)
+    _warn_incomplete(result)
     return result
 
 
@@ -216,7 +243,7 @@ def cmd_run(args) -> int:
     html = None if args.no_meshcat else str(out / "replay.html")
     out.mkdir(parents=True, exist_ok=True)
     result = _run_job(scenario, out, args.format, html)
-    return 0 if result.completed else 1
+    return _exit_code(result.metrics)
 
 
 def cmd_experiment(args) -> int:
@@ -248,7 +275,39 @@ def cmd_experiment(args) -> int:
 def cmd_simulate(args) -> int:
     result = _simulate(args.scenario, args.set, Path(args.out) if args.out else None,
                        args.format, meshcat_html=args.meshcat_html)
-    return 0 if result.completed else 1
+    return _exit_code(result.metrics)
+
+
+def cmd_faults(args) -> int:
+    """Each fault class alone, supervisor on and off: faults.json, faults.md, faults.png."""
+    from drake_grind.faults import (
+        FAULT_CLASSES,
+        fault_table,
+        plot_fault_campaign,
+        run_fault_campaign,
+    )
+    from drake_grind.scenarios import load_scenario
+
+    scenario = load_scenario(args.scenario, args.set)
+    classes = args.classes or list(FAULT_CLASSES)
+    unknown = [c for c in classes if c not in FAULT_CLASSES]
+    if unknown:
+        raise ValueError(f"--classes: unknown fault class(es) {', '.join(unknown)}; "
+                         f"known: {', '.join(FAULT_CLASSES)}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    print(f"{scenario.name}: {len(classes)} fault classes x supervisor on/off ...",
+          file=sys.stderr)
+    rows, runs = run_fault_campaign(
+        scenario, classes, t_fault=args.at,
+        progress=lambda label: print(f"  {label}", file=sys.stderr))
+    table = fault_table(rows)
+    print(table)
+    (out / "faults.json").write_text(json.dumps(rows, indent=2) + "\n")
+    (out / "faults.md").write_text(table + "\n")
+    plot_fault_campaign(runs).savefig(out / "faults.png", dpi=110)
+    print(f"wrote {out / 'faults.json'}, {out / 'faults.md'}, {out / 'faults.png'}")
+    return EXIT_COMPLETED
 
 
 def cmd_show(args) -> int:
@@ -340,6 +399,18 @@ def build_parser() -> argparse.ArgumentParser:
     add_set(s)
     s.set_defaults(func=cmd_simulate)
 
+    fa = sub.add_parser(
+        "faults", help="inject each fault class alone, supervisor on and off: faults.json")
+    fa.add_argument("scenario", nargs="?", default="arm-position-step",
+                    help="any scenario (default: arm-position-step)")
+    fa.add_argument("--out", default="grind_out/faults", help="output folder")
+    fa.add_argument("--classes", nargs="+", metavar="CLASS",
+                    help="fault classes to run (default: all; see drake_grind.faults)")
+    fa.add_argument("--at", type=float, metavar="SECONDS",
+                    help="when the faults start (default: once contact has settled)")
+    add_set(fa)
+    fa.set_defaults(func=cmd_faults)
+
     sh = sub.add_parser("show", help="print the fully resolved scenario YAML")
     sh.add_argument("scenario")
     add_set(sh)
@@ -357,10 +428,12 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("drake-grind: interrupted", file=sys.stderr)
         return 130
-    except (ValueError, RuntimeError, OSError) as e:
+    except (ValueError, RuntimeError, OSError, SystemExit) as e:
+        # SystemExit: pydrake raises it on some internal assertions; it must not end the
+        # process without a line
         msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         print(f"drake-grind: error: {msg}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
 
 
 if __name__ == "__main__":

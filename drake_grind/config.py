@@ -154,6 +154,193 @@ class RobotLoopConfig:
                                  f"got {self.bandwidth_hz} Hz")
 
 
+# --------------------------------------------------------------------------------------
+# Safety: the approach, the supervisor's limits, and injected faults (every scenario kind).
+# --------------------------------------------------------------------------------------
+
+APPROACH_MODES = ("guarded", "controller")
+FAULT_KINDS = ("spike", "dropout", "stale", "saturation", "bias_drift", "contact_loss",
+               "stiffness_step", "estimator")
+SENSOR_FAULTS = ("spike", "dropout", "stale", "saturation", "bias_drift")
+
+
+@dc.dataclass
+class ApproachConfig:
+    """How the tool reaches the surface from its stand-off, and leaves it at the end.
+
+    ``guarded`` (what commercial force control does): the supervisor moves the tool along
+    the normal at ``speed`` until the measured force exceeds ``contact_force``, then hands
+    over to the force controller (bumpless: the controller starts from where the tool is).
+    ``controller``: the impedance law itself drives the approach from the start (the
+    paper's Section 3.4 simulation, whose impact this reproduces).
+    """
+
+    mode: str = "guarded"  # "guarded" | "controller"
+    speed: float = 0.01  # approach (and re-approach) speed, m/s (below the interface's 12.5)
+    contact_force: float = 1.0  # measured force that ends the approach, N
+    max_travel: float = 0.03  # no contact within this travel: stop (no part there), m
+    retract: bool = False  # retract along the normal when the program ends
+    retract_speed: float = 0.025  # m/s
+    retract_distance: float = 0.01  # m, from where the tool is when it starts retracting
+
+    def validate(self, prefix: str = "approach") -> None:
+        check_choice(f"{prefix}.mode", self.mode, APPROACH_MODES)
+        check_range(f"{prefix}.speed", self.speed, 0.0, 0.1, "m/s", low_inclusive=False)
+        check_range(f"{prefix}.contact_force", self.contact_force, 0.0, 100.0, "N",
+                    low_inclusive=False)
+        check_range(f"{prefix}.max_travel", self.max_travel, 0.0, 1.0, "m", low_inclusive=False)
+        check_range(f"{prefix}.retract_speed", self.retract_speed, 0.0, 0.5, "m/s",
+                    low_inclusive=False)
+        check_range(f"{prefix}.retract_distance", self.retract_distance, 0.0, 0.5, "m",
+                    low_inclusive=False)
+
+
+@dc.dataclass
+class SafetyConfig:
+    """The safety supervisor between the sensor, the controller and the robot.
+
+    Every control period it checks the measured force (limit, contact loss) and the
+    sensor's health (non-finite, stale, spike, saturation), and the controller's command
+    (finite, step, offset); each event is logged with its time and reason. Reactions:
+    force limit, saturation, a bad command, no contact within the approach travel, or a
+    sensor invalid for longer than ``sensor_timeout``: stop (retract and end the run);
+    a spike below the limit: the sample is rejected (the controller sees the last good
+    one); a non-finite or stale reading: hold (the tool stops where it is, the estimator
+    is frozen) until the sensor is back; contact lost while the program expects it:
+    re-approach at the approach speed.
+    """
+
+    enabled: bool = True  # False: no supervisor (to see what it prevents)
+    force_limit: float = 22.0  # largest measured normal force, N (the tool's rating, Table 2)
+    contact_loss_force: float = 0.3  # below this while contact is expected ..., N
+    contact_loss_time: float = 0.02  # ... this long: contact lost, re-approach, s
+    spike_step: float = 3.0  # a one-sample jump of the reading above this is a spike, N
+    max_reject_samples: int = 5  # a jump that persists longer is taken as real
+    stale_samples: int = 20  # the same sensor sample this many periods: stale
+    sensor_timeout: float = 0.05  # invalid or stale longer than this: stop, s
+    max_command_step: float = 0.001  # largest change of the command in one period, m
+    max_command_offset: float = 0.02  # largest |command - measured position|, m
+
+    def validate(self, prefix: str = "safety") -> None:
+        check_range(f"{prefix}.force_limit", self.force_limit, 0.0, 1.0e4, "N",
+                    low_inclusive=False)
+        check_range(f"{prefix}.contact_loss_force", self.contact_loss_force, 0.0,
+                    self.force_limit, "N")
+        check_range(f"{prefix}.contact_loss_time", self.contact_loss_time, 0.0, 10.0, "s",
+                    low_inclusive=False)
+        check_range(f"{prefix}.spike_step", self.spike_step, 0.0, 1.0e4, "N",
+                    low_inclusive=False)
+        check_int_range(f"{prefix}.max_reject_samples", self.max_reject_samples, 1, 1000)
+        check_int_range(f"{prefix}.stale_samples", self.stale_samples, 2, 100000)
+        check_range(f"{prefix}.sensor_timeout", self.sensor_timeout, 0.0, 10.0, "s",
+                    low_inclusive=False)
+        check_range(f"{prefix}.max_command_step", self.max_command_step, 0.0, 0.1, "m",
+                    low_inclusive=False)
+        check_range(f"{prefix}.max_command_offset", self.max_command_offset, 0.0, 1.0, "m",
+                    low_inclusive=False)
+
+
+@dc.dataclass
+class FaultConfig:
+    """A fault injected into a run: its kind, when it starts, how long it lasts, its size.
+
+    Kinds and the field that sizes each (the others are ignored):
+
+    - ``spike``: the normal force reading jumps by ``force_N``;
+    - ``dropout``: the sensor sends nothing (reading zero, sample counter stalled);
+    - ``stale``: the sensor repeats its last sample (reading and counter frozen);
+    - ``saturation``: the force range drops to ``range_N`` per axis;
+    - ``bias_drift``: the normal force bias grows at ``rate_N_per_s``, and is re-tared at
+      the end of the fault;
+    - ``contact_loss``: the surface moves ``distance`` away along the normal at ``speed``
+      (0: at once), stays there until ``start + duration`` and comes back at ``speed``;
+    - ``stiffness_step``: the surface stiffness is multiplied by ``factor`` (``duration``
+      0: for the rest of the run; 1000 is the literal reading of the paper's "K_e = 10");
+    - ``estimator``: the adaptation gains are multiplied by ``factor`` and, if
+      ``k_e_hat0`` > 0, the initial stiffness estimate is set to it (for the whole run:
+      ``start`` must be 0, ``duration`` is not used).
+    """
+
+    kind: str = "spike"  # one of FAULT_KINDS
+    start: float = 1.5  # s
+    duration: float = 0.005  # s (0: to the end of the run, stiffness_step only)
+    force_N: float = 1000.0  # spike: jump of the normal force reading, N
+    range_N: float = 10.0  # saturation: force range per axis during the fault, N
+    rate_N_per_s: float = 20.0  # bias_drift: growth of the normal force bias, N/s
+    distance: float = 0.005  # contact_loss: how far the surface moves away, m
+    speed: float = 0.01  # contact_loss: how fast it moves away and back, m/s (0: at once)
+    factor: float = 1000.0  # stiffness_step: stiffness factor; estimator: gain factor
+    k_e_hat0: float = 0.0  # estimator: initial stiffness estimate, N/m (0: unchanged)
+
+    def validate(self, prefix: str = "fault") -> None:
+        check_choice(f"{prefix}.kind", self.kind, FAULT_KINDS)
+        check_nonnegative(f"{prefix}.start", self.start, "s")
+        check_nonnegative(f"{prefix}.duration", self.duration, "s")
+        if self.duration == 0.0 and self.kind not in ("stiffness_step", "estimator"):
+            raise ValueError(f"{prefix}.duration must be > 0 s for kind {self.kind!r} "
+                             "(0, for the rest of the run, is for stiffness_step and "
+                             "estimator only)")
+        if self.kind == "spike":
+            check_finite(f"{prefix}.force_N", self.force_N)
+        elif self.kind == "saturation":
+            check_positive(f"{prefix}.range_N", self.range_N, "N")
+        elif self.kind == "bias_drift":
+            check_finite(f"{prefix}.rate_N_per_s", self.rate_N_per_s)
+        elif self.kind == "contact_loss":
+            check_range(f"{prefix}.distance", self.distance, 0.0, 0.1, "m",
+                        low_inclusive=False)
+            check_range(f"{prefix}.speed", self.speed, 0.0, 10.0, "m/s")
+        elif self.kind in ("stiffness_step", "estimator"):
+            check_range(f"{prefix}.factor", self.factor, 0.0, 1.0e9, low_inclusive=False)
+        if self.kind == "estimator":
+            check_nonnegative(f"{prefix}.k_e_hat0", self.k_e_hat0, "N/m")
+            if self.start != 0.0:
+                raise ValueError(f"{prefix}.start must be 0 for kind 'estimator' (the gains "
+                                 f"and the initial estimate apply from the start), "
+                                 f"got {self.start} s")
+
+    @property
+    def end(self) -> float:
+        """End of the fault, s (inf for a stiffness step with duration 0)."""
+        return self.start + self.duration if self.duration > 0.0 else float("inf")
+
+    @property
+    def effect_end(self) -> float:
+        """When the fault has no effect any more, s: its end, or for a contact loss the
+        surface back in place (it returns at ``speed`` from ``end``)."""
+        if self.kind == "contact_loss" and self.speed > 0.0:
+            return self.end + min(self.distance, self.speed * self.duration) / self.speed
+        return self.end
+
+
+def _validate_faults(faults, prefix: str = "faults") -> None:
+    for i, f in enumerate(faults):
+        f.validate(f"{prefix}[{i}]")
+
+
+@dc.dataclass
+class ForceSensorConfig:
+    """The 1-D loop's force sensor (ideal by default: the spring's force as it is)."""
+
+    force_bias_N: float = 0.0  # offset of the reading, N
+    force_noise_std_N: float = 0.0  # Gaussian noise, N
+    force_resolution_N: float = 0.0  # quantisation step (0: none), N
+    force_range_N: float = 300.0  # saturation (the reading clips, a flag is set), N
+    seed: int = 1  # seed of the noise
+
+    def validate(self, prefix: str = "sensor") -> None:
+        check_finite(f"{prefix}.force_bias_N", self.force_bias_N)
+        check_nonnegative(f"{prefix}.force_noise_std_N", self.force_noise_std_N, "N")
+        check_nonnegative(f"{prefix}.force_resolution_N", self.force_resolution_N, "N")
+        check_positive(f"{prefix}.force_range_N", self.force_range_N, "N")
+        check_int_range(f"{prefix}.seed", self.seed, 0, 2**31 - 1)
+
+    @property
+    def ideal(self) -> bool:
+        return (self.force_bias_N == 0.0 and self.force_noise_std_N == 0.0
+                and self.force_resolution_N == 0.0)
+
+
 @dc.dataclass
 class LineScenario:
     """A 1-D scenario: controller, environment spring and robot loop along the normal."""
@@ -165,6 +352,13 @@ class LineScenario:
     controller: ControllerConfig = dc.field(default_factory=ControllerConfig)
     environment: EnvironmentConfig = dc.field(default_factory=EnvironmentConfig)
     robot: RobotLoopConfig = dc.field(default_factory=RobotLoopConfig)
+    sensor: ForceSensorConfig = dc.field(default_factory=ForceSensorConfig)
+    # The 1-D loop is the paper's Section 3.4 model: by default the impedance law itself
+    # approaches the surface (its impact is the paper's), under the supervisor's limits.
+    approach: ApproachConfig = dc.field(
+        default_factory=lambda: ApproachConfig(mode="controller"))
+    safety: SafetyConfig = dc.field(default_factory=SafetyConfig)
+    faults: list[FaultConfig] = dc.field(default_factory=list)  # injected faults
 
     def validate(self) -> None:
         check_range("duration", self.duration, 0.0, 1.0e5, "s", low_inclusive=False)
@@ -172,6 +366,10 @@ class LineScenario:
         self.controller.validate()
         self.environment.validate()
         self.robot.validate(period=self.controller.period)
+        self.sensor.validate()
+        self.approach.validate()
+        self.safety.validate()
+        _validate_faults(self.faults)
 
 
 # --------------------------------------------------------------------------------------
@@ -357,6 +555,9 @@ class ArmScenario:
     compensation: CompensationConfig = dc.field(default_factory=CompensationConfig)
     arm: ArmConfig = dc.field(default_factory=ArmConfig)
     sweep: SweepConfig = dc.field(default_factory=SweepConfig)
+    approach: ApproachConfig = dc.field(default_factory=ApproachConfig)
+    safety: SafetyConfig = dc.field(default_factory=SafetyConfig)
+    faults: list[FaultConfig] = dc.field(default_factory=list)  # injected faults
 
     def validate(self) -> None:
         check_range("duration", self.duration, 0.0, 1.0e5, "s", low_inclusive=False)
@@ -367,6 +568,9 @@ class ArmScenario:
         self.compensation.validate()
         self.arm.validate(controller_period=self.controller.period)
         self.sweep.validate()
+        self.approach.validate()
+        self.safety.validate()
+        _validate_faults(self.faults)
         if self.sweep.enabled and self.surface.kind != "concave_cylinder":
             raise ValueError("sweep.enabled needs surface.kind: concave_cylinder "
                              f"(got {self.surface.kind!r})")
@@ -424,7 +628,7 @@ class PathConfig:
     # TCP speed along the path, m/s (the paper: 20 passes of ~3 m in 672 s; our zigzag is 3.5 m)
     feed_speed: float = 0.09
     approach_mm: float = 10.0  # start this far above the first taught point, mm
-    dwell: float = 0.8  # time at the first point before moving (contact settles), s
+    dwell: float = 0.8  # time at the first point after the approach (contact settles), s
     tilt_margin_deg: float = 0.0  # extra wheel tilt beyond theta_min, deg
     compensate_next: bool = True  # Section 4.3: compensate the next taught point
     k_nominal: float = 15000.0  # nominal stiffness used to locate the surface, N/m
@@ -503,6 +707,10 @@ class JobScenario:
     path: PathConfig = dc.field(default_factory=PathConfig)
     disturbances: DisturbanceConfig = dc.field(default_factory=DisturbanceConfig)
     removal: RemovalConfig = dc.field(default_factory=RemovalConfig)
+    approach: ApproachConfig = dc.field(
+        default_factory=lambda: ApproachConfig(retract=True))
+    safety: SafetyConfig = dc.field(default_factory=SafetyConfig)
+    faults: list[FaultConfig] = dc.field(default_factory=list)  # injected faults
 
     def validate(self) -> None:
         check_int_range("passes", self.passes, 1, 1000)
@@ -515,3 +723,6 @@ class JobScenario:
         self.path.validate()
         self.disturbances.validate()
         self.removal.validate()
+        self.approach.validate()
+        self.safety.validate()
+        _validate_faults(self.faults)

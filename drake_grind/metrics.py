@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 __all__ = ["settling_time", "first_contact_index", "line_metrics", "approach_speed",
-           "window_force_error"]
+           "approach_speed_max", "window_force_error", "safety_events", "safety_metrics"]
 
 
 def first_contact_index(force: np.ndarray, threshold: float = 0.0) -> int | None:
@@ -64,8 +64,8 @@ def line_metrics(t, force, k_e_hat, x_e_hat, *, f_d: float, band: float,
                  step_times=(), wall_time_s: float | None = None) -> dict:
     """Metrics of a 1-D run, as written to ``metrics.json``.
 
-    Keys: ``peak_force_N`` (largest force from first contact until the first
-    scheduled step, i.e. the impact peak), ``peak_force_after_step_N``,
+    Keys: ``peak_force_N`` and ``impact_peak_N`` (largest force from first contact
+    until the first scheduled step, i.e. the impact peak), ``peak_force_after_step_N``,
     ``t_first_contact_s``, ``settling_time_contact_s`` and
     ``settling_time_step_s`` (see :func:`settling_time`; null if the force did
     not settle or there was no contact / step), ``steady_state_error_N``
@@ -81,12 +81,13 @@ def line_metrics(t, force, k_e_hat, x_e_hat, *, f_d: float, band: float,
     end = t[-1] + (t[1] - t[0] if t.size > 1 else 0.0)
     m: dict = {"f_d_N": f_d, "samples": int(t.size), "t_end_s": float(t[-1])}
     if i0 is None:
-        m.update(peak_force_N=0.0, t_first_contact_s=None, settling_time_contact_s=None,
-                 contact_lost=False)
+        m.update(peak_force_N=0.0, impact_peak_N=0.0, t_first_contact_s=None,
+                 settling_time_contact_s=None, contact_lost=False)
     else:
         t0 = float(t[i0])
         before_step = (t >= t0) & (t < (t_step if t_step is not None else end))
         m["peak_force_N"] = float(force[before_step].max()) if before_step.any() else None
+        m["impact_peak_N"] = m["peak_force_N"]
         m["t_first_contact_s"] = t0
         m["settling_time_contact_s"] = settling_time(t, force, f_d, band, t0, t_step)
         m["contact_lost"] = bool(np.any(force[i0:] <= 0.0))
@@ -151,3 +152,67 @@ def window_force_error(t, force, f_d: float, t0: float, t1: float) -> dict:
     e = f_d - f[sel]
     return {"rms_N": float(np.sqrt(np.mean(e**2))), "max_N": float(np.abs(e).max()),
             "mean_force_N": float(f[sel].mean())}
+
+
+def approach_speed_max(t, position, force, threshold: float = 0.0) -> float | None:
+    """Largest speed of the tool along the normal before first contact, m/s.
+
+    The largest ``|numpy.gradient(position, t)|`` over the samples before the first one
+    with ``force > threshold`` (all samples if there is no contact); None for fewer
+    than two samples.
+
+    Examples
+    --------
+    >>> approach_speed_max([0, 1, 2, 3, 4], [0, 1, 3, 4, 4.5], [0, 0, 0, 1, 1])
+    1.5
+    """
+    t = np.asarray(t, dtype=float)
+    if t.size < 2:
+        return None
+    i = first_contact_index(force, threshold)
+    v = np.abs(np.gradient(np.asarray(position, dtype=float), t))
+    v = v[:i] if i is not None else v
+    return float(v.max()) if v.size else None
+
+
+def safety_events(t, status, final=None) -> list[dict]:
+    """The safety supervisor's events, from its logged ``status`` (N x 6).
+
+    ``status`` rows are ``[mode, events, last code, last value, stop code, in contact]``
+    (:class:`~drake_grind.systems.safety_supervisor.SafetySupervisor`); every sample at
+    which the event count rises is one event. A sample logged at ``t_k`` holds the state
+    before the updates at ``t_k``, so the event was decided at the update before, at
+    ``t_{k-1}``: that is its time. ``final = (t, row)`` is the status after the last
+    update (a run that ends by a termination has no sample after it). Returns a list of
+    ``{"t_s", "event", "message"}`` in time order.
+    """
+    from drake_grind.systems.safety_supervisor import describe_event
+
+    t = np.asarray(t, dtype=float)
+    st = np.asarray(status, dtype=float).reshape(len(t), -1) if len(t) else np.zeros((0, 6))
+    events = []
+    if st.size:
+        rises = np.flatnonzero(np.diff(np.concatenate([[0.0], st[:, 1]])) > 0)
+        events = [{"t_s": float(t[max(i - 1, 0)]), "event": int(st[i, 2]),
+                   "message": describe_event(st[i, 2], st[i, 3])} for i in rises]
+    if final is not None:
+        t_f, row = final
+        last = st[-1, 1] if st.size else 0.0
+        if row[1] > last:
+            events.append({"t_s": float(t_f), "event": int(row[2]),
+                           "message": describe_event(row[2], row[3])})
+    return events
+
+
+def safety_metrics(t, force, position, status, *, run_status: str, final=None) -> dict:
+    """How the run ended and what the supervisor did, for ``metrics.json``.
+
+    Keys: ``status`` (``completed`` or ``stopped: <reason>``, ...), ``safety_events``
+    (how many), ``safety_event_log`` (each with its time and message),
+    ``approach_speed_max_mm_per_s`` (the largest speed along the normal before first
+    contact).
+    """
+    events = safety_events(t, status, final) if status is not None else []
+    v = approach_speed_max(t, position, force)
+    return {"status": run_status, "safety_events": len(events), "safety_event_log": events,
+            "approach_speed_max_mm_per_s": None if v is None else 1e3 * v}

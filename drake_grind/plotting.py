@@ -155,7 +155,7 @@ def plot_job_force(result, *, title: str | None = None) -> Figure:
     sc = result.scenario
     f_d = sc.controller.f_d
     s = 1e3 * result.progress * sum(result.plan.pass_lengths)
-    moving = result.t >= sc.path.dwell
+    moving = result.t >= result.motion_start_s
     ax_f.plot(s[moving], result.force[moving], lw=0.8, label="true normal force")
     ax_f.plot(s[moving], result.force_measured[moving], lw=0.6, alpha=0.6,
               label="compensated sensor")

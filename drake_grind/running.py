@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["END_TIME_SLACK", "RunOutcome", "chunk_stops", "advance_keeping_partial",
-           "save_meshcat_recording"]
+           "save_meshcat_recording", "final_supervisor_status"]
 
 #: Fraction of a period added to a run's end time, so that the periodic event at
 #: ``N * T`` is reached although ``N * T`` may round to just above the duration
@@ -24,11 +24,23 @@ END_TIME_SLACK = 1e-6
 
 @dc.dataclass
 class RunOutcome:
-    """How a run ended: ``completed``, else ``error`` says where and why; wall time, s."""
+    """How a run ended.
+
+    ``status`` is ``"completed"``, ``"stopped: <reason>"`` (the safety supervisor ended
+    it), ``"interrupted at t = ... s"`` (Ctrl-C) or ``"failed at t = ... s: <error>"``;
+    ``completed`` is True for the first only, and ``error`` is the status otherwise.
+    """
 
     completed: bool
     error: str | None
     wall_time_s: float
+    status: str = "completed"
+    t_end: float | None = None  # simulated time reached, s
+
+    @property
+    def stopped(self) -> bool:
+        """True if the safety supervisor stopped the run."""
+        return self.status.startswith("stopped")
 
 
 def chunk_stops(t_final: float, chunk_s: float, extra: Iterable[float] = ()) -> list[float]:
@@ -39,8 +51,13 @@ def chunk_stops(t_final: float, chunk_s: float, extra: Iterable[float] = ()) -> 
 def advance_keeping_partial(simulator, stops: Iterable[float], *,
                             on_start: Callable[[], None] | None = None,
                             on_stop: Callable[[float], None] | None = None) -> RunOutcome:
-    """``Initialize`` then ``AdvanceTo`` each stop; a KeyboardInterrupt or an error ends
-    the run early without raising (the loggers keep the samples computed so far).
+    """``Initialize`` then ``AdvanceTo`` each stop; an interruption, a termination
+    requested by a system (the safety supervisor's stop or its completed retract) or an
+    error ends the run early without raising: the loggers keep the samples computed so
+    far, and the outcome says why it ended.
+
+    Drake's failures inside a run (``RuntimeError``, and the ``SystemExit`` pydrake
+    raises on some internal assertions) become ``failed at t = ...: <message>``.
 
     Parameters
     ----------
@@ -52,22 +69,32 @@ def advance_keeping_partial(simulator, stops: Iterable[float], *,
     on_stop : callable, optional
         Called with each stop time after reaching it (progress, snapshots).
     """
+    from pydrake.systems.analysis import SimulatorStatus
+
     context = simulator.get_context()
-    completed, error = True, None
+    status = "completed"
     wall0 = time.perf_counter()
     try:
         simulator.Initialize()
         if on_start is not None:
             on_start()
         for t in stops:
-            simulator.AdvanceTo(float(t))
+            result = simulator.AdvanceTo(float(t))
+            if result.reason() == SimulatorStatus.ReturnReason.kReachedTerminationCondition:
+                status = result.message() or "stopped"
+                if on_stop is not None:
+                    on_stop(float(context.get_time()))
+                break
             if on_stop is not None:
                 on_stop(float(t))
     except KeyboardInterrupt:
-        completed, error = False, f"interrupted at t = {context.get_time():.3f} s"
-    except Exception as e:  # keep what was computed, report why it stopped
-        completed, error = False, f"failed at t = {context.get_time():.3f} s: {e}"
-    return RunOutcome(completed, error, time.perf_counter() - wall0)
+        status = f"interrupted at t = {context.get_time():.3f} s"
+    except (Exception, SystemExit) as e:  # keep what was computed, report why it stopped
+        msg = str(e).strip() or type(e).__name__
+        status = f"failed at t = {context.get_time():.3f} s: {msg}"
+    completed = status == "completed"
+    return RunOutcome(completed, None if completed else status,
+                      time.perf_counter() - wall0, status, float(context.get_time()))
 
 
 def save_meshcat_recording(visualizer, meshcat, path) -> None:
@@ -75,3 +102,13 @@ def save_meshcat_recording(visualizer, meshcat, path) -> None:
     visualizer.StopRecording()
     visualizer.PublishRecording()
     Path(path).write_text(meshcat.StaticHtml())
+
+
+def final_supervisor_status(diagram, context):
+    """``(t, status row)`` of the diagram's ``supervisor`` after the last update, or None
+    without one (a run ended by a termination logs no sample after its last update)."""
+    if not diagram.HasSubsystemNamed("supervisor"):
+        return None
+    sup = diagram.GetSubsystemByName("supervisor")
+    row = sup.get_status_output_port().Eval(sup.GetMyContextFromRoot(context)).copy()
+    return float(context.get_time()), row

@@ -97,3 +97,42 @@ def test_errors_are_one_line(argv, match, capsys):
     err = capsys.readouterr().err
     assert err.startswith("drake-grind: error: ") and match in err
     assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_a_stop_writes_every_output_and_exits_3(tmp_path, capsys):
+    out = tmp_path / "stop"
+    rc = main(["simulate", "position-step", "--out", str(out), "--set", "duration=2.0",
+               "--set", "faults=[{kind: stiffness_step, start: 1.0, duration: 0, factor: 10}]"])
+    assert rc == 3
+    for name in ("response.png", "signals.csv", "metrics.json", "scenario.yaml"):
+        assert (out / name).is_file(), name
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["status"].startswith("stopped: force limit exceeded")
+    assert m["safety_events"] >= 2 and m["completed"] is False
+    # x10 in contact: the force jumps to 50 N at 1.0 s; the run ends after the retract
+    assert 1.0 < m["t_end_s"] < 1.5
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "stopped: force limit" in err[0]
+
+
+def test_faults_command_writes_the_table(tmp_path, capsys):
+    out = tmp_path / "faults"
+    rc = main(["faults", "position-step", "--classes", "small_spike", "stiffness_step",
+               "--out", str(out)])
+    assert rc == 0
+    rows = json.loads((out / "faults.json").read_text())
+    assert [(r["fault"], r["supervisor"]) for r in rows] == [
+        ("small_spike", True), ("small_spike", False), ("stiffness_step", True),
+        ("stiffness_step", False)]
+    assert set(rows[0]) >= {"fault", "supervisor", "peak_true_force_N", "time_above_limit_s",
+                            "nan", "outcome", "recovery_time_s"}
+    assert rows[0]["outcome"] == "completed" and rows[0]["peak_true_force_N"] <= 22.0
+    assert rows[2]["outcome"].startswith("stopped") and rows[2]["bound_N"] == pytest.approx(
+        rows[2]["peak_true_force_N"], rel=1e-3)
+    assert (out / "faults.png").stat().st_size > 10_000 and (out / "faults.md").is_file()
+    assert "| small_spike | on |" in capsys.readouterr().out
+
+
+def test_faults_command_names_an_unknown_class(capsys):
+    assert main(["faults", "position-step", "--classes", "spikes"]) == 2
+    assert "unknown fault class(es) spikes" in capsys.readouterr().err

@@ -170,7 +170,8 @@ def linearize_line_loop(scenario: LineScenario, *, t_lin: float | None = None,
         steps = scenario.environment.step_times()
         t_end = min(steps) if steps else scenario.duration
         t_lin = T * np.floor((t_end - T) / T + 1e-9)
-    diagram = MakeLineLoop(scenario, export_surface_offset=True, logging=False)
+    diagram = MakeLineLoop(scenario, export_surface_offset=True, logging=False,
+                           supervisor=False, sensor=False)
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     port = diagram.GetInputPort("surface_offset")

@@ -40,6 +40,7 @@ from drake_grind.cell.robot_models import (
     static_sag,
 )
 from drake_grind.config import ArmConfig, ArmScenario
+from drake_grind.models.faults import apply_estimator_faults
 from drake_grind.models.gravity import ToolGravityModel
 from drake_grind.models.penetration import SurfaceGeometry
 from drake_grind.systems.adaptive_impedance import AdaptiveImpedanceController
@@ -47,6 +48,7 @@ from drake_grind.systems.environment_spring_3d import EnvironmentSpring3D
 from drake_grind.systems.ft_sensor import FTSensor
 from drake_grind.systems.gravity_compensator import GravityCompensator
 from drake_grind.systems.robot_interface import RobotInterface
+from drake_grind.systems.safety_supervisor import SafetySupervisor
 from drake_grind.systems.tool_axis_target import ToolAxisTarget
 
 __all__ = [
@@ -55,6 +57,7 @@ __all__ = [
     "start_pose",
     "solve_start_configuration",
     "CELL_LOGGED_SIGNALS",
+    "CELL_SUPERVISOR_LOGGED_SIGNALS",
     "WireCell",
     "make_robot_interface",
     "diagram_graphviz",
@@ -75,6 +78,15 @@ CELL_LOGGED_SIGNALS = {
     "estimates": ("controller", "estimates"),
     "reference": ("controller", "reference"),
     "limited_cycles": ("robot_interface", "limited_cycles"),
+}
+
+
+#: Logged in addition when the supervisor is in the loop (``command`` is then what the
+#: robot receives, ``force_filtered`` what the controller sees).
+CELL_SUPERVISOR_LOGGED_SIGNALS = {
+    "command": ("supervisor", "position_command"),
+    "force_filtered": ("supervisor", "force_filtered"),
+    "status": ("supervisor", "status"),
 }
 
 
@@ -222,7 +234,7 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
 
     q0 = solve_start_configuration(plant, arm_model, X_WT0)
     env = EnvironmentSpring3D(surf, geometry, arm_model.tool_body.index(), arm_model.X_ST,
-                              WHEEL_OUTER_RADIUS)
+                              WHEEL_OUTER_RADIUS, faults=scenario.faults)
     axis_point = X_WS0.translation() - (surf.radius - surf.x_e) * z0
     target = ToolAxisTarget(X_WT0, arm_model.X_ST, arm_model.tool_body.index(), scenario.sweep,
                             sweep_axis_point=axis_point, sweep_axis=x0)
@@ -231,19 +243,25 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
                     logging=logging, identification=identification)
 
 
-def make_robot_interface(plant, arm_model, q0, arm: ArmConfig) -> RobotInterface:
-    """The robot interface of ``arm`` (its rate, correction limits, lag limit; SI)."""
+def make_robot_interface(plant, arm_model, q0, arm: ArmConfig,
+                         initial_correction=(0.0, 0.0, 0.0)) -> RobotInterface:
+    """The robot interface of ``arm`` (its rate, correction limits, lag limit; SI).
+
+    ``initial_correction`` (m, in the nominal tool frame) is the correction already
+    applied at t = 0, so that the first target is where the tool is.
+    """
     return RobotInterface(
         plant, arm_model.arm, arm_model.tcp_frame, q0, period=arm.interface_period,
         max_correction_m=1e-3 * arm.max_correction_per_cycle_mm,
         max_acceleration=arm.max_acceleration,
-        tracking_error_limit_m=1e-3 * arm.tracking_error_limit_mm)
+        tracking_error_limit_m=1e-3 * arm.tracking_error_limit_mm,
+        initial_correction=initial_correction)
 
 
 def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, environment,
              target, initial_position: float, meshcat=None, logging: bool = True,
              identification=None, extra_logs: dict | None = None,
-             before_build=None) -> GrindingCell:
+             before_build=None, program_end: float | None = None) -> GrindingCell:
     """Add the sensor, compensation, controller and robot interface, and wire the cell.
 
     Shared by :func:`MakeGrindingCell` and the grinding job. ``environment`` is an
@@ -255,6 +273,13 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     ``extra_logs`` maps log names to ``(system name, port name)``;
     ``before_build(builder)``, if given, is called just before ``Build`` (to
     connect systems added by the caller to the environment or the target).
+
+    With ``safety.enabled`` the :class:`SafetySupervisor` sits between the compensated
+    force and the controller, and between the controller's command and the target:
+    it makes the guarded approach, watches the force and the sensor, and retracts at
+    ``program_end`` (s; default the scenario's ``duration``) if ``approach.retract``.
+    ``initial_position`` (m along the tool axis from ``X_WT0``) is where the tool is at
+    t = 0: the controller's first command and the robot interface's initial correction.
     """
     q0_static = static_sag(plant, q0, scenario.arm.joint_kp)
     true_model = _true_gravity_model(arm_model, scenario)
@@ -275,7 +300,8 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     sensor = builder.AddNamedSystem("ft_sensor", FTSensor(
         scenario.sensor, arm_model.measuring_joint.index(),
         imu_body_index=arm_model.tool_body.index() if inertia else None,
-        imu_point_S=gravity_model.com_S if inertia else (0.0, 0.0, 0.0)))
+        imu_point_S=gravity_model.com_S if inertia else (0.0, 0.0, 0.0),
+        faults=scenario.faults))
     compensator = builder.AddNamedSystem(
         "compensator", GravityCompensator(gravity_model, inertia=inertia))
     if inertia:
@@ -287,10 +313,22 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
         builder.Connect(sensor.get_acceleration_S_output_port(),
                         compensator.get_tool_acceleration_S_input_port())
     controller = builder.AddNamedSystem(
-        "controller", AdaptiveImpedanceController(scenario.controller, initial_position))
+        "controller", AdaptiveImpedanceController(
+            apply_estimator_faults(scenario.controller, scenario.faults), initial_position))
     target = builder.AddNamedSystem("target", target)
-    robot = builder.AddNamedSystem("robot_interface",
-                                   make_robot_interface(plant, arm_model, q0, scenario.arm))
+    robot = builder.AddNamedSystem("robot_interface", make_robot_interface(
+        plant, arm_model, q0, scenario.arm, initial_correction=(0.0, 0.0, initial_position)))
+    supervisor = None
+    if scenario.safety.enabled:
+        end = getattr(scenario, "duration", None) if program_end is None else program_end
+        supervisor = builder.AddNamedSystem("supervisor", SafetySupervisor(
+            scenario.safety, scenario.approach, period=scenario.controller.period,
+            initial_position=initial_position,
+            program_end=math.inf if end is None else float(end),
+            value_stale_check=scenario.sensor.force_noise_std_N > 0.0))
+    elif scenario.approach.mode == "guarded":
+        raise ValueError("approach.mode 'guarded' needs the safety supervisor "
+                         "(safety.enabled: true); use approach.mode: controller without it")
 
     builder.Connect(plant.get_body_poses_output_port(), env.get_body_poses_input_port())
     builder.Connect(plant.get_body_spatial_velocities_output_port(),
@@ -304,18 +342,30 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
                     compensator.get_wrench_measured_input_port())
     builder.Connect(plant.get_body_poses_output_port(), target.get_body_poses_input_port())
     builder.Connect(target.get_sensor_abc_output_port(), compensator.get_sensor_abc_input_port())
-    builder.Connect(compensator.get_normal_force_output_port(),
-                    controller.get_force_measured_input_port())
+    force = compensator.get_normal_force_output_port()
+    command = controller.get_position_command_output_port()
+    if supervisor is not None:
+        builder.Connect(force, supervisor.get_force_measured_input_port())
+        builder.Connect(sensor.get_saturated_output_port(), supervisor.get_saturated_input_port())
+        builder.Connect(sensor.get_sample_counter_output_port(),
+                        supervisor.get_sample_counter_input_port())
+        builder.Connect(target.get_normal_position_output_port(),
+                        supervisor.get_position_measured_input_port())
+        builder.Connect(command, supervisor.get_position_command_input_port())
+        builder.Connect(supervisor.get_engaged_output_port(),
+                        controller.get_engaged_input_port())
+        builder.ExportOutput(supervisor.get_status_output_port(), "status")
+        force = supervisor.get_force_filtered_output_port()
+        command = supervisor.get_position_command_output_port()
+    builder.Connect(force, controller.get_force_measured_input_port())
     if target.HasOutputPort("reference_offset"):
         builder.Connect(target.GetOutputPort("reference_offset"),
                         controller.get_reference_offset_input_port())
     if target.HasInputPort("force_measured"):
-        builder.Connect(compensator.get_normal_force_output_port(),
-                        target.GetInputPort("force_measured"))
+        builder.Connect(force, target.GetInputPort("force_measured"))
     builder.Connect(target.get_normal_position_output_port(),
                     controller.get_position_measured_input_port())
-    builder.Connect(controller.get_position_command_output_port(),
-                    target.get_position_command_input_port())
+    builder.Connect(command, target.get_position_command_input_port())
     builder.Connect(target.get_X_WT_nominal_output_port(), robot.get_X_WT_nominal_input_port())
     builder.Connect(target.get_correction_T_output_port(), robot.get_correction_T_input_port())
     builder.Connect(robot.get_desired_state_output_port(),
@@ -338,6 +388,8 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     if logging:
         period = scenario.controller.period
         logs = dict(CELL_LOGGED_SIGNALS)
+        if supervisor is not None:
+            logs.update(CELL_SUPERVISOR_LOGGED_SIGNALS)
         logs.update(extra_logs or {})
         for signal, (system, port) in logs.items():
             sys = builder.GetSubsystemByName(system)

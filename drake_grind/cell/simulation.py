@@ -9,14 +9,20 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
-from drake_grind.cell.grinding_cell import CELL_LOGGED_SIGNALS, GrindingCell, MakeGrindingCell
+from drake_grind.cell.grinding_cell import (
+    CELL_LOGGED_SIGNALS,
+    CELL_SUPERVISOR_LOGGED_SIGNALS,
+    GrindingCell,
+    MakeGrindingCell,
+)
 from drake_grind.cell.identification import identification_report
 from drake_grind.config import ArmScenario
-from drake_grind.metrics import first_contact_index, line_metrics
+from drake_grind.metrics import first_contact_index, line_metrics, safety_metrics
 from drake_grind.running import (
     END_TIME_SLACK,
     advance_keeping_partial,
     chunk_stops,
+    final_supervisor_status,
     save_meshcat_recording,
 )
 
@@ -73,6 +79,10 @@ class CellResult:
     metrics: dict
     completed: bool = True
     error: str | None = None
+    status: np.ndarray | None = None  # the safety supervisor's status (N, 6)
+    force_filtered: np.ndarray | None = None  # the force the controller used, N
+    run_status: str = "completed"
+    final_status: tuple | None = None  # (t, status row) after the last update
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The logged signals by name (for ``np.savez``)."""
@@ -91,7 +101,9 @@ class CellResult:
                 cols.append(a)
                 names.append(f"{name}_{units.get(name, '')}".rstrip("_"))
             else:
-                labels = (axes6 if a.shape[1] == 6 else
+                labels = (("mode", "events", "event_code", "event_value", "stop_code",
+                           "in_contact") if name == "status" else
+                          axes6 if a.shape[1] == 6 else
                           ("A_rad", "B_rad", "C_rad") if name == "sensor_abc" else
                           ("x_N", "y_N", "z_N"))
                 for j in range(a.shape[1]):
@@ -112,9 +124,12 @@ def cell_metrics(r: CellResult, wall_time_s: float | None) -> dict:
     ``sensor_saturated_samples``, ``interface_limited_cycles``.
     """
     sc = r.scenario
-    m = line_metrics(r.t, r.force, r.k_e_hat, r.x_e_hat, f_d=sc.controller.f_d,
-                     band=sc.settle_band, step_times=sc.surface.step_times(),
-                     wall_time_s=wall_time_s)
+    prog = r.t <= sc.duration + 0.5 * sc.controller.period
+    m = line_metrics(r.t[prog], r.force[prog], r.k_e_hat[prog], r.x_e_hat[prog],
+                     f_d=sc.controller.f_d, band=sc.settle_band,
+                     step_times=sc.surface.step_times(), wall_time_s=wall_time_s)
+    m.update(safety_metrics(r.t, r.force, r.position, r.status, run_status=r.run_status,
+                            final=r.final_status))
     err = np.linalg.norm(r.wrench_compensated[:, :3] - r.contact_force_S, axis=1)
     i0 = first_contact_index(r.force)
     free = err[:i0] if i0 is not None else err
@@ -167,16 +182,20 @@ def simulate_cell(scenario: ArmScenario, *, progress: Callable[[float], None] | 
     if cell.visualizer is not None and meshcat_html is not None:
         cell.visualizer.StartRecording(set_transforms_while_recording=False)
     t_final = scenario.duration + END_TIME_SLACK * scenario.controller.period
+    if scenario.safety.enabled and scenario.approach.retract:
+        ap = scenario.approach
+        t_final += ap.retract_distance / ap.retract_speed + 0.1
     outcome = advance_keeping_partial(
         simulator, chunk_stops(t_final, chunk_s),
-        on_stop=None if progress is None else (lambda t: progress(min(t / scenario.duration,
-                                                                      1.0))))
+        on_stop=None if progress is None else (lambda t: progress(min(t / t_final, 1.0))))
     completed, error, wall = outcome.completed, outcome.error, outcome.wall_time_s
     if cell.visualizer is not None and meshcat_html is not None:
         save_meshcat_recording(cell.visualizer, cell.meshcat, meshcat_html)
 
+    names = list(CELL_LOGGED_SIGNALS) + [n for n in CELL_SUPERVISOR_LOGGED_SIGNALS
+                                         if n not in CELL_LOGGED_SIGNALS]
     logs = {name: diagram.GetSubsystemByName(f"log_{name}").FindLog(context)
-            for name in CELL_LOGGED_SIGNALS}
+            for name in names if diagram.HasSubsystemNamed(f"log_{name}")}
     n = min(log.sample_times().size for log in logs.values())
     d = {name: log.data()[:, :n] for name, log in logs.items()}
     t_log = logs["force"].sample_times()[:n].copy()
@@ -190,7 +209,9 @@ def simulate_cell(scenario: ArmScenario, *, progress: Callable[[float], None] | 
         k_e=d["surface"][0].copy(), x_e=d["surface"][1].copy(),
         sensor_abc=d["sensor_abc"].T.copy(), saturated=d["saturated"][0].copy(),
         limited_cycles=d["limited_cycles"][0].copy(), metrics={}, completed=completed,
-        error=error)
+        error=error, status=d["status"].T.copy() if "status" in d else None,
+        force_filtered=d["force_filtered"][0].copy() if "force_filtered" in d else None,
+        run_status=outcome.status, final_status=final_supervisor_status(diagram, context))
     result.metrics = cell_metrics(result, wall) if n else {}
     result.metrics["completed"] = completed
     if cell.identification is not None:

@@ -7,6 +7,8 @@ from __future__ import annotations
 import copy
 from collections.abc import Callable
 
+import numpy as np
+
 from drake_grind.config import JobScenario
 from drake_grind.job.run import run_job
 
@@ -15,6 +17,8 @@ __all__ = ["PAPER_EXPERIMENT", "PAPER_EFFICIENCY_CM2_PER_S", "run_experiment", "
 
 #: The paper's Section 5 results: target force (N) -> max |fluctuation| (N) and percent.
 PAPER_EXPERIMENT = {4.0: (1.5, 37.5), 8.0: (1.5, 18.8), 12.0: (2.2, 18.3), 16.0: (2.7, 16.9)}
+#: The force limit of the fixed-impedance baseline (its start-up passes the tool's 22 N).
+FIXED_FORCE_LIMIT_N = 40.0
 #: The paper's grinding efficiency, cm^2/s (600 cm^2 in 11.2 min, 20 passes).
 PAPER_EFFICIENCY_CM2_PER_S = 0.89
 
@@ -50,6 +54,12 @@ def run_experiment(scenario: JobScenario, forces=(4.0, 8.0, 12.0, 16.0), *,
             sc.controller.f_d = float(f_d)
             sc.controller.adaptation.enabled = adaptive
             sc.controller.x_d = float(f_d) / sc.path.k_nominal
+            if not adaptive:
+                # Until the first taught point is passed the fixed reference is ~1 mm too
+                # deep on the displaced part: the force passes the tool's rating and the
+                # supervisor would stop the run. The limit is raised for this baseline
+                # (as on a test bench), and how far it went is reported.
+                sc.safety.force_limit = max(sc.safety.force_limit, FIXED_FORCE_LIMIT_N)
             cb = None if progress is None else (lambda x, lab=f"{f_d:g} N {label}":
                                                 progress(lab, x))
             r = run_job(sc, progress=cb, identification=identification)
@@ -57,8 +67,13 @@ def run_experiment(scenario: JobScenario, forces=(4.0, 8.0, 12.0, 16.0), *,
                 identification = r.identification
             m = r.metrics
             for key in ("force_fluctuation_max_N", "force_fluctuation_pct", "force_error_rms_N",
-                        "efficiency_cm2_per_s", "residual_mark_height_um", "completed"):
+                        "efficiency_cm2_per_s", "residual_mark_height_um", "completed",
+                        "status", "impact_peak_N"):
                 row[f"{label}_{key}"] = m.get(key)
+            row[f"{label}_peak_force_N"] = float(np.max(r.force)) if r.t.size else None
+            row[f"{label}_above_rating"] = bool(row[f"{label}_peak_force_N"] is not None and
+                                                row[f"{label}_peak_force_N"] >
+                                                scenario.safety.force_limit)
         rows.append(row)
     return rows
 

@@ -19,7 +19,7 @@ from drake_grind.systems.environment_spring_3d import WorkpieceSpring3D
 from drake_grind.systems.material_removal import MaterialRemoval
 from drake_grind.systems.trajectory_manager import TrajectoryManager
 
-__all__ = ["JOB_LOGGED_SIGNALS", "MakeGrindingJob"]
+__all__ = ["JOB_LOGGED_SIGNALS", "MakeGrindingJob", "motion_start_time"]
 
 
 
@@ -67,9 +67,12 @@ def MakeGrindingJob(scenario: JobScenario, meshcat=None, *, plan: JobPlan | None
                     identification=None, logging: bool = True):
     """Build the cell for a grinding job; returns ``(GrindingCell, JobPlan)``.
 
-    The TCP starts ``path.approach_mm`` above the first taught point, dwells
-    there ``path.dwell`` seconds while the controller makes contact, then the
-    :class:`TrajectoryManager` moves it along all passes at ``path.feed_speed``.
+    The TCP starts at rest ``path.approach_mm`` above the first taught point (the
+    stand-off, along the tool axis); the safety supervisor's guarded approach brings it
+    down at ``approach.speed`` until contact, it dwells ``path.dwell`` seconds while the
+    contact settles, the :class:`TrajectoryManager` moves it along all passes at
+    ``path.feed_speed`` (from :func:`motion_start_time`), and at the path's end the
+    supervisor retracts it (``approach.retract``) and ends the run.
     """
     plan = plan or plan_job(scenario)
     builder = DiagramBuilder()
@@ -85,11 +88,11 @@ def MakeGrindingJob(scenario: JobScenario, meshcat=None, *, plan: JobPlan | None
     wp = scenario.workpiece
     surface_cfg = SurfaceConfig(kind="plate", k_e=wp.k_e, b_e=wp.b_e, mu=wp.mu, x_e=0.0)
     env = WorkpieceSpring3D(surface_cfg, geometry, arm_model.tool_body.index(), arm_model.X_ST,
-                            WHEEL_OUTER_RADIUS)
+                            WHEEL_OUTER_RADIUS, faults=scenario.faults)
     ctrl = scenario.controller
     target = TrajectoryManager(
         plan.X_WT_all, arm_model.X_ST, arm_model.tool_body.index(),
-        feed_speed=scenario.path.feed_speed, start_time=scenario.path.dwell,
+        feed_speed=scenario.path.feed_speed, start_time=motion_start_time(scenario),
         period=ctrl.period, k_nominal=scenario.path.k_nominal,
         compensate=scenario.path.compensate_next,
         contact_force_threshold=ctrl.adaptation.contact_force_threshold)
@@ -104,8 +107,19 @@ def MakeGrindingJob(scenario: JobScenario, meshcat=None, *, plan: JobPlan | None
     cell = WireCell(builder, plant, scene_graph, arm_model, scenario, q0=q0, X_WT0=X_start,
                     environment=env, target=target, initial_position=-approach,
                     meshcat=meshcat, logging=logging, identification=identification,
-                    extra_logs=JOB_LOGGED_SIGNALS, before_build=_connect_removal(removal))
+                    extra_logs=JOB_LOGGED_SIGNALS, before_build=_connect_removal(removal),
+                    program_end=target.timing.end_time)
     return cell, plan
+
+
+def motion_start_time(scenario: JobScenario) -> float:
+    """When the TCP starts along the path, s: the guarded approach over the stand-off
+    (``path.approach_mm`` at ``approach.speed``; none when the controller approaches
+    itself) plus the dwell ``path.dwell`` at the first taught point."""
+    t = scenario.path.dwell
+    if scenario.safety.enabled and scenario.approach.mode == "guarded":
+        t += 1e-3 * scenario.path.approach_mm / scenario.approach.speed
+    return t
 
 
 def _check_path_reach(plant, arm_model, plan: JobPlan, q_start) -> None:

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS
+from drake_grind.metrics import first_contact_index, safety_metrics
 
 if TYPE_CHECKING:
     from drake_grind.job.run import JobResult
@@ -19,8 +20,8 @@ def job_metrics(r: JobResult, wall_time_s: float | None, grinding_time_s: float)
     """Metrics of a job, as in ``metrics.json``.
 
     ``force_fluctuation_max_N``: largest ``|f - F_d|`` of the true normal force
-    while the TCP moves along the path (the dwell at the first point, where the
-    contact is made, is excluded); ``force_fluctuation_pct``: that over ``F_d``
+    while the TCP moves along the path (the approach and the dwell at the first point,
+    where the contact is made, are excluded); ``force_fluctuation_pct``: that over ``F_d``
     in percent, as the paper reports it (1.5 N at 4 N is 37.5 %);
     ``force_error_rms_N`` over the same window; ``efficiency_cm2_per_s``: the
     patch area the wheel covers (patch area times the path's coverage with the
@@ -28,11 +29,15 @@ def job_metrics(r: JobResult, wall_time_s: float | None, grinding_time_s: float)
     (600 cm^2 / 672 s for 20 passes); ``ground_area_cm2``: the cells actually
     cut (with milling marks, at first only the cusps);
     ``residual_mark_height_um`` after the last pass; ``removal_depth_mean_um``
-    and ``removal_depth_std_um`` over the ground area; ``real_time_factor``.
+    and ``removal_depth_std_um`` over the ground area; ``real_time_factor``;
+    ``t_first_contact_s`` and ``impact_peak_N`` (the largest true force from first
+    contact until the motion starts); the safety keys of
+    :func:`drake_grind.metrics.safety_metrics` (``status``, ``safety_events``,
+    ``approach_speed_max_mm_per_s``).
     """
     sc = r.scenario
     f_d = sc.controller.f_d
-    t0 = sc.path.dwell
+    t0 = r.motion_start_s
     moving = (r.t >= t0) & (r.progress < 1.0 - 1e-9)
     err = r.force[moving] - f_d
     m = {"f_d_N": f_d, "passes": sc.passes, "path_length_m": float(sum(r.plan.pass_lengths)),
@@ -69,6 +74,13 @@ def job_metrics(r: JobResult, wall_time_s: float | None, grinding_time_s: float)
         m["removal_uniformity_cv"] = float(rm.uniformity().cv) if ground.size else None
         m["overgrind_depth_um"] = 1e6 * float(rm.overgrind_depth())
         m["removed_volume_mm3"] = 1e9 * float(rm.removed_volume)
+    i0 = first_contact_index(r.force)
+    m["t_first_contact_s"] = None if i0 is None else float(r.t[i0])
+    impact = ((np.arange(r.t.size) >= i0) & (r.t < t0) if i0 is not None
+              else np.zeros(r.t.size, bool))
+    m["impact_peak_N"] = float(r.force[impact].max()) if impact.any() else None
+    m.update(safety_metrics(r.t, r.force, r.position, r.status, run_status=r.run_status,
+                            final=getattr(r, "final_status", None)))
     m["grinding_time_s"] = float(grinding_time_s)
     if wall_time_s:
         m["wall_time_s"] = float(wall_time_s)
@@ -81,7 +93,7 @@ def job_metrics(r: JobResult, wall_time_s: float | None, grinding_time_s: float)
 def corrected_points(r: JobResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Where the TCP was, along each taught tool axis, as it passed the taught points.
 
-    The samples are: the start of the motion (taught point 0, at ``path.dwell``), each
+    The samples are: the start of the motion (taught point 0, at ``motion_start_s``), each
     sample at which the trajectory manager's segment index steps up (taught point
     ``index`` has just been passed) and, if the path was finished, the first sample at
     the end (the last taught point).
@@ -96,7 +108,7 @@ def corrected_points(r: JobResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         ``(p_TCP - p_taught) . z_taught``, m: the correction along the tool axis
         (positive into the part).
     """
-    k0 = int(np.argmax(r.t >= r.scenario.path.dwell))
+    k0 = int(np.argmax(r.t >= r.motion_start_s))
     ks = [k0] + list(np.flatnonzero(np.diff(r.index) > 0) + 1)
     ids = [0] + [int(r.index[k]) for k in ks[1:]]
     end = np.flatnonzero(r.progress >= 1.0 - 1e-9)
@@ -116,7 +128,7 @@ def fluctuation_from_point(r: JobResult, first_point: int = 2) -> float | None:
     i.e. the fixed impedance's fluctuation once the compensation of the next point acts
     (its start-up, before anything is learnt, is left out). None if no sample qualifies.
     """
-    sel = ((r.t >= r.scenario.path.dwell) & (r.progress < 1.0 - 1e-9)
+    sel = ((r.t >= r.motion_start_s) & (r.progress < 1.0 - 1e-9)
            & (r.index >= first_point))
     if not sel.any():
         return None

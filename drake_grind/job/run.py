@@ -14,7 +14,12 @@ from drake_grind.config import JobScenario
 from drake_grind.job.grinding_job import MakeGrindingJob
 from drake_grind.job.metrics import job_metrics
 from drake_grind.job.planning import JobPlan
-from drake_grind.running import advance_keeping_partial, chunk_stops, save_meshcat_recording
+from drake_grind.running import (
+    advance_keeping_partial,
+    chunk_stops,
+    final_supervisor_status,
+    save_meshcat_recording,
+)
 
 __all__ = ["JobResult", "run_job"]
 
@@ -40,6 +45,10 @@ class JobResult:
         The patch's height map at the end.
     residual_history_um : list of float
         Residual milling-mark height before the job and after each pass, um.
+    status : ndarray (N, 6) or None
+        The safety supervisor's status (None without a supervisor).
+    motion_start_s : float
+        When the TCP started along the path (after the approach and the dwell), s.
     metrics : dict
         See :func:`job_metrics`.
     """
@@ -65,6 +74,10 @@ class JobResult:
     completed: bool = True
     error: str | None = None
     identification: object = None  # the tool identification used (to reuse it)
+    status: np.ndarray | None = None
+    motion_start_s: float = 0.0
+    run_status: str = "completed"
+    final_status: tuple | None = None  # (t, status row) after the last update
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {f.name: getattr(self, f.name) for f in dc.fields(self)
@@ -95,8 +108,12 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
     cell, plan = MakeGrindingJob(scenario, meshcat=meshcat, identification=identification)
     target = cell.subsystem("target")
     t_end = target.timing.end_time + 0.2
+    ap = scenario.approach
+    if scenario.safety.enabled and ap.retract:
+        t_end += ap.retract_distance / ap.retract_speed
+    t0 = target.timing.start_time
     pass_time = plan.pass_lengths[0] / scenario.path.feed_speed
-    pass_ends = [scenario.path.dwell + (k + 1) * pass_time for k in range(scenario.passes)]
+    pass_ends = [t0 + (k + 1) * pass_time for k in range(scenario.passes)]
     sim = Simulator(cell.diagram)
     ctx = sim.get_mutable_context()
     cell.set_initial_state(ctx)
@@ -124,7 +141,8 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
         save_meshcat_recording(cell.visualizer, meshcat, meshcat_html)
 
     names = ["force", "force_measured", "position", "command", "estimates", "index",
-             "progress", "compensation", "tcp_position"]
+             "progress", "compensation", "tcp_position", "status"]
+    names = [n for n in names if cell.diagram.HasSubsystemNamed(f"log_{n}")]
     logs = {n: cell.subsystem(f"log_{n}").FindLog(ctx) for n in names}
     n = min(log.sample_times().size for log in logs.values())
     d = {k: log.data()[:, :n] for k, log in logs.items()}
@@ -139,9 +157,11 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
         compensation=d["compensation"].T.copy(), tcp_position=d["tcp_position"].T.copy(),
         taught_W=np.array([X.translation() for X in plan.X_WT_all]), removal_map=rm,
         residual_history_um=history, pass_end_times=pass_ends, metrics={},
-        completed=completed, error=error)
+        completed=completed, error=error,
+        status=d["status"].T.copy() if "status" in d else None, motion_start_s=t0,
+        run_status=outcome.status, final_status=final_supervisor_status(cell.diagram, ctx))
     t_last = float(result.t[-1]) if result.t.size else 0.0
-    grinding = max(0.0, min(t_last, target.timing.end_time) - scenario.path.dwell)
+    grinding = max(0.0, min(t_last, target.timing.end_time) - t0)
     result.metrics = job_metrics(result, wall, grinding)
     result.metrics["completed"] = completed
     if cell.identification is not None:

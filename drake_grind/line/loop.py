@@ -2,15 +2,19 @@
 
 from __future__ import annotations
 
+from pydrake.common import RandomDistribution
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import LogVectorOutput, RandomSource
 
 from drake_grind.config import LineScenario
+from drake_grind.models.faults import apply_estimator_faults, sensor_faults
 from drake_grind.systems.adaptive_impedance import AdaptiveImpedanceController
 from drake_grind.systems.environment_spring import EnvironmentSpring
+from drake_grind.systems.force_sensor import ForceSensor
 from drake_grind.systems.robot_position_loop import RobotPositionLoop
+from drake_grind.systems.safety_supervisor import SafetySupervisor
 
-__all__ = ["MakeLineLoop", "LOGGED_SIGNALS"]
+__all__ = ["MakeLineLoop", "LOGGED_SIGNALS", "SUPERVISOR_LOGGED_SIGNALS"]
 
 #: Logged signals: name -> (system name, output port name).
 LOGGED_SIGNALS = {
@@ -21,69 +25,135 @@ LOGGED_SIGNALS = {
     "reference": ("controller", "reference"),
     "surface": ("environment", "surface"),
 }
+#: Logged in addition when the supervisor is in the loop (``command`` is then what the
+#: robot receives, ``force_measured`` what the controller sees).
+SUPERVISOR_LOGGED_SIGNALS = {
+    "command": ("supervisor", "position_command"),
+    "force_measured": ("supervisor", "force_filtered"),
+    "status": ("supervisor", "status"),
+}
 
 
 def MakeLineLoop(scenario: LineScenario, *, export_surface_offset: bool = False,
-                 logging: bool = True) -> Diagram:
-    """Build the closed 1-D loop: controller -> robot position loop -> environment spring.
+                 logging: bool = True, supervisor: bool | None = None,
+                 sensor: bool | None = None) -> Diagram:
+    """Build the closed 1-D loop: controller -> supervisor -> robot position loop ->
+    environment spring -> force sensor -> supervisor -> controller.
 
     ::
 
         surface_offset (optional) ──┐
-              ┌────────────┐   ┌───────┐   ┌─────────────┐
-         ┌──▶ │ controller │──▶│ robot │──▶│ environment │──┐ force
-         │    └────────────┘   └───────┘   └─────────────┘  │
-         │        ▲  position ─────┘  (and velocity) ──┘      │
-         └────────┴───────────────────────────────────────────┘
+              ┌────────────┐  ┌────────────┐  ┌───────┐  ┌─────────────┐  ┌────────┐
+         ┌──▶ │ controller │─▶│ supervisor │─▶│ robot │─▶│ environment │─▶│ sensor │─┐
+         │    └────────────┘  └────────────┘  └───────┘  └─────────────┘  └────────┘ │
+         │       ▲ engaged, filtered force ◀──── supervisor ◀── measured force ◀──────┘
+         └── position (and velocity) ───────────────────┘
 
     Parameters
     ----------
     scenario : LineScenario
-        Controller, environment and robot-loop configuration (validated here).
+        Controller, environment, robot loop, sensor, approach, safety and faults
+        (validated here). Estimator faults change the controller's gains from the start.
     export_surface_offset : bool
         Export the environment's ``surface_offset`` input (m, added to ``x_e``)
         as the diagram input ``surface_offset``, e.g. for ``Linearize``.
         Otherwise it is left unconnected and taken as 0.
     logging : bool
         Add a ``VectorLogSink`` named ``log_<signal>`` for each entry of
-        :data:`LOGGED_SIGNALS`, sampling at the controller period.
+        :data:`LOGGED_SIGNALS` (and :data:`SUPERVISOR_LOGGED_SIGNALS`), sampling at
+        the controller period.
+    supervisor : bool, optional
+        Put the :class:`SafetySupervisor` in the loop (default: ``safety.enabled``).
+        The linearisation leaves it out: it is a pass-through while no limit acts.
+    sensor : bool, optional
+        Put the :class:`ForceSensor` on the force signal (default: when the sensor is
+        not ideal or a sensor fault is injected); otherwise the controller measures the
+        spring's force as it is.
 
     Returns
     -------
     Diagram
-        Named subsystems ``controller``, ``robot``, ``environment``; exported
-        outputs ``force``, ``position``, ``velocity``, ``position_command``,
-        ``estimates``, ``reference``, ``surface``.
+        Named subsystems ``controller``, ``robot``, ``environment`` (and
+        ``supervisor``, ``sensor``); exported outputs ``force``, ``position``,
+        ``velocity``, ``position_command``, ``estimates``, ``reference``, ``surface``
+        (and ``status``).
     """
     scenario.validate()
     period = scenario.controller.period
+    faults = scenario.faults
+    use_supervisor = scenario.safety.enabled if supervisor is None else bool(supervisor)
+    use_sensor = ((not scenario.sensor.ideal or bool(sensor_faults(faults)))
+                  if sensor is None else bool(sensor))
+    if scenario.approach.mode == "guarded" and not use_supervisor:
+        raise ValueError("approach.mode 'guarded' needs the safety supervisor "
+                         "(safety.enabled: true); use approach.mode: controller without it")
     builder = DiagramBuilder()
     controller = builder.AddNamedSystem(
-        "controller", AdaptiveImpedanceController(scenario.controller, scenario.robot.x0))
+        "controller", AdaptiveImpedanceController(
+            apply_estimator_faults(scenario.controller, faults), scenario.robot.x0))
     robot = builder.AddNamedSystem("robot", RobotPositionLoop(scenario.robot, period))
-    env = builder.AddNamedSystem("environment", EnvironmentSpring(scenario.environment))
+    env = builder.AddNamedSystem("environment",
+                                 EnvironmentSpring(scenario.environment, faults))
+    systems = {"controller": controller, "robot": robot, "environment": env}
 
-    builder.Connect(controller.get_position_command_output_port(),
-                    robot.get_position_command_input_port())
     builder.Connect(robot.get_position_output_port(), env.get_position_input_port())
     builder.Connect(robot.get_velocity_output_port(), env.get_velocity_input_port())
-    builder.Connect(env.get_force_output_port(), controller.get_force_measured_input_port())
     builder.Connect(robot.get_position_output_port(),
                     controller.get_position_measured_input_port())
+    force = env.get_force_output_port()
+    if use_sensor:
+        sensor_sys = builder.AddNamedSystem(
+            "sensor", ForceSensor(scenario.sensor, period=period, faults=faults))
+        builder.Connect(force, sensor_sys.get_force_true_input_port())
+        if scenario.sensor.force_noise_std_N > 0.0:
+            noise = builder.AddNamedSystem(
+                "sensor_noise", RandomSource(RandomDistribution.kGaussian, 1, period))
+            builder.Connect(noise.get_output_port(), sensor_sys.get_noise_input_port())
+        force = sensor_sys.get_force_measured_output_port()
+        systems["sensor"] = sensor_sys
+    if use_supervisor:
+        sup = builder.AddNamedSystem("supervisor", SafetySupervisor(
+            scenario.safety, scenario.approach, period=period,
+            initial_position=scenario.robot.x0, program_end=scenario.duration,
+            value_stale_check=use_sensor and scenario.sensor.force_noise_std_N > 0.0))
+        systems["supervisor"] = sup
+        builder.Connect(force, sup.get_force_measured_input_port())
+        if use_sensor:
+            builder.Connect(sensor_sys.get_saturated_output_port(),
+                            sup.get_saturated_input_port())
+            builder.Connect(sensor_sys.get_sample_counter_output_port(),
+                            sup.get_sample_counter_input_port())
+        builder.Connect(robot.get_position_output_port(), sup.get_position_measured_input_port())
+        builder.Connect(sup.get_force_filtered_output_port(),
+                        controller.get_force_measured_input_port())
+        builder.Connect(controller.get_position_command_output_port(),
+                        sup.get_position_command_input_port())
+        builder.Connect(sup.get_position_command_output_port(),
+                        robot.get_position_command_input_port())
+        builder.Connect(sup.get_engaged_output_port(), controller.get_engaged_input_port())
+        builder.ExportOutput(sup.get_status_output_port(), "status")
+        command = sup.get_position_command_output_port()
+    else:
+        builder.Connect(force, controller.get_force_measured_input_port())
+        builder.Connect(controller.get_position_command_output_port(),
+                        robot.get_position_command_input_port())
+        command = controller.get_position_command_output_port()
     if export_surface_offset:
         builder.ExportInput(env.get_surface_offset_input_port(), "surface_offset")
 
     builder.ExportOutput(env.get_force_output_port(), "force")
     builder.ExportOutput(robot.get_position_output_port(), "position")
     builder.ExportOutput(robot.get_velocity_output_port(), "velocity")
-    builder.ExportOutput(controller.get_position_command_output_port(), "position_command")
+    builder.ExportOutput(command, "position_command")
     builder.ExportOutput(controller.get_estimates_output_port(), "estimates")
     builder.ExportOutput(controller.get_reference_output_port(), "reference")
     builder.ExportOutput(env.get_surface_output_port(), "surface")
 
     if logging:
-        systems = {"controller": controller, "robot": robot, "environment": env}
-        for signal, (system, port) in LOGGED_SIGNALS.items():
+        logs = dict(LOGGED_SIGNALS)
+        if use_supervisor:
+            logs.update(SUPERVISOR_LOGGED_SIGNALS)
+        for signal, (system, port) in logs.items():
             logger = LogVectorOutput(systems[system].GetOutputPort(port), builder, period)
             logger.set_name(f"log_{signal}")
     diagram = builder.Build()

@@ -105,6 +105,11 @@ def simulate_line_reference(scenario: LineScenario) -> dict[str, np.ndarray]:
     True
     """
     scenario.validate()
+    if scenario.approach.mode != "controller" or scenario.faults or not scenario.sensor.ideal:
+        raise ValueError(
+            "the plain-Python reference models the paper's loop only: approach.mode "
+            "'controller', an ideal sensor and no faults (it equals the Drake diagram while "
+            "the safety supervisor does not intervene)")
     cfg = scenario.controller
     env = scenario.environment
     robot = scenario.robot

@@ -6,12 +6,18 @@ import dataclasses as dc
 from collections.abc import Callable
 
 import numpy as np
+from pydrake.common import RandomGenerator
 from pydrake.systems.analysis import Simulator
 
 from drake_grind.config import LineScenario
-from drake_grind.line.loop import LOGGED_SIGNALS, MakeLineLoop
-from drake_grind.metrics import line_metrics
-from drake_grind.running import END_TIME_SLACK, advance_keeping_partial, chunk_stops
+from drake_grind.line.loop import MakeLineLoop
+from drake_grind.metrics import line_metrics, safety_metrics
+from drake_grind.running import (
+    END_TIME_SLACK,
+    advance_keeping_partial,
+    chunk_stops,
+    final_supervisor_status,
+)
 
 __all__ = ["LineResult", "simulate_line"]
 
@@ -32,6 +38,10 @@ class LineResult:
         Estimates, N/m and m.
     k_e, x_e : ndarray
         True environment stiffness (N/m) and position (m).
+    force_measured : ndarray
+        The force the controller uses (after the sensor and the supervisor), N.
+    status : ndarray (N, 6) or None
+        The safety supervisor's status (None without a supervisor).
     metrics : dict
         See :func:`drake_grind.metrics.line_metrics`.
     completed : bool
@@ -52,6 +62,8 @@ class LineResult:
     metrics: dict
     completed: bool = True
     error: str | None = None
+    force_measured: np.ndarray | None = None
+    status: np.ndarray | None = None
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The logged signals by name (for ``np.savez`` or CSV)."""
@@ -61,8 +73,9 @@ class LineResult:
     def save_csv(self, path) -> None:
         """Write the signals as CSV with a header naming each column and its unit."""
         units = {"t": "s", "force": "N", "position": "m", "command": "m", "reference": "m",
-                 "k_e_hat": "N_per_m", "x_e_hat": "m", "k_e": "N_per_m", "x_e": "m"}
-        cols = self.arrays()
+                 "k_e_hat": "N_per_m", "x_e_hat": "m", "k_e": "N_per_m", "x_e": "m",
+                 "force_measured": "N"}
+        cols = {k: v for k, v in self.arrays().items() if v.ndim == 1}
         header = ",".join(f"{k}_{units.get(k, '')}".rstrip("_") for k in cols)
         np.savetxt(path, np.column_stack(list(cols.values())), delimiter=",",
                    header=header, comments="", fmt="%.10g")
@@ -90,28 +103,45 @@ def simulate_line(scenario: LineScenario, *, progress: Callable[[float], None] |
     diagram = MakeLineLoop(scenario)
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
+    if diagram.HasSubsystemNamed("sensor_noise"):
+        noise = diagram.GetSubsystemByName("sensor_noise")
+        noise.SetRandomContext(noise.GetMyMutableContextFromRoot(context),
+                               RandomGenerator(scenario.sensor.seed))
     t_final = scenario.duration + END_TIME_SLACK * scenario.controller.period
+    if scenario.safety.enabled and scenario.approach.retract:
+        ap = scenario.approach
+        t_final += ap.retract_distance / ap.retract_speed + 0.1
     outcome = advance_keeping_partial(
         simulator, chunk_stops(t_final, chunk_s),
-        on_stop=None if progress is None else (lambda t: progress(min(t / scenario.duration,
-                                                                      1.0))))
+        on_stop=None if progress is None else (lambda t: progress(min(t / t_final, 1.0))))
     completed, error, wall = outcome.completed, outcome.error, outcome.wall_time_s
 
+    names = [n for n in ("force", "position", "command", "estimates", "reference",
+                         "surface", "force_measured", "status")
+             if diagram.HasSubsystemNamed(f"log_{n}")]
     logs = {name: diagram.GetSubsystemByName(f"log_{name}").FindLog(context)
-            for name in LOGGED_SIGNALS}
-    t_log = logs["force"].sample_times().copy()
-    n = t_log.size
+            for name in names}
+    n = min(log.sample_times().size for log in logs.values())
+    t_log = logs["force"].sample_times()[:n].copy()
     data = {name: log.data()[:, :n] for name, log in logs.items()}
     est = data["estimates"]
     surf = data["surface"]
     cfg = scenario.controller
+    force = data["force"][0].copy()
+    force_measured = data["force_measured"][0].copy() if "force_measured" in data else force
+    status = data["status"].T.copy() if "status" in data else None
+    in_program = t_log <= scenario.duration + 0.5 * cfg.period
     metrics = line_metrics(
-        t_log, data["force"][0], est[0], est[1], f_d=cfg.f_d, band=scenario.settle_band,
+        t_log[in_program], force[in_program], est[0][in_program], est[1][in_program],
+        f_d=cfg.f_d, band=scenario.settle_band,
         step_times=scenario.environment.step_times(), wall_time_s=wall) if n else {}
+    metrics.update(safety_metrics(t_log, force, data["position"][0], status,
+                                  run_status=outcome.status,
+                                  final=final_supervisor_status(diagram, context)))
     metrics["completed"] = completed
     return LineResult(
-        scenario=scenario, t=t_log, force=data["force"][0].copy(),
+        scenario=scenario, t=t_log, force=force,
         position=data["position"][0].copy(), command=data["command"][0].copy(),
         reference=data["reference"][0].copy(), k_e_hat=est[0].copy(), x_e_hat=est[1].copy(),
         k_e=surf[0].copy(), x_e=surf[1].copy(), metrics=metrics, completed=completed,
-        error=error)
+        error=error, force_measured=force_measured, status=status)

@@ -86,13 +86,21 @@ class WorkpieceGeometry:
     def to_part(self, points_W: np.ndarray) -> np.ndarray:
         return (points_W - self.p_WP) @ self.R_WP
 
-    def penetration(self, points_W: np.ndarray, removal_map=None):
+    def penetration(self, points_W: np.ndarray, removal_map=None, offset: float = 0.0):
+        """Depth (m, > 0 inside) and outward unit normal (in W) of each point (N x 3).
+
+        ``offset`` (m) moves the part away from the tool along its own ``-z`` (the
+        surface ``offset`` further along a tool axis that points into the part), e.g. an
+        injected contact loss.
+        """
         q = self.to_part(points_W)
         x, y, z = q[:, 0], q[:, 1], q[:, 2]
         f = self.surface.height(x, y)
         fx, fy = self.surface.gradient(x, y)
         if removal_map is not None:
             f = f + removal_map.height_at(x, y)
+        if offset:
+            f = f - offset
         scale = 1.0 / np.sqrt(1.0 + fx * fx + fy * fy)
         depth = (f - z) * scale
         normals_P = np.column_stack([-fx * scale, -fy * scale, scale])

@@ -10,6 +10,7 @@ rejected with a message naming the key (``controller.impedance.k_dd``), before
 from __future__ import annotations
 
 import dataclasses as dc
+import re
 import types
 import typing
 from pathlib import Path
@@ -33,6 +34,25 @@ _HERE = Path(__file__).parent
 
 #: The schema for each scenario ``kind`` (the YAML's optional top-level ``kind`` key).
 SCHEMAS: dict[str, type] = {"line": LineScenario, "arm": ArmScenario, "job": JobScenario}
+
+
+class _Loader(yaml.SafeLoader):
+    """YAML 1.2 floats: ``1e6``, ``1.5e7`` and ``1e-3`` are numbers (PyYAML's YAML 1.1
+    resolver wants a dot and a sign: ``1.0e+6``)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                    |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                    |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                    |[-+]?\.(?:inf|Inf|INF)
+                    |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."))
+
+
+def _load_yaml(text: str):
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 (a SafeLoader subclass)
 
 
 class ScenarioError(ValueError):
@@ -108,7 +128,7 @@ def _read_yaml(source: str) -> tuple[dict, str]:
             raise ScenarioError(f"no scenario named '{source}' and no such file; shipped "
                                 f"scenarios: {', '.join(shipped) or '(none)'}")
     try:
-        data = yaml.safe_load(path.read_text()) or {}
+        data = _load_yaml(path.read_text()) or {}
     except yaml.YAMLError as e:
         raise ScenarioError(f"{path}: not valid YAML ({e})") from None
     if not isinstance(data, dict):
@@ -151,7 +171,7 @@ def _parse_override(item: str) -> tuple[list[str], object]:
     if not all(keys):
         raise ScenarioError(f"override '{item}': empty key")
     try:
-        value = yaml.safe_load(text)
+        value = _load_yaml(text)
     except yaml.YAMLError:
         value = text
     return keys, value

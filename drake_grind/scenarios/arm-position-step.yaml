@@ -25,3 +25,7 @@ arm:
   interface_period: 0.004        # s (KUKA RSI)
   tcp_start_xyz: [0.95, 0.0, 0.55]       # m, in the robot base frame
   tcp_start_abc_deg: [0.0, 180.0, 0.0]   # tool axis straight down
+safety:
+  # The surface's instantaneous 1 mm step raises the force by 15 N within one sample; a
+  # spike filter tighter than that (the default 10 N) would hold the step back 5 ms.
+  spike_step: 20.0               # N

@@ -24,3 +24,7 @@ environment:
 robot:
   model: ideal
   x0: 0.0                # m, 10 mm before the surface
+safety:
+  # The surface's instantaneous 1 mm step raises the force by 15 N within one sample; a
+  # spike filter tighter than that (the default 10 N) would hold the step back 5 ms.
+  spike_step: 20.0               # N

@@ -34,6 +34,7 @@ def AdaptiveImpedanceController_(T):
             - force_measured
             - position_measured
             - reference_offset (optional)
+            - engaged (optional)
             output_ports:
             - position_command
             - estimates
@@ -71,6 +72,14 @@ def AdaptiveImpedanceController_(T):
 
         The estimator keeps ``k^_e >= k_e_min`` and is frozen while
         ``f <= contact_force_threshold`` when ``gate_on_contact``.
+
+        ``engaged`` (optional, engaged when unconnected): while it is 0 the safety
+        supervisor, not this controller, moves the tool (a guarded approach, a hold, a
+        retract); the controller then tracks the tool: ``k^_e`` is held, ``x^_e = x(k) -
+        f(k) / k^_e`` (the surface where the measured force puts it; the tool's own
+        position in free space) and ``x_p(k-1) = x_p(k-2) = x(k) - x^_d(k)``, so that its
+        command is where the tool is. Force control resumes from there without a jump
+        (bumpless transfer), its reference at ``x^_e + f_d / k^_e``.
         """
 
         def _construct(self, config: ControllerConfig, initial_position: float = 0.0,
@@ -96,6 +105,7 @@ def AdaptiveImpedanceController_(T):
             self._force_port = self.DeclareVectorInputPort("force_measured", 1)
             self._position_port = self.DeclareVectorInputPort("position_measured", 1)
             self._offset_port = self.DeclareVectorInputPort("reference_offset", 1)
+            self._engaged_port = self.DeclareVectorInputPort("engaged", 1)
             # One state group, so that the controller alone is a difference-equation
             # system that Drake's Linearize accepts.
             self._state = self.DeclareDiscreteState(
@@ -124,6 +134,9 @@ def AdaptiveImpedanceController_(T):
 
         def get_reference_offset_input_port(self):
             return self._offset_port
+
+        def get_engaged_input_port(self):
+            return self._engaged_port
 
         def get_position_command_output_port(self):
             return self._command_port
@@ -155,6 +168,17 @@ def AdaptiveImpedanceController_(T):
             check_measurement(f, "force_measured", context.get_time())
             check_measurement(x, "position_measured", context.get_time())
             x_p1, x_p2, k_e_hat, x_e_hat = self._read(context, self._state)
+            if self._engaged_port.HasValue(context) and \
+                    not self._engaged_port.Eval(context)[0] > 0.5:
+                # Tracking the tool while the supervisor moves it (bumpless transfer):
+                # the surface is where the measured force says it is, and the command is
+                # where the tool is.
+                if self._config.adaptation.enabled:
+                    x_e_hat = x - f / k_e_hat
+                x_p = x - self._reference(context, k_e_hat, x_e_hat)
+                discrete_state.get_mutable_vector(self._state).SetFromVector(
+                    vector([x_p, x_p, k_e_hat, x_e_hat], x_p))
+                return
             cfg = self._config
             ad = cfg.adaptation
             if ad.enabled:

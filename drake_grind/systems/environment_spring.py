@@ -11,6 +11,7 @@ from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_grind.config import EnvironmentConfig
+from drake_grind.models.faults import environment_faults, stiffness_factor, surface_offset
 from drake_grind.models.scalar import if_then_else
 from drake_grind.systems._common import schedule_value
 
@@ -40,16 +41,19 @@ def EnvironmentSpring_(T):
               = 0                           otherwise
 
         ``k_e(t)`` and ``x_e(t)`` are piecewise constant (``EnvironmentConfig``
-        steps take effect at ``t >= time``). The ``max(., 0)`` keeps damping
+        steps take effect at ``t >= time``); injected faults (``faults``) move the
+        surface away (``contact_loss``) or multiply its stiffness (``stiffness_step``)
+        while they are active. The ``max(., 0)`` keeps damping
         from pulling the tool in (no sticky contact). Output ``surface`` is
         ``[k_e(t), x_e(t) + surface_offset]`` for logging. No state;
         the force is a direct feedthrough of the position.
         """
 
-        def _construct(self, config: EnvironmentConfig, converter=None):
+        def _construct(self, config: EnvironmentConfig, faults=(), converter=None):
             LeafSystem_[T].__init__(self, converter=converter)
             config.validate()
             self._config = config
+            self._faults = environment_faults(faults)
             self._position_port = self.DeclareVectorInputPort("position", 1)
             self._velocity_port = self.DeclareVectorInputPort("velocity", 1)
             self._offset_port = self.DeclareVectorInputPort("surface_offset", 1)
@@ -58,7 +62,7 @@ def EnvironmentSpring_(T):
                 "surface", 2, self._calc_surface)
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other._config, converter=converter)
+            Impl._construct(self, other._config, other._faults, converter=converter)
 
         def get_position_input_port(self):
             return self._position_port
@@ -84,6 +88,9 @@ def EnvironmentSpring_(T):
             cfg = self._config
             k_e = schedule_value(t, cfg.k_e, cfg.k_e_steps)
             x_e = schedule_value(t, cfg.x_e, cfg.x_e_steps)
+            if self._faults:
+                x_e = x_e + surface_offset(self._faults, t)
+                k_e = k_e * stiffness_factor(self._faults, t)
             if self._offset_port.HasValue(context):
                 x_e = x_e + self._offset_port.Eval(context)[0]
             return k_e, x_e

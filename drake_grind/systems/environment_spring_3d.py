@@ -19,6 +19,7 @@ from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from drake_grind.config import SurfaceConfig
+from drake_grind.models.faults import environment_faults, stiffness_factor, surface_offset
 from drake_grind.models.penetration import SurfaceGeometry, WorkpieceGeometry, wheel_points_T
 from drake_grind.systems._common import cross, schedule_value, zero_spatial_velocity
 
@@ -56,10 +57,11 @@ class EnvironmentSpring3D(LeafSystem):
     """
 
     def __init__(self, config: SurfaceConfig, geometry: SurfaceGeometry, tool_body_index,
-                 X_ST: RigidTransform, wheel_outer_radius: float):
+                 X_ST: RigidTransform, wheel_outer_radius: float, *, faults=()):
         super().__init__()
         config.validate()
         self._config = config
+        self._faults = environment_faults(faults)
         self._geometry = geometry
         self._body = tool_body_index
         self._X_ST = X_ST
@@ -112,8 +114,12 @@ class EnvironmentSpring3D(LeafSystem):
 
     def _scheduled(self, t):
         cfg = self._config
-        return (schedule_value(t, cfg.k_e, cfg.k_e_steps),
-                schedule_value(t, cfg.x_e, cfg.x_e_steps))
+        k_e = schedule_value(t, cfg.k_e, cfg.k_e_steps)
+        x_e = schedule_value(t, cfg.x_e, cfg.x_e_steps)
+        if self._faults:
+            x_e += surface_offset(self._faults, t)
+            k_e *= stiffness_factor(self._faults, t)
+        return k_e, x_e
 
     def _contact(self, context) -> dict:
         return self._cache.Eval(context)
@@ -179,12 +185,14 @@ class WorkpieceSpring3D(EnvironmentSpring3D):
     """:class:`EnvironmentSpring3D` against the real part's current surface.
 
     Adds the abstract input ``removal_map`` (the :class:`MaterialRemoval`
-    state), so that what has been removed changes the force.
+    state), so that what has been removed changes the force. The scheduled ``x_e`` (0
+    unless a fault moves it) displaces the part along its normal, away from the tool.
     """
 
     def __init__(self, surface_config: SurfaceConfig, geometry: WorkpieceGeometry,
-                 tool_body_index, X_ST, wheel_outer_radius):
-        super().__init__(surface_config, geometry, tool_body_index, X_ST, wheel_outer_radius)
+                 tool_body_index, X_ST, wheel_outer_radius, *, faults=()):
+        super().__init__(surface_config, geometry, tool_body_index, X_ST, wheel_outer_radius,
+                         faults=faults)
         self._map_port = self.DeclareAbstractInputPort("removal_map", AbstractValue.Make(None))
 
     def get_removal_map_input_port(self):
@@ -192,4 +200,4 @@ class WorkpieceSpring3D(EnvironmentSpring3D):
 
     def _penetration(self, context, pts_W, x_e):
         m = self._map_port.Eval(context) if self._map_port.HasValue(context) else None
-        return self._geometry.penetration(pts_W, m)
+        return self._geometry.penetration(pts_W, m, x_e)

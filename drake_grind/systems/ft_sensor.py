@@ -17,6 +17,7 @@ from pydrake.multibody.math import SpatialForce
 from pydrake.systems.framework import LeafSystem
 
 from drake_grind.config import FTSensorConfig
+from drake_grind.models.faults import sensor_fault_state, sensor_faults
 from drake_grind.systems._common import (
     cross,
     zero_spatial_acceleration,
@@ -42,6 +43,7 @@ class FTSensor(LeafSystem):
         - wrench_measured
         - wrench_true
         - saturated
+        - sample_counter
         - acceleration_S (with imu)
 
     ``wrench_true`` is the wrench the tool exerts on the sensor, ``-F_CJc_Jc``
@@ -54,8 +56,15 @@ class FTSensor(LeafSystem):
         y_q  = resolution * round(y / resolution) (quantisation)
         out  = clip(y_q, -range, +range)          (saturation; flag set while clipped)
 
-    State: ``[out (6), y (6), saturated (1), a_S (3)]``. ``wrench_measured`` and
-    ``saturated`` are functions of the state (held between samples).
+    State: ``[out (6), y (6), saturated (1), a_S (3), sample counter (1)]``.
+    ``wrench_measured``, ``saturated`` and ``sample_counter`` are functions of the state
+    (held between samples); the counter advances with every new sample, as the sequence
+    number of a real sensor's data stream does.
+
+    Injected faults (``faults``, :class:`~drake_grind.config.FaultConfig`): ``spike``
+    and ``bias_drift`` add to the normal force reading (``f_n = -F_z``, so ``F_z``
+    decreases); ``saturation`` lowers the force range; ``stale`` repeats the last sample
+    (reading and counter frozen); ``dropout`` reads zero with the counter stalled.
 
     With ``imu_body_index`` (the tool body, whose frame is S) the sensor also
     samples, at the same instants, the acceleration of the point ``imu_point_S``
@@ -67,10 +76,11 @@ class FTSensor(LeafSystem):
     """
 
     def __init__(self, config: FTSensorConfig, measuring_joint_index, imu_body_index=None,
-                 imu_point_S=(0.0, 0.0, 0.0)):
+                 imu_point_S=(0.0, 0.0, 0.0), *, faults=()):
         super().__init__()
         config.validate()
         self._config = config
+        self._faults = sensor_faults(faults)
         self._joint = int(measuring_joint_index)
         T = 1.0 / config.rate_hz
         self._alpha = (1.0 - math.exp(-2.0 * math.pi * config.lowpass_hz * T)
@@ -92,7 +102,7 @@ class FTSensor(LeafSystem):
             self._acc_port = self.DeclareAbstractInputPort(
                 "body_spatial_accelerations",
                 AbstractValue.Make([zero_spatial_acceleration()]))
-        self._state = self.DeclareDiscreteState(16)
+        self._state = self.DeclareDiscreteState(17)
         self.DeclarePeriodicDiscreteUpdateEvent(T, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
         xd = {self.xd_ticket()}
@@ -101,6 +111,10 @@ class FTSensor(LeafSystem):
         self._true_port = self.DeclareVectorOutputPort("wrench_true", 6, self._calc_true)
         self._saturated_port = self.DeclareVectorOutputPort(
             "saturated", 1, self._calc_saturated, prerequisites_of_calc=xd)
+        self._counter_port = self.DeclareVectorOutputPort(
+            "sample_counter", 1,
+            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._state).GetAtIndex(16)),
+            prerequisites_of_calc=xd)
         if self._imu is not None:
             self._accel_out = self.DeclareVectorOutputPort(
                 "acceleration_S", 3,
@@ -121,6 +135,9 @@ class FTSensor(LeafSystem):
 
     def get_saturated_output_port(self):
         return self._saturated_port
+
+    def get_sample_counter_output_port(self):
+        return self._counter_port
 
     def get_body_poses_input_port(self):
         return self._poses_port
@@ -145,18 +162,33 @@ class FTSensor(LeafSystem):
         return np.array([-f[0], -f[1], -f[2], -tau[0], -tau[1], -tau[2]])
 
     def _update(self, context, discrete_state):
+        state = context.get_discrete_state(self._state).value()
+        fault = (sensor_fault_state(self._faults, context.get_time()) if self._faults
+                 else None)
+        if fault is not None and (fault.stale or fault.dropout):
+            new = state.copy()  # no new sample: the counter stalls
+            if fault.dropout:
+                new[:6] = 0.0
+            discrete_state.get_mutable_vector(self._state).SetFromVector(new)
+            return
         true = self._true_wrench(context)
         raw = true + self._bias
         if self._std.any():
             raw = raw + self._std * self._noise_port.Eval(context)
-        y_prev = context.get_discrete_state(self._state).value()[6:12]
+        rng = self._range
+        if fault is not None:
+            raw[2] -= fault.normal_offset_N  # the normal force reading is -F_z
+            if fault.force_range_N is not None:
+                rng = rng.copy()
+                rng[:3] = np.minimum(rng[:3], fault.force_range_N)
+        y_prev = state[6:12]
         y = y_prev + self._alpha * (raw - y_prev) if self._alpha < 1.0 else raw
         q = y
         if self._res.any():
             res = np.where(self._res > 0, self._res, 1.0)
             q = np.where(self._res > 0, np.round(y / res) * res, y)
-        out = np.clip(q, -self._range, self._range)
-        saturated = float(np.any(np.abs(q) > self._range))
+        out = np.clip(q, -rng, rng)
+        saturated = float(np.any(np.abs(q) > rng))
         if self._imu is not None:
             R = self._poses_port.Eval(context)[self._imu].rotation().matrix()
             A = self._acc_port.Eval(context)[self._imu]
@@ -167,7 +199,7 @@ class FTSensor(LeafSystem):
         else:
             a_S = (0.0, 0.0, 0.0)
         discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([out, y, [saturated], a_S]))
+            np.concatenate([out, y, [saturated], a_S, [state[16] + 1.0]]))
 
     def _calc_measured(self, context, output):
         output.SetFromVector(context.get_discrete_state(self._state).value()[:6])

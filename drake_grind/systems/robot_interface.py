@@ -57,14 +57,16 @@ class RobotInterface(LeafSystem):
     singularity), the update raises ``RuntimeError`` saying where and why.
 
     State: ``[q_cmd (n), v_next (n), d_prev (3), limited_cycles (1), u_ff (n),
-    u_prev (3), t_update (1)]``. A
+    u_prev (3), t_update (1)]``; ``d_prev`` starts at ``initial_correction`` (where the
+    tool is, relative to the nominal pose, at t = 0), so the first target is there.
+    A non-finite correction raises ``RuntimeError``. A
     private plant Context is used as scratch space for kinematics only (it
     holds nothing between updates).
     """
 
     def __init__(self, plant, arm_instance, tcp_frame, q0, *, period: float,
                  max_correction_m: float, max_acceleration: float,
-                 tracking_error_limit_m: float):
+                 tracking_error_limit_m: float, initial_correction=(0.0, 0.0, 0.0)):
         super().__init__()
         self._plant = plant
         self._arm = arm_instance
@@ -90,7 +92,8 @@ class RobotInterface(LeafSystem):
         plant.SetPositions(self._scratch, q0)
         u_ff0 = -plant.CalcGravityGeneralizedForces(self._scratch)
         self._state = self.DeclareDiscreteState(
-            np.concatenate([q0, np.zeros(n), np.zeros(3), [0.0], u_ff0, np.zeros(3), [-period]]))
+            np.concatenate([q0, np.zeros(n), np.asarray(initial_correction, dtype=float), [0.0],
+                            u_ff0, np.zeros(3), [-period]]))
         self._nominal_port = self.DeclareAbstractInputPort(
             "X_WT_nominal", AbstractValue.Make(RigidTransform()))
         self._correction_port = self.DeclareVectorInputPort("correction_T", 3)
@@ -151,8 +154,11 @@ class RobotInterface(LeafSystem):
         limited = s[2 * n + 3]
         u_prev = s[3 * n + 4:3 * n + 7]
         X_nom = self._nominal_port.Eval(context)
-        d, u, was_limited = self._limit_motion(self._correction_port.Eval(context), d_prev,
-                                               u_prev)
+        request = self._correction_port.Eval(context)
+        if not np.all(np.isfinite(request)):
+            raise RuntimeError(f"robot interface: the requested correction is not finite at "
+                               f"t = {context.get_time():.3f} s ({request.tolist()} m)")
+        d, u, was_limited = self._limit_motion(request, d_prev, u_prev)
         limited += was_limited
         X_des = X_nom @ RigidTransform(d)
         p_des = X_des.translation()

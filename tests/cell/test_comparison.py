@@ -25,12 +25,12 @@ def test_a_sweep_has_no_1d_counterpart():
         line_counterpart(load_scenario("arm-reorient"))
 
 
-def test_arm_approaches_at_the_interface_limit_and_the_line_much_faster():
-    arm = load_scenario("arm-position-step", ["duration=1.2", "surface.x_e_steps=[]",
+def test_arm_approaches_at_the_guarded_speed_and_the_line_much_faster():
+    arm = load_scenario("arm-position-step", ["duration=1.4", "surface.x_e_steps=[]",
                                               "compensation.mode=model"])
     cmp = compare_with_line(arm)
     arm_row, line_row = cmp.rows["arm (true force)"], cmp.rows["1-D model"]
-    # the robot interface limits the correction to 0.05 mm per 4 ms cycle = 12.5 mm/s
-    assert arm_row["approach_mm_per_s"] == pytest.approx(12.5, rel=0.02)
+    # the supervisor's guarded approach: 10 mm/s over the 10 mm stand-off
+    assert arm_row["approach_mm_per_s"] == pytest.approx(1e3 * arm.approach.speed, rel=0.02)
     assert line_row["approach_mm_per_s"] > 10 * arm_row["approach_mm_per_s"]
-    assert arm_row["t_first_contact_s"] == pytest.approx(0.81, abs=0.01)
+    assert arm_row["t_first_contact_s"] == pytest.approx(0.010 / arm.approach.speed, abs=0.01)

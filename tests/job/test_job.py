@@ -7,6 +7,7 @@ from drake_grind.job.planning import plan_job
 from drake_grind.job.run import run_job
 from drake_grind.models.impedance import equivalent_stiffness
 from drake_grind.scenarios import load_scenario
+from drake_grind.systems.safety_supervisor import Event
 
 F_D = 16.0
 K_E = 15000.0
@@ -18,7 +19,11 @@ PLATE = ["workpiece.kind=plate", "workpiece.patch_mm=[-30, -20, 60, 40]",
          "compensation.mode=model", "sensor.force_noise_std_N=0", "sensor.torque_noise_std_Nm=0",
          "disturbances.part_offset_mm=1.0", "disturbances.part_tilt_deg=[0, 0]",
          "disturbances.milling_marks=false", "workpiece.mu=0.0",
-         f"controller.x_d={F_D / K_E}", "controller.adaptation.enabled=false"]
+         f"controller.x_d={F_D / K_E}", "controller.adaptation.enabled=false",
+         # Uncompensated, the offset pushes the force to 24.6 N, above the tool's 22 N
+         # rating: the supervisor would stop the run, as it should. The limit is raised
+         # here to see the law's own offset error.
+         "safety.force_limit=40"]
 
 
 def _force_at_taught_points(r):
@@ -66,8 +71,21 @@ def test_adaptive_job_on_the_blade_holds_the_force_and_removes_material():
     # Material was removed where the wheel went, and the marks got lower.
     assert m["removal_depth_mean_um"] > 0.1
     assert r.residual_history_um[-1] < r.residual_history_um[0]
-    # Taught points: 12 on this patch (3 tracks of 3 points plus the feed moves).
-    assert m["taught_points"] == len(r.plan.X_WT_all)
+    # The approach and the impact are part of the run: from the 10 mm stand-off at the
+    # guarded 10 mm/s (never the interface's 12.5 mm/s, no lunge), contact after about
+    # 1 s, the impact peak reported and under the tool's 22 N.
+    assert m["status"] == "completed"
+    assert m["approach_speed_max_mm_per_s"] <= 12.5
+    assert m["approach_speed_max_mm_per_s"] == pytest.approx(10.0, rel=0.15)
+    assert 0.8 < m["t_first_contact_s"] < 1.1
+    assert F_D < m["impact_peak_N"] < 22.0
+    # No free-space transient of the compensated force: noise only (0.1 N std).
+    before = r.t < m["t_first_contact_s"] - 0.05
+    assert np.abs(r.force_measured[before]).max() < 0.6
+    # The path ends with the supervisor's retract, and the run ends there.
+    events = [e["event"] for e in m["safety_event_log"]]
+    assert events[-2:] == [Event.PROGRAM_END, Event.RETRACTED]
+    assert r.force[-1] == 0.0
 
 
 def test_patch_leaving_the_surface_is_a_clear_error():

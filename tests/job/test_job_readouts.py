@@ -26,7 +26,8 @@ def _result():
     force = np.array([0, 0, 16.0, 19.0, 15.0, 15.5, 16.2, 16.0, 0, 0])
     scenario = SimpleNamespace(path=SimpleNamespace(dwell=0.2),
                                controller=SimpleNamespace(f_d=16.0))
-    return SimpleNamespace(t=t, index=index, progress=progress, tcp_position=tcp, force=force,
+    return SimpleNamespace(motion_start_s=0.2, t=t, index=index, progress=progress,
+                           tcp_position=tcp, force=force,
                            taught_W=np.array([X.translation() for X in taught]),
                            plan=SimpleNamespace(X_WT_all=taught), scenario=scenario)
 

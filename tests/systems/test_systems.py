@@ -205,7 +205,7 @@ def test_systems_convert_to_symbolic():
     c = AdaptiveImpedanceController(ControllerConfig(), 0.0).ToSymbolic()
     env = EnvironmentSpring(EnvironmentConfig()).ToSymbolic()
     r = RobotPositionLoop(RobotLoopConfig(model="second_order"), 1e-3).ToSymbolic()
-    assert c.num_input_ports() == 3 and env.num_output_ports() == 2
+    assert c.num_input_ports() == 4 and env.num_output_ports() == 2  # with engaged
     assert r.get_position_output_port().size() == 1
 
 
