@@ -1,51 +1,108 @@
-"""The ``drake-grind`` command line.
+"""The ``drake-grind`` command line (also ``python -m drake_grind``).
 
 ::
 
-    drake-grind run [--passes N]             # main job: the blade-patch grinding job
-    drake-grind experiment                   # constant force at 4/8/12/16 N, adaptive vs fixed
-    drake-grind paper                        # the paper's Section 3.4 simulations vs 0.5 s
+    drake-grind run [SCENARIO] [--passes N]   # main job: the blade-patch grinding job
+    drake-grind experiment                    # constant force at 4/8/12/16 N, adaptive vs fixed
+    drake-grind paper                         # the paper's Section 3.4 simulations vs 0.5 s
     drake-grind simulate SCENARIO [--out DIR] [--set key=value ...] [--meshcat-html FILE]
     drake-grind faults [SCENARIO] [--out DIR] # each fault class, supervisor on and off
-    drake-grind show SCENARIO [--set ...]    # the fully resolved YAML: every key you can --set
-    drake-grind list                         # shipped scenarios
+    drake-grind show SCENARIO [--set ...]     # the fully resolved YAML: every key you can --set
+    drake-grind list                          # shipped scenarios
 
-Errors are reported as one line on stderr (exit status 2), not a traceback.
+Results go to stdout, progress and messages to stderr (``-q`` fewer, ``-v`` more). A bad
+input is one line on stderr (exit status 2); a run the safety supervisor stopped exits 3,
+one that failed or was interrupted 1, both with their outputs written.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import logging
+import math
 import sys
+import time
 from pathlib import Path
+
+log = logging.getLogger("drake_grind")
 
 #: The paper's requirement (Section 3.4): back at F_d within 0.5 s after a change.
 REQUIREMENT_S = 0.5
 PAPER_SCENARIOS = ("position-step", "stiffness-step")
 
+#: Exit codes: the run completed; it was interrupted or failed (partial outputs written);
+#: a bad input (one error line); the safety supervisor stopped it (outputs written).
+EXIT_COMPLETED, EXIT_INCOMPLETE, EXIT_BAD_INPUT, EXIT_STOPPED = 0, 1, 2, 3
 
-class _ProgressBar:
-    """A one-line text progress bar on stderr (silent when stderr is not a terminal)."""
+#: Rough real-time factors on a 2-core machine (simulated s per wall s), for the estimate
+#: a long run prints before it starts.
+_TYPICAL_RTF = {"line": 15.0, "arm": 1.2, "job": 0.9}
 
-    def __init__(self, label: str, width: int = 30, stream=None):
-        self.label, self.width = label, width
-        self.stream = stream or sys.stderr
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self._last = -1
+
+# ----------------------------------------------------------------------------------
+# Progress and messages.
+# ----------------------------------------------------------------------------------
+
+class Progress:
+    """A progress bar with elapsed time and ETA: tqdm on a terminal; otherwise (a log
+    file, CI) one line every ``report_s`` seconds. Call it with the fraction done."""
+
+    def __init__(self, label: str, *, enabled: bool = True, report_s: float = 30.0):
+        self.label, self.enabled, self.report_s = label, enabled, report_s
+        self._bar = None
+        self._t0 = time.perf_counter()
+        self._last_report = self._t0
+        self._tty = hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
 
     def __call__(self, fraction: float) -> None:
-        pct = int(100 * fraction)
-        if pct == self._last:
+        if not self.enabled:
             return
-        self._last = pct
-        n = int(self.width * fraction)
-        line = f"\r{self.label} [{'#' * n}{'.' * (self.width - n)}] {pct:3d}%"
-        if self.tty:
-            self.stream.write(line)
-            if fraction >= 1.0:
-                self.stream.write("\n")
-            self.stream.flush()
+        fraction = min(max(float(fraction), 0.0), 1.0)
+        if self._tty and self._bar is None:  # shown from its first report
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=100, desc=self.label, file=sys.stderr, leave=True,
+                             bar_format="{desc} {bar} {percentage:3.0f}% "
+                                        "[{elapsed}<{remaining}]")
+        if self._bar is not None:
+            self._bar.n = round(100 * fraction, 1)
+            self._bar.refresh()
+            return
+        now = time.perf_counter()
+        if now - self._last_report >= self.report_s or fraction >= 1.0:
+            self._last_report = now
+            elapsed = now - self._t0
+            eta = elapsed * (1 - fraction) / fraction if fraction > 0 else math.nan
+            log.info("%s: %3.0f %% after %s, about %s to go", self.label, 100 * fraction,
+                     _hms(elapsed), _hms(eta))
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+
+def _hms(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "?"
+    m, s = divmod(int(round(seconds)), 60)
+    return f"{m}:{s:02d}" if m < 60 else f"{m // 60}:{m % 60:02d}:{s:02d}"
+
+
+def _setup_logging(verbosity: int) -> None:
+    level = logging.WARNING if verbosity < 0 else logging.DEBUG if verbosity > 0 else \
+        logging.INFO
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(message)s"))
+    root = logging.getLogger()
+    for h in list(root.handlers):
+        root.removeHandler(h)
+    root.addHandler(handler)
+    root.setLevel(logging.WARNING)
+    log.setLevel(level)
+    # Drake's own INFO lines ("Meshcat listening ...") only with -v.
+    logging.getLogger("drake").setLevel(logging.INFO if verbosity > 0 else logging.WARNING)
 
 
 def _fmt(x, unit="", digits=3):
@@ -56,43 +113,6 @@ def _fmt(x, unit="", digits=3):
     return f"{x:.{digits}g}{(' ' + unit) if unit else ''}"
 
 
-def _write_outputs(result, out: Path, fmt: str, diagram=None) -> list[Path]:
-    from drake_grind.plotting import plot_cell_result, plot_line_result
-    from drake_grind.scenarios import scenario_to_yaml
-
-    out.mkdir(parents=True, exist_ok=True)
-    written = []
-    is_cell = hasattr(result, "wrench_raw")
-    fig = plot_cell_result(result) if is_cell else plot_line_result(result)
-    png = out / "response.png"
-    fig.savefig(png, dpi=110)
-    written.append(png)
-    if fmt == "npz":
-        import numpy as np
-
-        sig = out / "signals.npz"
-        np.savez(sig, **result.arrays())
-    else:
-        sig = out / "signals.csv"
-        result.save_csv(sig)
-    written.append(sig)
-    (out / "scenario.yaml").write_text(scenario_to_yaml(result.scenario))
-    written.append(out / "scenario.yaml")
-    mj = out / "metrics.json"
-    mj.write_text(json.dumps(result.metrics, indent=2) + "\n")
-    written.append(mj)
-    if diagram is not None:
-        from drake_grind.cell.grinding_cell import diagram_graphviz
-
-        written += diagram_graphviz(diagram, out / "diagram")
-    return written
-
-
-#: Exit codes: the run completed; it was interrupted or failed (partial outputs written);
-#: a bad input (one error line); the safety supervisor stopped it (outputs written).
-EXIT_COMPLETED, EXIT_INCOMPLETE, EXIT_BAD_INPUT, EXIT_STOPPED = 0, 1, 2, 3
-
-
 def _exit_code(m: dict) -> int:
     status = m.get("status", "completed" if m.get("completed", True) else "failed")
     if status == "completed":
@@ -101,11 +121,11 @@ def _exit_code(m: dict) -> int:
 
 
 def _safety_line(m: dict) -> str:
-    log = m.get("safety_event_log") or []
-    shown = "; ".join(f"{e['t_s']:.3f} s {e['message']}" for e in log[:3])
-    more = f"; ... ({len(log) - 3} more)" if len(log) > 3 else ""
+    events = m.get("safety_event_log") or []
+    shown = "; ".join(f"{e['t_s']:.3f} s {e['message']}" for e in events[:3])
+    more = f"; ... ({len(events) - 3} more)" if len(events) > 3 else ""
     return (f"  approach speed max {_fmt(m.get('approach_speed_max_mm_per_s'), 'mm/s')}; "
-            f"safety events {m.get('safety_events', 0)}" + (f": {shown}{more}" if log else ""))
+            f"safety events {m.get('safety_events', 0)}" + (f": {shown}{more}" if events else ""))
 
 
 def _summary(name: str, m: dict) -> str:
@@ -137,54 +157,6 @@ def _summary(name: str, m: dict) -> str:
     return "\n".join(lines)
 
 
-def _simulate(source: str, overrides, out: Path | None, fmt: str, quiet: bool = False,
-              meshcat_html: str | None = None):
-    from drake_grind.config import ArmScenario
-    from drake_grind.line.simulation import simulate_line
-    from drake_grind.scenarios import load_scenario
-
-    scenario = load_scenario(source, overrides)
-    out = out or Path("grind_out") / scenario.name
-    bar = None if quiet else _ProgressBar(scenario.name)
-    diagram = None
-    from drake_grind.config import JobScenario
-
-    if isinstance(scenario, JobScenario):
-        return _run_job(scenario, out, fmt, meshcat_html, quiet=quiet)
-    if isinstance(scenario, ArmScenario):
-        from drake_grind.cell.grinding_cell import MakeGrindingCell
-        from drake_grind.cell.simulation import simulate_cell
-
-        meshcat = None
-        if meshcat_html:
-            from pydrake.geometry import Meshcat
-
-            meshcat = Meshcat()
-        cell = MakeGrindingCell(scenario, meshcat=meshcat)
-        diagram = cell.diagram
-        result = simulate_cell(scenario, progress=bar, cell=cell, meshcat_html=meshcat_html)
-    else:
-        if meshcat_html:
-            raise ValueError("--meshcat-html needs an arm scenario (kind: arm); "
-                             f"'{scenario.name}' is a 1-D scenario")
-        result = simulate_line(scenario, progress=bar)
-    written = _write_outputs(result, out, fmt, diagram)
-    if meshcat_html:
-        written.append(Path(meshcat_html))
-    if not quiet:
-        print(_summary(scenario.name, result.metrics))
-        print(f"  wrote {', '.join(str(p) for p in written)}")
-    _warn_incomplete(result)
-    return result
-
-
-def _warn_incomplete(result) -> None:
-    if not result.completed:
-        t_end = result.t[-1] if getattr(result, "t", None) is not None and result.t.size else 0.0
-        print(f"drake-grind: {result.error}; the outputs hold the run up to t = {t_end:.3f} s",
-              file=sys.stderr)
-
-
 def _job_summary(m: dict) -> str:
     def f(key, unit="", digits=3):
         return _fmt(m.get(key), unit, digits)
@@ -199,24 +171,116 @@ def _job_summary(m: dict) -> str:
         f"  force: mean {f('force_mean_N', 'N')}, max fluctuation "
         f"{f('force_fluctuation_max_N', 'N')} ({f('force_fluctuation_pct', '%')}), "
         f"RMS error {f('force_error_rms_N', 'N')}",
-        f"  removal: mean depth {f('removal_depth_mean_um', 'um')} "
-        f"(std {f('removal_depth_std_um', 'um')}), residual marks "
-        f"{f('initial_mark_height_um', 'um')} -> {f('residual_mark_height_um', 'um')}, "
-        f"efficiency {f('efficiency_cm2_per_s', 'cm2/s')}",
+        f"  removal: mean depth {f('removal_depth_mean_um', 'µm')} "
+        f"(std {f('removal_depth_std_um', 'µm')}), residual marks "
+        f"{f('initial_mark_height_um', 'µm')} -> {f('residual_mark_height_um', 'µm')}, "
+        f"efficiency {f('efficiency_cm2_per_s', 'cm²/s')}",
         f"  real-time factor {f('real_time_factor', 'x')}",
     ])
 
 
-def _run_job(scenario, out: Path, fmt: str, meshcat_html, quiet: bool = False):
-    from drake_grind.job.outputs import write_job_outputs
-    from drake_grind.job.run import run_job
+def _warn_incomplete(result) -> None:
+    if not result.completed:
+        t = getattr(result, "t", None)
+        t_end = t[-1] if t is not None and t.size else 0.0
+        log.error("drake-grind: %s; the outputs hold the run up to t = %.3f s",
+                  result.error, t_end)
 
-    bar = None if quiet else _ProgressBar(scenario.name)
+
+def _warnings(scenario) -> None:
+    from drake_grind.scenarios import scenario_warnings
+
+    for w in scenario_warnings(scenario):
+        log.warning("drake-grind: warning: %s", w)
+
+
+def _wall_time_note(scenario, simulated_s: float) -> None:
+    from drake_grind.scenarios import scenario_kind
+
+    est = simulated_s / _TYPICAL_RTF[scenario_kind(scenario)]
+    if est > 60.0:
+        log.info("%s: %.0f s to simulate, expected wall time about %s on a 2-core machine",
+                 scenario.name, simulated_s, _hms(est))
+
+
+def _check_html(path) -> Path | None:
+    """A --meshcat-html destination: its folder must exist and be writable."""
+    if path is None:
+        return None
+    p = Path(path)
+    if p.is_dir():
+        raise ValueError(f"--meshcat-html {p}: is a folder; give a file name (replay.html)")
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        with open(p, "a"):
+            pass
+    except OSError as e:
+        raise ValueError(f"--meshcat-html {p}: cannot be written ({e.strerror})") from None
+    return p
+
+
+# ----------------------------------------------------------------------------------
+# Runs.
+# ----------------------------------------------------------------------------------
+
+def _simulate(scenario, out: Path, fmt: str, *, quiet: bool = False, meshcat_html=None):
+    """Run one scenario of any kind into ``out`` (already checked) and write its outputs."""
+    from drake_grind.config import ArmScenario, JobScenario
+    from drake_grind.results import write_result
+
+    if isinstance(scenario, JobScenario):
+        return _run_job(scenario, out, fmt, meshcat_html, quiet=quiet)
+    _warnings(scenario)
+    _wall_time_note(scenario, scenario.duration)
+    written = []
+    if isinstance(scenario, ArmScenario):
+        from drake_grind.cell.grinding_cell import MakeGrindingCell, diagram_graphviz
+        from drake_grind.cell.simulation import simulate_cell
+
+        meshcat = None
+        if meshcat_html:
+            from pydrake.geometry import Meshcat
+
+            meshcat = Meshcat()
+        ident = Progress(f"{scenario.name}: identifying the tool", enabled=not quiet)
+        cell = MakeGrindingCell(scenario, meshcat=meshcat, identification_progress=ident)
+        ident.close()
+        bar = Progress(f"{scenario.name}: simulating", enabled=not quiet)
+        result = simulate_cell(scenario, progress=bar, cell=cell, meshcat_html=meshcat_html)
+        bar.close()
+        written += diagram_graphviz(cell.diagram, out / "diagram")
+    else:
+        from drake_grind.line.simulation import simulate_line
+
+        if meshcat_html:
+            raise ValueError("--meshcat-html needs an arm or job scenario; "
+                             f"'{scenario.name}' is a 1-D scenario")
+        bar = Progress(f"{scenario.name}: simulating", enabled=not quiet)
+        result = simulate_line(scenario, progress=bar)
+        bar.close()
+    written = write_result(result, out, fmt=fmt) + written
+    if meshcat_html:
+        written.append(Path(meshcat_html))
     if not quiet:
-        print(f"{scenario.name}: planning, identifying the tool and building the cell ...",
-              file=sys.stderr)
-    result = run_job(scenario, progress=bar, meshcat_html=meshcat_html)
-    written = write_job_outputs(result, out, fmt=fmt)
+        print(_summary(scenario.name, result.metrics))
+        print(f"  wrote {', '.join(str(p) for p in written)}")
+    _warn_incomplete(result)
+    return result
+
+
+def _run_job(scenario, out: Path, fmt: str, meshcat_html, quiet: bool = False):
+    from drake_grind.job.run import run_job
+    from drake_grind.results import write_result
+
+    _warnings(scenario)
+    log.info("%s: planning the path and building the cell", scenario.name)
+    ident = Progress(f"{scenario.name}: identifying the tool", enabled=not quiet)
+    bar = Progress(f"{scenario.name}: grinding", enabled=not quiet)
+    result = run_job(scenario, progress=bar, meshcat_html=meshcat_html,
+                     identification_progress=ident)
+    ident.close()
+    bar.close()
+    written = write_result(result, out, fmt=fmt)
     if meshcat_html:
         written.append(Path(meshcat_html))
     if not quiet:
@@ -227,9 +291,14 @@ def _run_job(scenario, out: Path, fmt: str, meshcat_html, quiet: bool = False):
     return result
 
 
+# ----------------------------------------------------------------------------------
+# Commands.
+# ----------------------------------------------------------------------------------
+
 def cmd_run(args) -> int:
     """The main job: the blade-patch scenario (or another job scenario)."""
     from drake_grind.config import JobScenario
+    from drake_grind.results import prepare_output_dir
     from drake_grind.scenarios import load_scenario
 
     overrides = list(args.set)
@@ -239,97 +308,68 @@ def cmd_run(args) -> int:
     if not isinstance(scenario, JobScenario):
         raise ValueError(f"'{args.scenario}' is not a job scenario (kind: job); use "
                          "`drake-grind simulate` for it")
-    out = Path(args.out) / scenario.name
-    html = None if args.no_meshcat else str(out / "replay.html")
-    out.mkdir(parents=True, exist_ok=True)
-    result = _run_job(scenario, out, args.format, html)
+    out = prepare_output_dir(Path(args.out) / scenario.name, overwrite=args.overwrite)
+    html = None if args.no_meshcat else _check_html(out / "replay.html")
+    result = _run_job(scenario, out, args.format, html, quiet=args.verbosity < 0)
+    return _exit_code(result.metrics)
+
+
+def cmd_simulate(args) -> int:
+    from drake_grind.results import prepare_output_dir
+    from drake_grind.scenarios import load_scenario
+
+    scenario = load_scenario(args.scenario, args.set)
+    out = prepare_output_dir(Path(args.out) if args.out else Path("grind_out") / scenario.name,
+                             overwrite=args.overwrite)
+    html = _check_html(args.meshcat_html)
+    result = _simulate(scenario, out, args.format, meshcat_html=html, quiet=args.verbosity < 0)
     return _exit_code(result.metrics)
 
 
 def cmd_experiment(args) -> int:
     """Constant-force experiment: adaptive vs fixed impedance beside the paper's figures."""
     from drake_grind.job.experiment import experiment_table, run_experiment
+    from drake_grind.results import prepare_output_dir
     from drake_grind.scenarios import load_scenario
 
     scenario = load_scenario(args.scenario, args.set)
-    bar = {}
+    for f in args.forces:
+        if not 0.0 < f < scenario.safety.force_limit:
+            raise ValueError(f"--forces: {f:g} N is outside (0, {scenario.safety.force_limit:g})"
+                             " N (safety.force_limit, the tool's rated force)")
+    out = prepare_output_dir(args.out, overwrite=args.overwrite)
+    bars = {}
 
     def progress(label, x):
-        if label not in bar:
-            bar[label] = _ProgressBar(label)
-        bar[label](x)
+        if label not in bars:
+            for b in bars.values():
+                b.close()
+            bars[label] = Progress(label, enabled=args.verbosity >= 0)
+        bars[label](x)
 
-    print(f"{scenario.name}: {len(args.forces)} forces x 2 controllers, "
-          f"{scenario.passes} pass(es) each ...", file=sys.stderr)
+    log.info("%s: %d forces x 2 controllers, %d pass(es) each", scenario.name,
+             len(args.forces), scenario.passes)
     rows = run_experiment(scenario, args.forces, progress=progress)
+    for b in bars.values():
+        b.close()
     table = experiment_table(rows)
     print(table)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     (out / "experiment.json").write_text(json.dumps(rows, indent=2) + "\n")
     (out / "experiment.txt").write_text(table + "\n")
     print(f"wrote {out / 'experiment.json'} and {out / 'experiment.txt'}")
-    return 0
-
-
-def cmd_simulate(args) -> int:
-    result = _simulate(args.scenario, args.set, Path(args.out) if args.out else None,
-                       args.format, meshcat_html=args.meshcat_html)
-    return _exit_code(result.metrics)
-
-
-def cmd_faults(args) -> int:
-    """Each fault class alone, supervisor on and off: faults.json, faults.md, faults.png."""
-    from drake_grind.faults import (
-        FAULT_CLASSES,
-        fault_table,
-        plot_fault_campaign,
-        run_fault_campaign,
-    )
-    from drake_grind.scenarios import load_scenario
-
-    scenario = load_scenario(args.scenario, args.set)
-    classes = args.classes or list(FAULT_CLASSES)
-    unknown = [c for c in classes if c not in FAULT_CLASSES]
-    if unknown:
-        raise ValueError(f"--classes: unknown fault class(es) {', '.join(unknown)}; "
-                         f"known: {', '.join(FAULT_CLASSES)}")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    print(f"{scenario.name}: {len(classes)} fault classes x supervisor on/off ...",
-          file=sys.stderr)
-    rows, runs = run_fault_campaign(
-        scenario, classes, t_fault=args.at,
-        progress=lambda label: print(f"  {label}", file=sys.stderr))
-    table = fault_table(rows)
-    print(table)
-    (out / "faults.json").write_text(json.dumps(rows, indent=2) + "\n")
-    (out / "faults.md").write_text(table + "\n")
-    plot_fault_campaign(runs).savefig(out / "faults.png", dpi=110)
-    print(f"wrote {out / 'faults.json'}, {out / 'faults.md'}, {out / 'faults.png'}")
     return EXIT_COMPLETED
 
 
-def cmd_show(args) -> int:
-    from drake_grind.scenarios import load_scenario, scenario_to_yaml
-
-    print(scenario_to_yaml(load_scenario(args.scenario, args.set)), end="")
-    return 0
-
-
-def cmd_list(args) -> int:
-    from drake_grind.scenarios import load_scenario, shipped_scenarios
-
-    for name in shipped_scenarios():
-        print(f"{name:20s} {load_scenario(name).description}")
-    return 0
-
-
 def cmd_paper(args) -> int:
-    out = Path(args.out)
+    from drake_grind.results import prepare_output_dir
+    from drake_grind.scenarios import load_scenario
+
+    out = prepare_output_dir(args.out, overwrite=args.overwrite)
     rows = []
     for name in PAPER_SCENARIOS:
-        result = _simulate(name, args.set, out / name, args.format, quiet=False)
+        scenario = load_scenario(name, args.set)
+        sub = prepare_output_dir(out / name, overwrite=args.overwrite)
+        result = _simulate(scenario, sub, args.format, quiet=args.verbosity < 0)
         rows.append((name, result.metrics))
     head = (f"{'scenario':16s} {'peak [N]':>9s} {'settle contact [s]':>19s} "
             f"{'settle step [s]':>16s} {'e_ss [N]':>10s} {'req 0.5 s':>9s}")
@@ -349,90 +389,196 @@ def cmd_paper(args) -> int:
               f"{_fmt(ss, 's'):>16s} {m['steady_state_error_N']:>10.2e} "
               f"{'met' if ok else 'NOT met':>9s}")
         table.append({"scenario": name, "requirement_met": ok, **m})
-    out.mkdir(parents=True, exist_ok=True)
     (out / "summary.json").write_text(json.dumps(table, indent=2) + "\n")
     print(f"\nwrote {out / 'summary.json'} and one folder per scenario in {out}")
-    return 0 if all_ok else 1
+    return EXIT_COMPLETED if all_ok else EXIT_INCOMPLETE
+
+
+def cmd_faults(args) -> int:
+    """Each fault class alone, supervisor on and off: faults.json, faults.md, faults.png."""
+    from drake_grind.faults import (
+        FAULT_CLASSES,
+        fault_table,
+        plot_fault_campaign,
+        run_fault_campaign,
+    )
+    from drake_grind.results import prepare_output_dir
+    from drake_grind.scenarios import load_scenario
+
+    scenario = load_scenario(args.scenario, args.set)
+    classes = args.classes or list(FAULT_CLASSES)
+    unknown = [c for c in classes if c not in FAULT_CLASSES]
+    if unknown:
+        raise ValueError(f"--classes: unknown fault class(es) {', '.join(unknown)}; "
+                         f"known: {', '.join(FAULT_CLASSES)}")
+    out = prepare_output_dir(args.out, overwrite=args.overwrite)
+    log.info("%s: %d fault classes x supervisor on/off", scenario.name, len(classes))
+    rows, runs = run_fault_campaign(scenario, classes, t_fault=args.at,
+                                    progress=lambda label: log.info("  %s", label))
+    table = fault_table(rows)
+    print(table)
+    (out / "faults.json").write_text(json.dumps(rows, indent=2) + "\n")
+    (out / "faults.md").write_text(table + "\n")
+    plot_fault_campaign(runs).savefig(out / "faults.png", dpi=110)
+    print(f"wrote {out / 'faults.json'}, {out / 'faults.md'}, {out / 'faults.png'}")
+    return EXIT_COMPLETED
+
+
+def cmd_show(args) -> int:
+    from drake_grind.scenarios import load_scenario, scenario_to_yaml
+
+    print(scenario_to_yaml(load_scenario(args.scenario, args.set)), end="")
+    return EXIT_COMPLETED
+
+
+def cmd_list(args) -> int:
+    from drake_grind.scenarios import load_scenario, scenario_kind, shipped_scenarios
+
+    for name in shipped_scenarios():
+        sc = load_scenario(name)
+        print(f"{name:20s} {scenario_kind(sc):5s} {sc.description}")
+    return EXIT_COMPLETED
+
+
+# ----------------------------------------------------------------------------------
+# The parser.
+# ----------------------------------------------------------------------------------
+
+_EXAMPLES = {
+    "run": """examples:
+  drake-grind run                                   # blade-patch, one pass (about a minute)
+  drake-grind run --passes 20                       # the paper's 20 passes
+  drake-grind run --set path.kind=hilbert --set controller.f_d=8
+  drake-grind run --set workpiece.kind=grid --set workpiece.grid_file=my_blade.csv""",
+    "experiment": """examples:
+  drake-grind experiment                            # 4, 8, 12, 16 N, adaptive and fixed
+  drake-grind experiment --forces 8 16 --set workpiece.patch_mm=[800,300,60,40]""",
+    "paper": """examples:
+  drake-grind paper                                 # Fig. 14 and 15 against the 0.5 s claim""",
+    "simulate": """examples:
+  drake-grind simulate position-step --set controller.f_d=8
+  drake-grind simulate arm-reorient --meshcat-html replay.html
+  drake-grind simulate arm-position-step --set "faults=[{kind: contact_loss, start: 1.5}]"
+  drake-grind simulate my_scenario.yaml --out results/run1 --format csv""",
+    "faults": """examples:
+  drake-grind faults                                # arm-position-step, every fault class
+  drake-grind faults position-step --classes spike contact_loss stiffness_step""",
+    "show": """examples:
+  drake-grind show blade-patch                      # every key and its value
+  drake-grind show position-step --set controller.f_d=8""",
+    "list": """examples:
+  drake-grind list""",
+}
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from drake_grind import __version__
+
     p = argparse.ArgumentParser(
         prog="drake-grind",
-        description="Robotic constant-force grinding with adaptive impedance control (Drake).")
-    sub = p.add_subparsers(dest="command", required=True)
+        description="Robotic constant-force grinding with adaptive impedance control (Drake): "
+                    "the paper's 1-D loop, the grinding cell through a KR 16 arm, and the "
+                    "blade-patch grinding job.",
+        epilog="exit status: 0 completed, 1 failed or interrupted (partial outputs written), "
+               "2 bad input, 3 stopped by the safety supervisor (outputs written)")
+    p.add_argument("--version", action="version", version=f"drake-grind {__version__}")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-v", "--verbose", action="count", default=0,
+                        help="more messages (Drake's own too)")
+    common.add_argument("-q", "--quiet", action="count", default=0,
+                        help="errors and results only: no progress")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def parser(name, help_):
+        return sub.add_parser(name, help=help_, description=help_, parents=[common],
+                              epilog=_EXAMPLES[name],
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
 
     def add_set(sp):
         sp.add_argument("--set", action="append", default=[], metavar="dotted.key=value",
                         help="override a scenario key (see `drake-grind show`); repeatable")
 
-    r = sub.add_parser("run", help="main job: the blade-patch grinding job through the arm")
+    def add_out(sp, default, what="output folder"):
+        sp.add_argument("--out", default=default, metavar="DIR",
+                        help=f"{what} (default: {default})" if default else what)
+        sp.add_argument("--overwrite", action="store_true",
+                        help="replace the outputs of a previous run in that folder")
+
+    def add_format(sp):
+        sp.add_argument("--format", choices=("npz", "csv"), default="npz",
+                        help="signals as compressed binary NumPy (default) or CSV")
+
+    r = parser("run", "main job: the blade-patch grinding job through the arm")
     r.add_argument("scenario", nargs="?", default="blade-patch",
-                   help="a job scenario (default: blade-patch)")
+                   help="a job scenario, shipped name or YAML path (default: blade-patch)")
     r.add_argument("--passes", type=int, help="passes over the path (the paper used 20)")
-    r.add_argument("--out", default="grind_out", help="output folder (default: grind_out)")
-    r.add_argument("--format", choices=("csv", "npz"), default="csv")
+    add_out(r, "grind_out", "parent folder; the run writes into DIR/<scenario name>")
+    add_format(r)
     r.add_argument("--no-meshcat", action="store_true", help="skip the Meshcat HTML replay")
     add_set(r)
     r.set_defaults(func=cmd_run)
 
-    e = sub.add_parser("experiment",
-                       help="constant-force experiment: 4/8/12/16 N, adaptive vs fixed")
-    e.add_argument("scenario", nargs="?", default="blade-patch")
+    e = parser("experiment", "constant-force experiment: 4/8/12/16 N, adaptive vs fixed")
+    e.add_argument("scenario", nargs="?", default="blade-patch",
+                   help="a job scenario (default: blade-patch)")
     e.add_argument("--forces", type=float, nargs="+", default=[4.0, 8.0, 12.0, 16.0],
-                   metavar="N", help="target forces, N")
-    e.add_argument("--out", default="grind_out/experiment", help="output folder")
+                   metavar="N", help="target forces, N (default: the paper's 4 8 12 16)")
+    add_out(e, "grind_out/experiment")
     add_set(e)
     e.set_defaults(func=cmd_experiment)
 
-    pp = sub.add_parser("paper", help="the paper's two Section 3.4 simulations (1-D)")
-    pp.add_argument("--out", default="grind_out/paper", help="output folder")
-    pp.add_argument("--format", choices=("csv", "npz"), default="csv")
+    pp = parser("paper", "the paper's two Section 3.4 simulations (1-D) against its 0.5 s claim")
+    add_out(pp, "grind_out/paper")
+    add_format(pp)
     add_set(pp)
     pp.set_defaults(func=cmd_paper)
 
-    s = sub.add_parser("simulate", help="simulate one scenario and write plots, signals, metrics")
-    s.add_argument("scenario", help="shipped scenario name or YAML path")
-    s.add_argument("--out", help="output folder (default: grind_out/<name>)")
-    s.add_argument("--format", choices=("csv", "npz"), default="csv")
+    s = parser("simulate", "simulate one scenario and write plots, signals, metrics")
+    s.add_argument("scenario", help="shipped scenario name (see `drake-grind list`) or YAML path")
+    add_out(s, None, "output folder (default: grind_out/<scenario name>)")
+    add_format(s)
     s.add_argument("--meshcat-html", metavar="FILE",
-                   help="arm scenarios: save a Meshcat replay as one standalone HTML file")
+                   help="arm and job scenarios: save a Meshcat replay as one standalone HTML "
+                        "file (opens offline)")
     add_set(s)
     s.set_defaults(func=cmd_simulate)
 
-    fa = sub.add_parser(
-        "faults", help="inject each fault class alone, supervisor on and off: faults.json")
+    fa = parser("faults", "inject each fault class alone, supervisor on and off: faults.json")
     fa.add_argument("scenario", nargs="?", default="arm-position-step",
                     help="any scenario (default: arm-position-step)")
-    fa.add_argument("--out", default="grind_out/faults", help="output folder")
+    add_out(fa, "grind_out/faults")
     fa.add_argument("--classes", nargs="+", metavar="CLASS",
-                    help="fault classes to run (default: all; see drake_grind.faults)")
+                    help="fault classes to run (default: all of drake_grind.faults."
+                         "FAULT_CLASSES)")
     fa.add_argument("--at", type=float, metavar="SECONDS",
                     help="when the faults start (default: once contact has settled)")
     add_set(fa)
     fa.set_defaults(func=cmd_faults)
 
-    sh = sub.add_parser("show", help="print the fully resolved scenario YAML")
-    sh.add_argument("scenario")
+    sh = parser("show", "print the fully resolved scenario YAML")
+    sh.add_argument("scenario", help="shipped scenario name or YAML path")
     add_set(sh)
     sh.set_defaults(func=cmd_show)
 
-    ls = sub.add_parser("list", help="list the shipped scenarios")
+    ls = parser("list", "list the shipped scenarios")
     ls.set_defaults(func=cmd_list)
     return p
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    args.verbosity = args.verbose - args.quiet  # < 0 quiet, > 0 verbose
+    _setup_logging(args.verbosity)
     try:
         return args.func(args)
     except KeyboardInterrupt:
-        print("drake-grind: interrupted", file=sys.stderr)
+        log.error("drake-grind: interrupted")
         return 130
     except (ValueError, RuntimeError, OSError, SystemExit) as e:
         # SystemExit: pydrake raises it on some internal assertions; it must not end the
         # process without a line
         msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        print(f"drake-grind: error: {msg}", file=sys.stderr)
+        log.error("drake-grind: error: %s", msg)
         return EXIT_BAD_INPUT
 
 

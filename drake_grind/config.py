@@ -16,12 +16,17 @@ from drake_grind.validation import (
     check_choice,
     check_finite,
     check_int_range,
+    check_name,
     check_nonnegative,
     check_positive,
     check_range,
 )
 
 DISCRETISATIONS = ("corrected", "printed")
+#: Largest distance the adaptive reference may start beyond x^_e (f_d / k^_e), m.
+MAX_REFERENCE_OFFSET = 1.0
+#: Longest simulated time of a 1-D or arm scenario, s (a grinding pass is ~40 s).
+MAX_DURATION = 3600.0
 INITIALISATIONS = ("at_rest", "static")
 ROBOT_MODELS = ("ideal", "second_order", "delay")
 
@@ -80,13 +85,14 @@ class ControllerConfig:
     adaptation: AdaptationConfig = dc.field(default_factory=AdaptationConfig)
 
     def validate(self, prefix: str = "controller") -> None:
-        check_finite(f"{prefix}.f_d", self.f_d)
+        check_positive(f"{prefix}.f_d", self.f_d, "N")
         check_range(f"{prefix}.period", self.period, 0.0, 1.0, "s", low_inclusive=False)
         check_choice(f"{prefix}.discretisation", self.discretisation, DISCRETISATIONS)
         check_choice(f"{prefix}.initialisation", self.initialisation, INITIALISATIONS)
         check_finite(f"{prefix}.x_d", self.x_d)
         self.impedance.validate(f"{prefix}.impedance")
         self.adaptation.validate(f"{prefix}.adaptation")
+
 
 
 @dc.dataclass
@@ -313,6 +319,39 @@ class FaultConfig:
         return self.end
 
 
+def _check_rated_force(controller, safety) -> None:
+    """The desired force must be below the supervisor's limit, the tool's rating; the
+    adaptive reference ``x^_e + f_d / k^_e`` must start within a metre of ``x^_e`` (an
+    estimate near zero puts it kilometres into the part). Scenario-level checks: an
+    injected estimator fault may break the second on purpose."""
+    safety.validate()
+    f_d = check_finite("controller.f_d", controller.f_d)
+    if not 0.0 < f_d < safety.force_limit:
+        raise ValueError(f"controller.f_d must be in (0, {safety.force_limit:g}) N, below "
+                         f"safety.force_limit (the tool's rated force), got {controller.f_d:g} N")
+    prefix = "controller"
+    ad = controller.adaptation
+    if ad.enabled:
+        for field, k in (("k_e_hat0", ad.k_e_hat0), ("k_e_min", ad.k_e_min)):
+            if check_positive(f"{prefix}.adaptation.{field}", k, "N/m") and \
+                    f_d / k > MAX_REFERENCE_OFFSET:
+                raise ValueError(
+                    f"{prefix}.adaptation.{field} = {k:g} N/m puts the reference "
+                    f"f_d / k^_e = {f_d / k:.3g} m beyond x^_e; it must be >= "
+                    f"f_d / {MAX_REFERENCE_OFFSET:g} m = {f_d / MAX_REFERENCE_OFFSET:g} N/m")
+
+
+def _check_sensor_rate(sensor, controller, safety) -> None:
+    """A force-control sensor samples at 100 Hz or faster, often enough for the supervisor
+    not to take it for stale."""
+    check_range("sensor.rate_hz", sensor.rate_hz, 100.0, 1.0e5, "Hz")
+    per_sample = 1.0 / (sensor.rate_hz * controller.period)  # control periods per sample
+    if per_sample >= safety.stale_samples:
+        raise ValueError(f"sensor.rate_hz = {sensor.rate_hz:g} Hz gives a new sample every "
+                         f"{per_sample:.0f} control periods: safety.stale_samples "
+                         f"({safety.stale_samples}) would take it for stale; sample faster")
+
+
 def _validate_faults(faults, prefix: str = "faults") -> None:
     for i, f in enumerate(faults):
         f.validate(f"{prefix}[{i}]")
@@ -361,8 +400,10 @@ class LineScenario:
     faults: list[FaultConfig] = dc.field(default_factory=list)  # injected faults
 
     def validate(self) -> None:
-        check_range("duration", self.duration, 0.0, 1.0e5, "s", low_inclusive=False)
+        check_name("name", self.name)
+        check_range("duration", self.duration, 0.0, MAX_DURATION, "s", low_inclusive=False)
         check_range("settle_band", self.settle_band, 0.0, 1.0, low_inclusive=False)
+        _check_rated_force(self.controller, self.safety)
         self.controller.validate()
         self.environment.validate()
         self.robot.validate(period=self.controller.period)
@@ -475,8 +516,8 @@ class SurfaceConfig:
 
 
 @dc.dataclass
-class ArmConfig:
-    """The robot: its interface rate, joint servo and the nominal tool pose."""
+class RobotArmConfig:
+    """The robot: its interface rate, joint servos and tracking limit (every cell and job)."""
 
     interface_period: float = 0.004  # robot-interface cycle (KUKA RSI 4 ms), s
     plant_time_step: float = 0.001  # MultibodyPlant discrete step, s
@@ -485,10 +526,6 @@ class ArmConfig:
     # Joint servo stiffness (N m/rad) and damping (N m s/rad), A1..A6 (models.DEFAULT_JOINT_*).
     joint_kp: list[float] = dc.field(default_factory=lambda: list(DEFAULT_JOINT_KP))
     joint_kd: list[float] = dc.field(default_factory=lambda: list(DEFAULT_JOINT_KD))
-    # Nominal TCP start: position in the robot base frame (m) and tool axis direction.
-    tcp_start_xyz: list[float] = dc.field(default_factory=lambda: [0.95, 0.0, 0.55])
-    tcp_start_abc_deg: list[float] = dc.field(default_factory=lambda: [0.0, 180.0, 0.0])
-    tilt_deg: float = 0.0  # wheel tilt about the TCP's y axis, deg (paper: >= theta_min)
     tracking_error_limit_mm: float = 5.0  # |TCP target - DiffIK pose| that aborts the run, mm
 
     def validate(self, prefix: str = "arm", controller_period: float | None = None) -> None:
@@ -506,9 +543,6 @@ class ArmConfig:
                                  f"got {len(gains)}")
             for i, g in enumerate(gains):
                 check(f"{prefix}.{name}[{i}]", g)
-        _check_vec3(f"{prefix}.tcp_start_xyz", self.tcp_start_xyz)
-        _check_vec3(f"{prefix}.tcp_start_abc_deg", self.tcp_start_abc_deg)
-        check_range(f"{prefix}.tilt_deg", self.tilt_deg, -30.0, 30.0, "deg")
         check_positive(f"{prefix}.tracking_error_limit_mm", self.tracking_error_limit_mm, "mm")
         if controller_period is not None:
             for name, p in (("interface_period", self.interface_period),
@@ -517,6 +551,23 @@ class ArmConfig:
                 if abs(ratio - round(ratio)) > 1e-9 and abs(1 / ratio - round(1 / ratio)) > 1e-9:
                     raise ValueError(f"{prefix}.{name} ({p} s) and controller.period "
                                      f"({controller_period} s) must be integer multiples")
+
+
+@dc.dataclass
+class ArmConfig(RobotArmConfig):
+    """The robot and, for an arm scenario, the nominal start pose of the tool (a job starts
+    above its first taught point instead)."""
+
+    # Nominal TCP start: position in the robot base frame (m) and tool axis direction.
+    tcp_start_xyz: list[float] = dc.field(default_factory=lambda: [0.95, 0.0, 0.55])
+    tcp_start_abc_deg: list[float] = dc.field(default_factory=lambda: [0.0, 180.0, 0.0])
+    tilt_deg: float = 0.0  # wheel tilt about the TCP's y axis, deg (paper: >= theta_min)
+
+    def validate(self, prefix: str = "arm", controller_period: float | None = None) -> None:
+        super().validate(prefix, controller_period)
+        _check_vec3(f"{prefix}.tcp_start_xyz", self.tcp_start_xyz)
+        _check_vec3(f"{prefix}.tcp_start_abc_deg", self.tcp_start_abc_deg)
+        check_range(f"{prefix}.tilt_deg", self.tilt_deg, -30.0, 30.0, "deg")
 
 
 @dc.dataclass
@@ -560,11 +611,14 @@ class ArmScenario:
     faults: list[FaultConfig] = dc.field(default_factory=list)  # injected faults
 
     def validate(self) -> None:
-        check_range("duration", self.duration, 0.0, 1.0e5, "s", low_inclusive=False)
+        check_name("name", self.name)
+        check_range("duration", self.duration, 0.0, MAX_DURATION, "s", low_inclusive=False)
         check_range("settle_band", self.settle_band, 0.0, 1.0, low_inclusive=False)
+        _check_rated_force(self.controller, self.safety)
         self.controller.validate()
         self.surface.validate()
         self.sensor.validate()
+        _check_sensor_rate(self.sensor, self.controller, self.safety)
         self.compensation.validate()
         self.arm.validate(controller_period=self.controller.period)
         self.sweep.validate()
@@ -702,7 +756,7 @@ class JobScenario:
     controller: ControllerConfig = dc.field(default_factory=ControllerConfig)
     sensor: FTSensorConfig = dc.field(default_factory=FTSensorConfig)
     compensation: CompensationConfig = dc.field(default_factory=CompensationConfig)
-    arm: ArmConfig = dc.field(default_factory=ArmConfig)
+    arm: RobotArmConfig = dc.field(default_factory=RobotArmConfig)  # starts above the path
     workpiece: WorkpieceConfig = dc.field(default_factory=WorkpieceConfig)
     path: PathConfig = dc.field(default_factory=PathConfig)
     disturbances: DisturbanceConfig = dc.field(default_factory=DisturbanceConfig)
@@ -713,10 +767,13 @@ class JobScenario:
     faults: list[FaultConfig] = dc.field(default_factory=list)  # injected faults
 
     def validate(self) -> None:
-        check_int_range("passes", self.passes, 1, 1000)
+        check_name("name", self.name)
+        check_int_range("passes", self.passes, 1, 100)
         check_range("settle_band", self.settle_band, 0.0, 1.0, low_inclusive=False)
+        _check_rated_force(self.controller, self.safety)
         self.controller.validate()
         self.sensor.validate()
+        _check_sensor_rate(self.sensor, self.controller, self.safety)
         self.compensation.validate()
         self.arm.validate(controller_period=self.controller.period)
         self.workpiece.validate()

@@ -156,23 +156,32 @@ def plot_job_force(result, *, title: str | None = None) -> Figure:
     f_d = sc.controller.f_d
     s = 1e3 * result.progress * sum(result.plan.pass_lengths)
     moving = result.t >= result.motion_start_s
-    ax_f.plot(s[moving], result.force[moving], lw=0.8, label="true normal force")
-    ax_f.plot(s[moving], result.force_measured[moving], lw=0.6, alpha=0.6,
-              label="compensated sensor")
+    band = sc.settle_band * abs(f_d)
+    ax_f.axhspan(f_d - band, f_d + band, color="C2", alpha=0.18, zorder=0,
+                 label=f"±{100 * sc.settle_band:g} % of F_d")
+    ax_f.plot(s[moving], result.force_measured[moving], color="C1", lw=0.6, alpha=0.7,
+              label="compensated sensor (controller input)")
+    ax_f.plot(s[moving], result.force[moving], color="C0", lw=1.0, label="true normal force")
     ax_f.axhline(f_d, color="k", ls="--", lw=1, label=f"F_d = {f_d:g} N")
     m = result.metrics
     if m.get("force_fluctuation_max_N") is not None:
         fl = m["force_fluctuation_max_N"]
-        ax_f.axhspan(f_d - fl, f_d + fl, color="0.9", zorder=0,
-                     label=f"max fluctuation ±{fl:.2f} N ({m['force_fluctuation_pct']:.1f} %)")
+        for y in (f_d - fl, f_d + fl):
+            ax_f.axhline(y, color="C3", ls=":", lw=0.9,
+                         label=(f"max fluctuation ±{fl:.2f} N ({m['force_fluctuation_pct']:.1f} %)"
+                                if y < f_d else None))
     total = sum(result.plan.pass_lengths)
     for k in range(1, sc.passes):
         ax_f.axvline(1e3 * total * k / sc.passes, color="0.6", lw=0.8)
     ax_f.set_ylabel("normal force [N]")
     ax_f.legend(loc="upper right", fontsize=8)
     ax_f.grid(True, alpha=0.3)
-    ax_c.plot(s[moving], 1e3 * result.compensation[moving, 1],
-              label="learnt offset of the next point (fixed reference only)")
+    if not sc.controller.adaptation.enabled and sc.path.compensate_next:
+        ax_c.plot(s[moving], 1e3 * result.compensation[moving, 1],
+                  label="learnt offset of the next point (feeds the fixed reference)")
+    else:
+        ax_c.plot(s[moving], 1e3 * result.x_e_hat[moving], lw=0.8,
+                  label="estimate x̂_e (the adaptive law's surface offset)")
     ax_c.plot(s[moving], 1e3 * result.command[moving], lw=0.8,
               label="correction x_c along the tool axis")
     ax_c.set_ylabel("[mm]")

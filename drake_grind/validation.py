@@ -8,6 +8,7 @@ fix. Nothing here clamps a value.
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 
@@ -88,3 +89,15 @@ def check_finite_array(name: str, value) -> np.ndarray:
         raise ValueError(
             f"{name} has {bad.size} non-finite entries (first at flat index {bad[0]})")
     return a
+
+
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
+
+
+def check_name(name: str, value) -> str:
+    """Return ``value``; raise unless it is a plain file name (it names output folders):
+    letters, digits, '.', '_' and '-', starting with a letter or digit, at most 100."""
+    if not isinstance(value, str) or not _NAME.fullmatch(value):
+        raise ValueError(f"{name} must be a plain name (letters, digits, '.', '_', '-'; it "
+                         f"names the output folder), got {value!r}")
+    return value

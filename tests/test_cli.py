@@ -15,7 +15,8 @@ METRIC_KEYS = {
 
 def test_simulate_writes_plot_signals_and_metrics(tmp_path, capsys):
     out = tmp_path / "ps"
-    rc = main(["simulate", "position-step", "--out", str(out), "--set", "duration=3.0"])
+    rc = main(["simulate", "position-step", "--out", str(out), "--set", "duration=3.0",
+               "--format", "csv"])
     assert rc == 0
     for name in ("response.png", "signals.csv", "metrics.json", "scenario.yaml"):
         assert (out / name).is_file(), name
@@ -28,12 +29,13 @@ def test_simulate_writes_plot_signals_and_metrics(tmp_path, capsys):
     assert "settling" in capsys.readouterr().out
 
 
-def test_simulate_npz(tmp_path):
+def test_simulate_writes_npz_by_default_with_units_in_every_name(tmp_path):
     out = tmp_path / "ss"
-    assert main(["simulate", "stiffness-step", "--out", str(out), "--format", "npz",
-                 "--set", "duration=0.5"]) == 0
+    assert main(["simulate", "stiffness-step", "--out", str(out), "--set", "duration=0.5"]) == 0
     with np.load(out / "signals.npz") as z:
-        assert z["t"].size == 501 and z["force"].shape == z["t"].shape
+        assert z["t_s"].size == 501 and z["force_N"].shape == z["t_s"].shape
+        assert {"k_e_hat_N_per_m", "x_e_hat_m", "command_m", "status_mode"} <= set(z.files)
+    assert not (out / "signals.csv").exists()
 
 
 def test_show_prints_every_key(capsys):
@@ -59,8 +61,8 @@ SMALL_PATCH = ["--set", "workpiece.patch_mm=[800, 300, 60, 40]", "--set",
 def test_run_main_job_writes_its_outputs(tmp_path, capsys):
     assert main(["run", "--out", str(tmp_path), "--no-meshcat", *SMALL_PATCH]) == 0
     out = tmp_path / "blade-patch"
-    for name in ("force.png", "removal.png", "residual_marks.png", "path.png", "signals.csv",
-                 "metrics.json", "taught_points.csv", "scenario.yaml"):
+    for name in ("force.png", "removal.png", "residual_marks.png", "path.png", "signals.npz",
+                 "metrics.json", "taught_points.csv", "scenario.yaml", "removal_map.npz"):
         assert (out / name).is_file(), name
     m = json.loads((out / "metrics.json").read_text())
     for key in ("force_fluctuation_max_N", "force_fluctuation_pct", "force_error_rms_N",
@@ -104,7 +106,7 @@ def test_a_stop_writes_every_output_and_exits_3(tmp_path, capsys):
     rc = main(["simulate", "position-step", "--out", str(out), "--set", "duration=2.0",
                "--set", "faults=[{kind: stiffness_step, start: 1.0, duration: 0, factor: 10}]"])
     assert rc == 3
-    for name in ("response.png", "signals.csv", "metrics.json", "scenario.yaml"):
+    for name in ("response.png", "signals.npz", "metrics.json", "scenario.yaml"):
         assert (out / name).is_file(), name
     m = json.loads((out / "metrics.json").read_text())
     assert m["status"].startswith("stopped: force limit exceeded")
@@ -136,3 +138,17 @@ def test_faults_command_writes_the_table(tmp_path, capsys):
 def test_faults_command_names_an_unknown_class(capsys):
     assert main(["faults", "position-step", "--classes", "spikes"]) == 2
     assert "unknown fault class(es) spikes" in capsys.readouterr().err
+
+
+def test_progress_off_a_terminal_reports_elapsed_and_eta_less_often(caplog):
+    import logging
+
+    from drake_grind.cli import Progress
+
+    caplog.set_level(logging.INFO, logger="drake_grind")
+    bar = Progress("job", report_s=3600.0)
+    bar(0.25)  # too soon after the start: nothing
+    bar(1.0)  # the end is always reported
+    lines = [r.getMessage() for r in caplog.records]
+    assert len(lines) == 1 and lines[0].startswith("job: 100 % after 0:0")
+    assert "to go" in lines[0]

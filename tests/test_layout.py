@@ -16,7 +16,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "drake_grind"
 RANK = {
     "validation": 0, "config": 0, "scenarios": 1,
     "models": 1,
-    "running": 2, "metrics": 2, "plotting": 2, "systems": 2,
+    "running": 2, "metrics": 2, "plotting": 2, "results": 2, "tables": 2, "systems": 2,
     "line": 3, "cell": 3,
     "analysis": 4, "job": 4,
     "faults": 5,
@@ -75,7 +75,7 @@ def test_no_private_name_crosses_a_folder(path):
         assert same_folder or not private_module, \
             f"{me}:{line} imports the private module {module} of another folder"
         if not same_folder:
-            bad = [n for n in names if n.startswith("_")]
+            bad = [n for n in names if n.startswith("_") and not n.endswith("__")]
             assert not bad, f"{me}:{line} imports private {bad} from {module}"
 
 

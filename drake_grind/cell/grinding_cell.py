@@ -17,6 +17,7 @@ adaptive impedance loop closed through the arm, wired in one ``DiagramBuilder``.
 from __future__ import annotations
 
 import dataclasses as dc
+import logging
 import math
 import shutil
 import subprocess
@@ -39,10 +40,10 @@ from drake_grind.cell.robot_models import (
     home_joint_positions,
     static_sag,
 )
-from drake_grind.config import ArmConfig, ArmScenario
+from drake_grind.config import ArmScenario, RobotArmConfig
 from drake_grind.models.faults import apply_estimator_faults
 from drake_grind.models.gravity import ToolGravityModel
-from drake_grind.models.penetration import SurfaceGeometry
+from drake_grind.models.penetration import SurfaceGeometry, wheel_points_T
 from drake_grind.systems.adaptive_impedance import AdaptiveImpedanceController
 from drake_grind.systems.environment_spring_3d import EnvironmentSpring3D
 from drake_grind.systems.ft_sensor import FTSensor
@@ -61,6 +62,7 @@ __all__ = [
     "WireCell",
     "make_robot_interface",
     "diagram_graphviz",
+    "diagram_port_table",
 ]
 
 #: Logged signals: name -> (system name, output port name).
@@ -188,7 +190,8 @@ def _true_gravity_model(arm_model, scenario: ArmScenario) -> ToolGravityModel:
 
 
 def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
-                     logging: bool = True, identification=None) -> GrindingCell:
+                     logging: bool = True, identification=None,
+                     identification_progress=None) -> GrindingCell:
     """Build the grinding cell of an arm scenario.
 
     Parameters
@@ -203,6 +206,8 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
     identification : IdentificationResult, optional
         Reuse an identification instead of running one (``compensation.mode:
         identified``).
+    identification_progress : callable, optional
+        Called with the fraction of the identification's static poses done.
 
     Returns
     -------
@@ -220,7 +225,17 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
     z0 = X_WS0.rotation().col(2)
     x0 = X_WS0.rotation().col(0)
     surf = scenario.surface
+    if surf.kind == "concave_cylinder" and not surf.radius > WHEEL_OUTER_RADIUS:
+        raise ValueError(f"surface.radius = {1e3 * surf.radius:g} mm: the wheel's "
+                         f"{2e3 * WHEEL_OUTER_RADIUS:g} mm face does not fit a concave cylinder "
+                         f"of that radius (it must be > {1e3 * WHEEL_OUTER_RADIUS:g} mm)")
     geometry = SurfaceGeometry(surf, X_WS0.translation(), x0, z0)
+    depth0 = float(geometry.penetration(_wheel_points_W(X_WT0), surf.x_e)[0].max())
+    if depth0 > 0.0:
+        raise ValueError(f"the wheel would start {1e3 * depth0:.2f} mm inside the surface "
+                         f"(surface.x_e = {1e3 * surf.x_e:g} mm, surface.radius = "
+                         f"{1e3 * surf.radius:g} mm, arm.tilt_deg = {scenario.arm.tilt_deg:g}): "
+                         "a run starts at rest out of contact; increase surface.x_e")
     p_surf, n_surf = geometry.surface_point(surf.x_e)
     if surf.kind == "plate":
         X_WF = RigidTransform(X_WS0.rotation() @ RotationMatrix.MakeXRotation(math.pi), p_surf)
@@ -240,10 +255,17 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
                             sweep_axis_point=axis_point, sweep_axis=x0)
     return WireCell(builder, plant, scene_graph, arm_model, scenario, q0=q0, X_WT0=X_WT0,
                     environment=env, target=target, initial_position=0.0, meshcat=meshcat,
-                    logging=logging, identification=identification)
+                    logging=logging, identification=identification,
+                    identification_progress=identification_progress)
 
 
-def make_robot_interface(plant, arm_model, q0, arm: ArmConfig,
+def _wheel_points_W(X_WT: RigidTransform) -> np.ndarray:
+    """The wheel's test points (centre and rim) at the TCP pose ``X_WT``, in W."""
+    pts_T = wheel_points_T(WHEEL_OUTER_RADIUS, 24)
+    return pts_T @ X_WT.rotation().matrix().T + X_WT.translation()
+
+
+def make_robot_interface(plant, arm_model, q0, arm: RobotArmConfig,
                          initial_correction=(0.0, 0.0, 0.0)) -> RobotInterface:
     """The robot interface of ``arm`` (its rate, correction limits, lag limit; SI).
 
@@ -261,7 +283,8 @@ def make_robot_interface(plant, arm_model, q0, arm: ArmConfig,
 def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, environment,
              target, initial_position: float, meshcat=None, logging: bool = True,
              identification=None, extra_logs: dict | None = None,
-             before_build=None, program_end: float | None = None) -> GrindingCell:
+             before_build=None, program_end: float | None = None,
+             identification_progress=None) -> GrindingCell:
     """Add the sensor, compensation, controller and robot interface, and wire the cell.
 
     Shared by :func:`MakeGrindingCell` and the grinding job. ``environment`` is an
@@ -288,7 +311,8 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
         gravity_model = true_model
     elif mode == "identified":
         if identification is None:
-            identification = identify_tool_in_cell(scenario, q0)
+            identification = identify_tool_in_cell(scenario, q0,
+                                                   progress=identification_progress)
         gravity_model = identification.model
     else:
         gravity_model = None
@@ -404,19 +428,48 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
                         meshcat=meshcat, visualizer=visualizer)
 
 
-def diagram_graphviz(diagram: Diagram, path_stem, *, max_depth: int = 1) -> list:
-    """Write the diagram as Graphviz text (``.dot``), and as SVG when ``dot`` is installed.
+def diagram_port_table(diagram: Diagram) -> str:
+    """The diagram's wiring as text: each subsystem, its input ports with what feeds them,
+    and its output ports (readable without Graphviz)."""
+    feeds = {}
+    for (dst_sys, dst_idx), (src_sys, src_idx) in diagram.connection_map().items():
+        feeds[(dst_sys.get_name(), int(dst_idx))] = (
+            f"{src_sys.get_name()}.{src_sys.get_output_port(int(src_idx)).get_name()}")
+    lines = [f"diagram {diagram.get_name()}"]
+    for sys_ in diagram.GetSystems():
+        name = sys_.get_name()
+        lines.append(f"\n{name} ({type(sys_).__name__})")
+        for i in range(sys_.num_input_ports()):
+            port = sys_.get_input_port(i)
+            lines.append(f"  in  {port.get_name():<28} <- {feeds.get((name, i), '(unconnected)')}")
+        for i in range(sys_.num_output_ports()):
+            lines.append(f"  out {sys_.get_output_port(i).get_name()}")
+    return "\n".join(lines) + "\n"
 
-    Returns the list of files written.
+
+_told_no_dot = []
+
+
+def diagram_graphviz(diagram: Diagram, path_stem, *, max_depth: int = 1) -> list:
+    """Write the diagram as Graphviz text (``.dot``) and a plain-text port table
+    (``_ports.txt``), and as SVG when Graphviz ``dot`` is installed (without it, a warning
+    is logged once). Returns the list of files written.
     """
     from pathlib import Path
 
     stem = Path(path_stem)
     dot_path = stem.with_suffix(".dot")
     dot_path.write_text(diagram.GetGraphvizString(max_depth=max_depth))
-    written = [dot_path]
+    table = stem.with_name(stem.name + "_ports.txt")
+    table.write_text(diagram_port_table(diagram))
+    written = [dot_path, table]
     if shutil.which("dot"):
         svg = stem.with_suffix(".svg")
         subprocess.run(["dot", "-Tsvg", str(dot_path), "-o", str(svg)], check=True)
         written.append(svg)
+    elif not _told_no_dot:
+        _told_no_dot.append(True)
+        logging.getLogger(__name__).warning(
+            "Graphviz 'dot' is not installed (apt-get install graphviz): no diagram.svg; "
+            "the wiring is in %s (text) and %s", table.name, dot_path.name)
     return written

@@ -57,8 +57,22 @@ from drake_grind.validation import (
     check_range,
 )
 
-#: The repository's ``urdf/`` folder: the ROS package ``drake_grind``.
-MODELS_DIR = Path(__file__).resolve().parents[2] / "urdf"
+
+def _models_dir() -> Path:
+    """The robot models (the ROS package ``drake_grind``): inside the installed package
+    (``drake_grind/urdf`` in a wheel), else the repository's top-level ``urdf/`` (a source
+    tree or an editable install)."""
+    package = Path(__file__).resolve().parents[1]
+    for candidate in (package / "urdf", package.parent / "urdf"):
+        if (candidate / "package.xml").is_file():
+            return candidate
+    raise FileNotFoundError(
+        f"the robot models (urdf/package.xml) are neither in {package / 'urdf'} nor in "
+        f"{package.parent / 'urdf'}: reinstall drake_grind (pip install .) from a clone")
+
+
+#: The robot models' folder: the ROS package ``drake_grind`` (see :func:`_models_dir`).
+MODELS_DIR = _models_dir()
 #: ROS package name of :data:`MODELS_DIR` (its ``package.xml``).
 PACKAGE_NAME = "drake_grind"
 KR16_URL = f"package://{PACKAGE_NAME}/kr16/kr16.urdf"

@@ -89,28 +89,6 @@ class CellResult:
         return {f.name: getattr(self, f.name) for f in dc.fields(self)
                 if isinstance(getattr(self, f.name), np.ndarray)}
 
-    def save_csv(self, path) -> None:
-        """Write the signals as CSV, vector signals split into named columns."""
-        cols, names = [], []
-        axes6 = ("Fx_N", "Fy_N", "Fz_N", "Tx_Nm", "Ty_Nm", "Tz_Nm")
-        units = {"t": "s", "force": "N", "force_measured": "N", "position": "m",
-                 "command": "m", "reference": "m", "k_e_hat": "N_per_m", "x_e_hat": "m",
-                 "k_e": "N_per_m", "x_e": "m", "saturated": "", "limited_cycles": ""}
-        for name, a in self.arrays().items():
-            if a.ndim == 1:
-                cols.append(a)
-                names.append(f"{name}_{units.get(name, '')}".rstrip("_"))
-            else:
-                labels = (("mode", "events", "event_code", "event_value", "stop_code",
-                           "in_contact") if name == "status" else
-                          axes6 if a.shape[1] == 6 else
-                          ("A_rad", "B_rad", "C_rad") if name == "sensor_abc" else
-                          ("x_N", "y_N", "z_N"))
-                for j in range(a.shape[1]):
-                    cols.append(a[:, j])
-                    names.append(f"{name}_{labels[j]}")
-        np.savetxt(path, np.column_stack(cols), delimiter=",", header=",".join(names),
-                   comments="", fmt="%.10g")
 
 
 def cell_metrics(r: CellResult, wall_time_s: float | None) -> dict:

@@ -7,6 +7,6 @@ through the grinding cell with dynamic trajectory planning and material removal.
 - :mod:`~drake_grind.job.grinding_job`: ``MakeGrindingJob``, the cell for the job;
 - :mod:`~drake_grind.job.run`: ``run_job`` pass by pass, ``JobResult``;
 - :mod:`~drake_grind.job.metrics`: ``job_metrics`` and what is read off a result;
-- :mod:`~drake_grind.job.outputs`: ``write_job_outputs``;
+  (:mod:`drake_grind.results` writes and reads every result type);
 - :mod:`~drake_grind.job.experiment`: the paper's constant-force experiment.
 """

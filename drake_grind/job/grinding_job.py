@@ -13,7 +13,7 @@ from drake_grind.cell.grinding_cell import WireCell, solve_start_configuration
 from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS, add_arm_plant
 from drake_grind.config import JobScenario, SurfaceConfig
 from drake_grind.job.planning import JobPlan, plan_job
-from drake_grind.models.penetration import WorkpieceGeometry
+from drake_grind.models.penetration import WorkpieceGeometry, wheel_depth
 from drake_grind.models.removal_map import MillingMarks, RemovalMap
 from drake_grind.systems.environment_spring_3d import WorkpieceSpring3D
 from drake_grind.systems.material_removal import MaterialRemoval
@@ -64,7 +64,8 @@ def _add_part_visual(plant, plan: JobPlan, tiles: int = 12) -> None:
 
 
 def MakeGrindingJob(scenario: JobScenario, meshcat=None, *, plan: JobPlan | None = None,
-                    identification=None, logging: bool = True):
+                    identification=None, logging: bool = True,
+                    identification_progress=None):
     """Build the cell for a grinding job; returns ``(GrindingCell, JobPlan)``.
 
     The TCP starts at rest ``path.approach_mm`` above the first taught point (the
@@ -85,6 +86,11 @@ def MakeGrindingJob(scenario: JobScenario, meshcat=None, *, plan: JobPlan | None
     q0 = solve_start_configuration(plant, arm_model, X_start)
     _check_path_reach(plant, arm_model, plan, q0)
     geometry = WorkpieceGeometry(plan.surface, plan.X_WP_real)
+    depth0 = float(wheel_depth(geometry, [X_start], WHEEL_OUTER_RADIUS)[0])
+    if depth0 > 0.0:
+        raise ValueError(f"the wheel would start {1e3 * depth0:.2f} mm inside the part at the "
+                         f"stand-off (path.approach_mm = {scenario.path.approach_mm:g} mm): a "
+                         "run starts at rest out of contact; increase path.approach_mm")
     wp = scenario.workpiece
     surface_cfg = SurfaceConfig(kind="plate", k_e=wp.k_e, b_e=wp.b_e, mu=wp.mu, x_e=0.0)
     env = WorkpieceSpring3D(surface_cfg, geometry, arm_model.tool_body.index(), arm_model.X_ST,
@@ -108,7 +114,8 @@ def MakeGrindingJob(scenario: JobScenario, meshcat=None, *, plan: JobPlan | None
                     environment=env, target=target, initial_position=-approach,
                     meshcat=meshcat, logging=logging, identification=identification,
                     extra_logs=JOB_LOGGED_SIGNALS, before_build=_connect_removal(removal),
-                    program_end=target.timing.end_time)
+                    program_end=target.timing.end_time,
+                    identification_progress=identification_progress)
     return cell, plan
 
 

@@ -94,7 +94,7 @@ def _removal_of(cell, context):
 
 def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None = None,
             meshcat_html: str | Path | None = None, chunk_s: float = 0.5,
-            identification=None) -> JobResult:
+            identification=None, identification_progress=None) -> JobResult:
     """Run a grinding job (all passes) and collect its logs, removal map and metrics.
 
     Interrupting it (KeyboardInterrupt) or a failure keeps what was computed:
@@ -105,7 +105,8 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
         from pydrake.geometry import Meshcat
 
         meshcat = Meshcat()
-    cell, plan = MakeGrindingJob(scenario, meshcat=meshcat, identification=identification)
+    cell, plan = MakeGrindingJob(scenario, meshcat=meshcat, identification=identification,
+                                 identification_progress=identification_progress)
     target = cell.subsystem("target")
     t_end = target.timing.end_time + 0.2
     ap = scenario.approach

@@ -70,15 +70,6 @@ class LineResult:
         return {f.name: getattr(self, f.name) for f in dc.fields(self)
                 if isinstance(getattr(self, f.name), np.ndarray)}
 
-    def save_csv(self, path) -> None:
-        """Write the signals as CSV with a header naming each column and its unit."""
-        units = {"t": "s", "force": "N", "position": "m", "command": "m", "reference": "m",
-                 "k_e_hat": "N_per_m", "x_e_hat": "m", "k_e": "N_per_m", "x_e": "m",
-                 "force_measured": "N"}
-        cols = {k: v for k, v in self.arrays().items() if v.ndim == 1}
-        header = ",".join(f"{k}_{units.get(k, '')}".rstrip("_") for k in cols)
-        np.savetxt(path, np.column_stack(list(cols.values())), delimiter=",",
-                   header=header, comments="", fmt="%.10g")
 
 
 def simulate_line(scenario: LineScenario, *, progress: Callable[[float], None] | None = None,

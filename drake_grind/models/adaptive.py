@@ -81,8 +81,12 @@ def estimator_step(k_e_hat, x_e_hat, x, f, *, r1, r2, T, k_e_min, contact_force_
 
     Forward Euler over ``T`` of :func:`estimator_derivatives`, then projection
     of ``k^_e`` onto ``[k_e_min, inf)``; if ``gate_on_contact``, the estimates
-    are held while ``f <= contact_force_threshold``.
+    are held while ``f <= contact_force_threshold``. A stiffness estimate that is not
+    positive raises ``ValueError`` (the law divides by it).
     """
+    if isinstance(k_e_hat, float) and not k_e_hat > 0.0:
+        raise ValueError(f"k_e_hat must be > 0 N/m (the law divides by the stiffness "
+                         f"estimate), got {k_e_hat!r} N/m")
     dk, dx = estimator_derivatives(k_e_hat, x_e_hat, x, f, r1, r2)
     k_new = drake_max(k_e_hat + T * dk, k_e_min)
     x_new = x_e_hat + T * dx

@@ -57,7 +57,10 @@ def steady_state_error(f_d: float, k_d: float, k_e: float, x_d: float, x_e: floa
     """Steady-state force error of plain impedance control (EQUATIONS.md Section 3.2).
 
     ``e_ss = k_d / (k_d + k_e) * [f_d + k_e (x_e - x_d)] = k_eq (f_d / k_e + x_e - x_d)``,
-    valid for an ideal inner position loop while the tool stays in contact.
+    for an ideal inner position loop while the tool stays in contact. The contact is
+    unilateral: when the reference leaves the tool short of the surface (``x_d + f_d / k_d
+    <= x_e``, where the formula would give a pulling force) it settles in free space, and
+    ``e_ss = f_d`` (``f_ss = 0``) is returned.
 
     Parameters
     ----------
@@ -82,23 +85,27 @@ def steady_state_error(f_d: float, k_d: float, k_e: float, x_d: float, x_e: floa
     >>> round(steady_state_error(5.0, 2e4, 1.5e4, 0.01025, 0.010), 9)
     0.714285714
     """
-    f_d = check_finite("f_d", f_d)
-    x_d = check_finite("x_d", x_d)
-    x_e = check_finite("x_e", x_e)
-    k_eq = equivalent_stiffness(k_d, k_e)
-    return k_eq * (f_d / k_e + x_e - x_d)
+    return f_d - steady_state_force(f_d, k_d, k_e, x_d, x_e)
 
 
 def steady_state_force(f_d: float, k_d: float, k_e: float, x_d: float, x_e: float) -> float:
-    """Steady-state contact force ``f_ss = k_eq (f_d / k_d + x_d - x_e)`` in N.
+    """Steady-state contact force ``f_ss = k_eq (f_d / k_d + x_d - x_e)`` in N, or 0 when
+    that is not positive (the tool settles in free space, ``x_d + f_d / k_d <= x_e``).
 
     Same arguments as :func:`steady_state_error`; ``f_ss = f_d - e_ss``.
+
+    Examples
+    --------
+    >>> round(steady_state_force(5.0, 2e4, 1.5e4, 0.01025, 0.010), 9)
+    4.285714286
+    >>> steady_state_force(5.0, 2e4, 1.5e4, 0.009, 0.010)  # 0.75 mm short of the surface
+    0.0
     """
     f_d = check_finite("f_d", f_d)
     x_d = check_finite("x_d", x_d)
     x_e = check_finite("x_e", x_e)
     k_eq = equivalent_stiffness(k_d, k_e)
-    return k_eq * (f_d / k_d + x_d - x_e)
+    return max(k_eq * (f_d / k_d + x_d - x_e), 0.0)
 
 
 def zero_error_reference(f_d: float, k_e: float, x_e: float) -> float:

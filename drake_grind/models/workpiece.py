@@ -48,6 +48,7 @@ from __future__ import annotations
 import abc
 import csv
 import math
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -598,6 +599,11 @@ def _check_axis(name: str, value, wheel_diameter: float) -> np.ndarray:
         raise ValueError(f"{name} must be strictly increasing; {name}[{i}] = {_fmt(a[i])} mm is "
                          f"not greater than {name}[{i - 1}] = {_fmt(a[i - 1])} mm "
                          f"(first offending index {i})")
+    span = float(a[-1] - a[0])
+    if span < 5.0:
+        raise ValueError(f"{name} spans only {_fmt(span)} mm ({_fmt(a[0])} to {_fmt(a[-1])}): "
+                         "the grid is read in mm; a patch in metres (0.2 for 200 mm) must be "
+                         "multiplied by 1000")
     limit_mm = wheel_diameter * 1e3 / 3.0
     j = int(np.argmax(step))
     if step[j] > limit_mm * (1.0 + 1e-12):
@@ -764,10 +770,34 @@ class HeightGridSurface(GraphSurface):
         HeightGridSurface
         """
         path = Path(path)
+        try:
+            return cls._load(path, wheel_diameter)
+        except UnicodeDecodeError as e:
+            raise ValueError(f"{path.name}: not a UTF-8 text file (byte {e.start}); save the "
+                             "CSV as UTF-8 (numbers in mm, comma separated)") from None
+        except (zipfile.BadZipFile, EOFError) as e:
+            raise ValueError(f"{path.name}: not a readable .npz archive ({e}); write it with "
+                             "numpy.savez(path, x_mm=..., y_mm=..., z_mm=...)") from None
+        except OSError as e:
+            raise ValueError(f"{path.name}: cannot be read ({e})") from None
+        except ValueError as e:
+            msg = str(e)
+            if "allow_pickle" in msg or "pickled" in msg.lower():
+                raise ValueError(f"{path.name}: holds Python objects (pickled), not a float "
+                                 "array; pickles are not read (save a float array)") from None
+            if not msg.startswith(path.name):
+                raise ValueError(f"{path.name}: {msg}") from None
+            raise
+
+    @classmethod
+    def _load(cls, path: Path, wheel_diameter: float):
         suffix = path.suffix.lower()
         if suffix == ".csv":
             return cls._load_csv(path, wheel_diameter)
         if suffix == ".npz":
+            if not zipfile.is_zipfile(path):
+                raise ValueError(f"{path.name}: not an .npz (zip) archive; write it with "
+                                 "numpy.savez(path, x_mm=..., y_mm=..., z_mm=...)")
             with np.load(path, allow_pickle=False) as data:
                 missing = [k for k in ("x_mm", "y_mm", "z_mm") if k not in data.files]
                 if missing:
@@ -788,7 +818,7 @@ class HeightGridSurface(GraphSurface):
     @classmethod
     def _load_csv(cls, path: Path, wheel_diameter: float):
         rows = []   # (line number, cells)
-        with open(path, newline="") as fh:
+        with open(path, newline="", encoding="utf-8") as fh:
             for lineno, cells in enumerate(csv.reader(fh), start=1):
                 cells = [c.strip() for c in cells]
                 if not any(cells) or cells[0].startswith("#"):

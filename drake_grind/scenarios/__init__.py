@@ -28,6 +28,7 @@ __all__ = [
     "scenario_to_yaml",
     "scenario_kind",
     "apply_overrides",
+    "scenario_warnings",
 ]
 
 _HERE = Path(__file__).parent
@@ -51,8 +52,34 @@ _Loader.add_implicit_resolver(
     list("-+0123456789."))
 
 
+def _mapping_without_duplicates(loader, node, deep=False):
+    """A mapping whose keys are unique (YAML says they must be; PyYAML keeps the last)."""
+    seen = {}
+    for key_node, _ in node.value:
+        key = loader.construct_object(key_node, deep=deep)
+        if key in seen:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key '{key}' (first at line {seen[key] + 1})",
+                key_node.start_mark)
+        seen[key] = key_node.start_mark.line
+    return loader.construct_mapping(node, deep=deep)
+
+
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG,
+                        _mapping_without_duplicates)
+
+
 def _load_yaml(text: str):
     return yaml.load(text, Loader=_Loader)  # noqa: S506 (a SafeLoader subclass)
+
+
+def _yaml_error(label: str, e: yaml.YAMLError) -> str:
+    """One line: the file, the line and column, and what is wrong."""
+    mark = getattr(e, "problem_mark", None)
+    where = f" line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+    problem = getattr(e, "problem", None) or str(e).splitlines()[0]
+    context = getattr(e, "context", None)
+    return f"{label}:{where}: not valid YAML: {problem}" + (f" ({context})" if context else "")
 
 
 class ScenarioError(ValueError):
@@ -128,9 +155,16 @@ def _read_yaml(source: str) -> tuple[dict, str]:
             raise ScenarioError(f"no scenario named '{source}' and no such file; shipped "
                                 f"scenarios: {', '.join(shipped) or '(none)'}")
     try:
-        data = _load_yaml(path.read_text()) or {}
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{path}: not a text file (not UTF-8 at byte {e.start}); a "
+                            "scenario is a YAML text file") from None
+    except OSError as e:
+        raise ScenarioError(f"{path}: cannot be read ({e.strerror})") from None
+    try:
+        data = _load_yaml(text) or {}
     except yaml.YAMLError as e:
-        raise ScenarioError(f"{path}: not valid YAML ({e})") from None
+        raise ScenarioError(_yaml_error(str(path), e)) from None
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: the top level must be a mapping of keys")
     return data, str(path)
@@ -172,8 +206,8 @@ def _parse_override(item: str) -> tuple[list[str], object]:
         raise ScenarioError(f"override '{item}': empty key")
     try:
         value = _load_yaml(text)
-    except yaml.YAMLError:
-        value = text
+    except yaml.YAMLError as e:
+        raise ScenarioError(_yaml_error(f"override '{item}'", e)) from None
     return keys, value
 
 
@@ -239,3 +273,34 @@ def scenario_to_yaml(scenario) -> str:
     text = yaml_dump_typed(scenario)
     kind = scenario_kind(scenario)
     return text if kind == "line" else f"kind: {kind}\n{text}"
+
+
+def scenario_warnings(scenario) -> list[str]:
+    """What a scenario asks for that will not behave: an environment stiffer than the
+    discrete law's stability limit (EQUATIONS.md 4.2; computed with one sample of loop
+    delay, so through the arm the margin is smaller still). One line each."""
+    from drake_grind.models.impedance import (
+        corrected_stability_limit,
+        printed_eq38_stability_limit,
+    )
+
+    c = scenario.controller
+    imp = c.impedance
+    if c.discretisation == "corrected":
+        limit = corrected_stability_limit(imp.m_d, imp.b_d, imp.k_d, c.period)
+        law = "corrected_stability_limit"
+    else:
+        limit = printed_eq38_stability_limit(imp.m_d, imp.b_d, imp.k_d)
+        law = "printed_eq38_stability_limit"
+    kind = scenario_kind(scenario)
+    env = (scenario.environment if kind == "line" else scenario.surface if kind == "arm"
+           else scenario.workpiece)
+    where = {"line": "environment", "arm": "surface", "job": "workpiece"}[kind]
+    values = [(f"{where}.k_e", env.k_e)]
+    values += [(f"{where}.k_e_steps[{i}]", s.value)
+               for i, s in enumerate(getattr(env, "k_e_steps", []))]
+    values += [(f"faults[{i}] (stiffness x{f.factor:g})", env.k_e * f.factor)
+               for i, f in enumerate(scenario.faults) if f.kind == "stiffness_step"]
+    return [f"{name} = {k:.4g} N/m is above the {c.discretisation} law's stability limit "
+            f"{limit:.4g} N/m ({law}): the loop will not settle"
+            for name, k in values if k > limit]

@@ -310,6 +310,11 @@ def test_diagram_is_named_and_exports_ports(tmp_path):
     files = diagram_graphviz(cell.diagram, tmp_path / "cell")
     text = files[0].read_text()
     assert text.startswith("digraph") and "robot_interface" in text
+    # readable without Graphviz: each input port and what feeds it
+    ports = (tmp_path / "cell_ports.txt").read_text()
+    assert "supervisor (SafetySupervisor)" in ports
+    assert "in  force_measured               <- supervisor.force_filtered" in ports
+    assert "in  position_command             <- supervisor.position_command" in ports
 
 
 def test_surface_step_schedule_is_validated():

@@ -1,0 +1,112 @@
+"""One writer and one reader for every result: SI units in every column, provenance,
+strict JSON, a folder that never mixes two runs, destinations checked before a run."""
+
+import json
+
+import numpy as np
+import pytest
+
+from drake_grind.cli import main
+from drake_grind.line.simulation import simulate_line
+from drake_grind.results import (
+    OutputDirError,
+    load_result,
+    prepare_output_dir,
+    signal_columns,
+    write_result,
+)
+from drake_grind.scenarios import load_scenario
+
+
+@pytest.fixture(scope="module")
+def line_run():
+    return simulate_line(load_scenario("position-step", ["duration=0.6"]))
+
+
+def test_every_column_names_its_unit(line_run):
+    cols = signal_columns(line_run)
+    assert {"t_s", "force_N", "position_m", "k_e_hat_N_per_m", "x_e_hat_m",
+            "force_measured_N", "status_mode", "status_in_contact"} <= set(cols)
+    assert all(c.shape == (601,) for c in cols.values())
+
+
+@pytest.mark.parametrize("fmt", ["npz", "csv"])
+def test_a_run_reads_back_as_it_was_written(line_run, tmp_path, fmt):
+    write_result(line_run, tmp_path, fmt=fmt, plots=False)
+    back = load_result(tmp_path)
+    assert back.kind == "line" and back.completed
+    np.testing.assert_allclose(back.t, line_run.t, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(back.force, line_run.force, rtol=1e-9, atol=1e-9)
+    assert back.status.shape == (601, 6)
+    assert back.scenario.controller == line_run.scenario.controller
+    assert back.metrics["settling_time_contact_s"] == line_run.metrics["settling_time_contact_s"]
+
+
+def test_metrics_carry_their_provenance_and_are_strict_json(line_run, tmp_path):
+    line_run.metrics["a_non_finite_value"] = float("inf")
+    try:
+        write_result(line_run, tmp_path, plots=False)
+    finally:
+        del line_run.metrics["a_non_finite_value"]
+    text = (tmp_path / "metrics.json").read_text()
+    m = json.loads(text)  # strict: no Infinity / NaN tokens
+    assert "Infinity" not in text and m["a_non_finite_value"] is None
+    prov = m["provenance"]
+    assert prov["drake_grind_version"] and prov["drake_version"].startswith("1.")
+    assert len(prov["scenario_sha256"]) == 64 and prov["seed"] == 1
+    assert prov["time_utc"].endswith("+00:00")
+
+
+def test_a_folder_holding_a_run_is_refused_then_replaced_with_overwrite(tmp_path):
+    (tmp_path / "metrics.json").write_text("{}")
+    (tmp_path / "signals.csv").write_text("t_s\n0\n")
+    (tmp_path / "my_notes.txt").write_text("keep me")
+    with pytest.raises(OutputDirError, match=r"already holds a run \(metrics.json, "
+                                             r"signals.csv\); pass --overwrite"):
+        prepare_output_dir(tmp_path)
+    prepare_output_dir(tmp_path, overwrite=True)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["my_notes.txt"]
+
+
+def test_a_destination_that_is_a_file_is_refused_before_the_run(tmp_path, capsys):
+    f = tmp_path / "a_file"
+    f.write_text("")
+    assert main(["simulate", "position-step", "--out", str(f)]) == 2
+    assert "--out" in capsys.readouterr().err and f.read_text() == ""
+    assert main(["experiment", "--out", str(f)]) == 2  # before computing any job
+    assert "is a file, not a folder" in capsys.readouterr().err
+
+
+def test_a_reused_out_folder_is_refused_without_overwrite(tmp_path, capsys):
+    out = tmp_path / "r"
+    args = ["simulate", "position-step", "--out", str(out), "--set", "duration=0.2"]
+    assert main(args) == 0
+    assert main(args) == 2
+    assert "already holds a run" in capsys.readouterr().err
+    assert main(args + ["--overwrite", "--format", "csv"]) == 0
+    assert (out / "signals.csv").is_file() and not (out / "signals.npz").exists()
+
+
+def test_meshcat_html_destination_is_checked_first(tmp_path, capsys):
+    assert main(["simulate", "arm-position-step", "--out", str(tmp_path / "o"),
+                 "--meshcat-html", str(tmp_path)]) == 2
+    assert "--meshcat-html" in capsys.readouterr().err
+
+
+def test_version_from_the_package_metadata(capsys):
+    import importlib.metadata
+
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0
+    assert capsys.readouterr().out.strip() == \
+        f"drake-grind {importlib.metadata.version('drake_grind')}"
+
+
+def test_python_dash_m_runs_the_command_line():
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "drake_grind", "list"], check=True,
+                         capture_output=True, text=True).stdout
+    assert "blade-patch" in out and "arm-position-step" in out
