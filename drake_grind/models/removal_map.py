@@ -692,6 +692,13 @@ class RemovalMap:
         """Copy of the material height map ``[j, i]`` at ``(x[i], y[j])``, m."""
         return self._h.copy()
 
+    def height_grid(self):
+        """``(heights, x[0], y[0], resolution, patch)`` for the compiled contact kernel:
+        the heights as a read-only view (no copy; valid until the next removal)."""
+        view = self._h.view()
+        view.flags.writeable = False
+        return view, float(self._x[0]), float(self._y[0]), self._res, self._patch
+
     @property
     def removal_depth(self) -> np.ndarray:
         """Copy of the accumulated removal depth map, m (>= 0)."""

@@ -260,6 +260,11 @@ class GraphSurface(abc.ABC):
         h, r = self._hr(*forms)
         return np.abs(h) + r
 
+    def kernel_params(self):
+        """``(kind, params)`` for the compiled contact kernel
+        (:mod:`drake_grind.models.wheel_contact`), or None (the numpy path)."""
+        return None
+
     def __repr__(self) -> str:
         return f"{type(self).__name__}(x_range={self._x_range}, y_range={self._y_range})"
 
@@ -287,6 +292,9 @@ class Plane(GraphSurface):
         self.slope_x = check_finite("slope_x", slope_x)
         self.slope_y = check_finite("slope_y", slope_y)
         self.offset = check_finite("offset", offset)
+
+    def kernel_params(self):
+        return 0, np.array([self.slope_x, self.slope_y, self.offset])
 
     def height(self, x, y):
         x, y = _xy(x, y)
@@ -340,6 +348,9 @@ class Cylinder(GraphSurface):
             raise ValueError(f"{name} must lie inside (-radius, radius) = ({-r!r}, {r!r}) m across "
                              f"the cylinder's axis, got {rng} m")
         self._s = 1.0 if self.concave else -1.0
+
+    def kernel_params(self):
+        return 1, np.array([self.radius, 0.0 if self.axis == "x" else 1.0, self._s])
 
     def _v(self, x, y):
         x, y = _xy(x, y)
@@ -399,6 +410,9 @@ class Sphere(GraphSurface):
                              f"{math.hypot(fx, fy)!r} m from the axis; every corner must lie "
                              f"inside radius = {r!r} m")
         self._s = 1.0 if self.concave else -1.0
+
+    def kernel_params(self):
+        return 2, np.array([self.radius, self._s])
 
     def height(self, x, y):
         x, y = _xy(x, y)
@@ -526,6 +540,13 @@ class BladeSurface(GraphSurface):
         x0 = self.length - self.PAPER_PATCH_TIP_MARGIN - w
         y0 = (self.chord - h) / 2.0
         return (x0, y0, w, h)
+
+    def kernel_params(self):
+        w = (self.twist_tip - self.twist_hub) / self.length
+        return 3, np.array([self.twist_hub, w, self.camber_tip,
+                            self.camber_hub - self.camber_tip, self.camber_decay,
+                            self.camber_center, self.leading_edge_curvature,
+                            self.leading_edge_width, self.hub_thickness, self.hub_decay])
 
     # The terms and their derivatives, shared by height/gradient/hessian.
     def _terms(self, x, y):

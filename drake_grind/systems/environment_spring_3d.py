@@ -21,6 +21,7 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 from drake_grind.config import SurfaceConfig
 from drake_grind.models.faults import environment_faults, stiffness_factor, surface_offset
 from drake_grind.models.penetration import SurfaceGeometry, WorkpieceGeometry, wheel_points_T
+from drake_grind.models.wheel_contact import NO_MAP, fixture_contact, workpiece_contact
 from drake_grind.systems._common import cross, schedule_value, zero_spatial_velocity
 
 __all__ = ["EnvironmentSpring3D", "WorkpieceSpring3D"]
@@ -53,14 +54,19 @@ class EnvironmentSpring3D(LeafSystem):
     ``n`` the surface's outward normal there and ``v_t`` the tangential
     velocity of that point. ``contact_force_S`` is ``F`` expressed in the
     tool (sensor) frame S, for comparison with the compensated sensor;
-    ``surface`` is ``[k_e(t), x_e(t)]``. One cache entry serves all outputs.
+    ``surface`` is ``[k_e(t), x_e(t)]``. One cache entry serves all outputs: the
+    vector ``[f_n, F_W (3), F_S (3), p_BoBq_B (3), depth]``, computed by the compiled kernel
+    of :mod:`drake_grind.models.wheel_contact` (``use_kernel``; the numpy path computes
+    the same numbers and serves a surface the kernel does not know).
     """
 
     def __init__(self, config: SurfaceConfig, geometry: SurfaceGeometry, tool_body_index,
-                 X_ST: RigidTransform, wheel_outer_radius: float, *, faults=()):
+                 X_ST: RigidTransform, wheel_outer_radius: float, *, faults=(),
+                 use_kernel: bool = True):
         super().__init__()
         config.validate()
         self._config = config
+        self._use_kernel = bool(use_kernel)
         self._faults = environment_faults(faults)
         self._geometry = geometry
         self._body = tool_body_index
@@ -72,7 +78,7 @@ class EnvironmentSpring3D(LeafSystem):
         self._vel_port = self.DeclareAbstractInputPort(
             "body_spatial_velocities", AbstractValue.Make([zero_spatial_velocity()]))
         self._cache = self.DeclareCacheEntry(
-            "contact", ValueProducer(allocate=AbstractValue.Make(_NO_CONTACT).Clone,
+            "contact", ValueProducer(allocate=AbstractValue.Make(np.zeros(11)).Clone,
                                      calc=self._calc_contact),
             prerequisites_of_calc={self.all_input_ports_ticket(), self.time_ticket()})
         self._force_port = self.DeclareAbstractOutputPort(
@@ -80,13 +86,13 @@ class EnvironmentSpring3D(LeafSystem):
             self._calc_applied, prerequisites_of_calc={self._cache.ticket()})
         dep = {self._cache.ticket()}
         self._fw_port = self.DeclareVectorOutputPort(
-            "contact_force_W", 3, lambda c, o: o.SetFromVector(self._contact(c)["F_W"]),
+            "contact_force_W", 3, lambda c, o: o.SetFromVector(self._contact(c)[1:4]),
             prerequisites_of_calc=dep)
         self._fs_port = self.DeclareVectorOutputPort(
-            "contact_force_S", 3, lambda c, o: o.SetFromVector(self._contact(c)["F_S"]),
+            "contact_force_S", 3, lambda c, o: o.SetFromVector(self._contact(c)[4:7]),
             prerequisites_of_calc=dep)
         self._fn_port = self.DeclareVectorOutputPort(
-            "normal_force", 1, lambda c, o: o.SetAtIndex(0, self._contact(c)["f_n"]),
+            "normal_force", 1, lambda c, o: o.SetAtIndex(0, self._contact(c)[0]),
             prerequisites_of_calc=dep)
         self._surface_port = self.DeclareVectorOutputPort(
             "surface", 2, self._calc_surface, prerequisites_of_calc={self.time_ticket()})
@@ -121,23 +127,40 @@ class EnvironmentSpring3D(LeafSystem):
             k_e *= stiffness_factor(self._faults, t)
         return k_e, x_e
 
-    def _contact(self, context) -> dict:
+    def _contact(self, context) -> np.ndarray:
+        """``[f_n, F_W (3), F_S (3), p_BoBq_B (3), depth]`` (zeros without contact)."""
         return self._cache.Eval(context)
 
     def _penetration(self, context, pts_W, x_e):
         """Depth and outward normals of the wheel's test points (subclasses may override)."""
         return self._geometry.penetration(pts_W, x_e)
 
+    def _kernel(self, context, R_WS, p_WS, v, w, k_e, x_e, out) -> bool:
+        """Fill ``out`` with the compiled kernel; False if it does not serve this surface."""
+        g, cfg = self._geometry, self._config
+        fixture_contact(self._pts_S, R_WS, p_WS, v, w, g.kind != "plate", g.R, g.p0, g.x0,
+                        g.z0, x_e, k_e, cfg.b_e, cfg.mu, cfg.sliding_speed_eps, out)
+        return True
+
     def _calc_contact(self, context, abstract_value):
         k_e, x_e = self._scheduled(context.get_time())
         X_WS = self._poses_port.Eval(context)[int(self._body)]
+        V = self._vel_port.Eval(context)[int(self._body)]
         R_WS = X_WS.rotation().matrix()
         p_WS = X_WS.translation()
+        out = abstract_value.get_mutable_value()
+        if self._use_kernel and self._kernel(context, R_WS, p_WS, V.translational(),
+                                             V.rotational(), k_e, x_e, out):
+            return
+        self._contact_numpy(context, R_WS, p_WS, V, k_e, x_e, out)
+
+    def _contact_numpy(self, context, R_WS, p_WS, V, k_e, x_e, out) -> None:
+        """The contact law with numpy (the kernel's twin, and the fallback)."""
         pts_W = self._pts_S @ R_WS.T + p_WS
         depth, normals = self._penetration(context, pts_W, x_e)
         d = float(depth.max())
+        out[:] = 0.0
         if d <= 0.0:
-            abstract_value.set_value(_NO_CONTACT)
             return
         w = np.maximum(depth, 0.0)
         w_sum = float(w.sum())
@@ -147,7 +170,6 @@ class EnvironmentSpring3D(LeafSystem):
         else:
             n = (w @ normals) / w_sum
             n = n / math.sqrt(float(n @ n))
-        V = self._vel_port.Eval(context)[int(self._body)]
         v_c = V.translational() + cross(V.rotational(), p_c - p_WS)
         v_n = float(v_c @ n)  # > 0: moving out of the surface
         cfg = self._config
@@ -157,28 +179,27 @@ class EnvironmentSpring3D(LeafSystem):
             v_t = v_c - v_n * n
             speed = math.sqrt(float(v_t @ v_t))
             F = F - cfg.mu * f_n * v_t / max(speed, cfg.sliding_speed_eps)
-        abstract_value.set_value({
-            "f_n": f_n, "F_W": F, "F_S": R_WS.T @ F, "p_BoBq_B": R_WS.T @ (p_c - p_WS),
-            "depth": d})
+        out[0] = f_n
+        out[1:4] = F
+        out[4:7] = R_WS.T @ F
+        out[7:10] = R_WS.T @ (p_c - p_WS)
+        out[10] = d
 
     def _calc_applied(self, context, output):
         c = self._contact(context)
-        if c["f_n"] <= 0.0:
+        if c[0] <= 0.0:
             output.set_value([])
             return
         f = ExternallyAppliedSpatialForce()
         f.body_index = self._body
-        f.p_BoBq_B = c["p_BoBq_B"]
-        f.F_Bq_W = SpatialForce(np.zeros(3), c["F_W"])
+        f.p_BoBq_B = c[7:10]
+        f.F_Bq_W = SpatialForce(np.zeros(3), c[1:4])
         output.set_value([f])
 
     def _calc_surface(self, context, output):
         k_e, x_e = self._scheduled(context.get_time())
         output.SetFromVector([k_e, x_e])
 
-
-_NO_CONTACT = {"f_n": 0.0, "F_W": np.zeros(3), "F_S": np.zeros(3), "p_BoBq_B": np.zeros(3),
-               "depth": 0.0}
 
 
 class WorkpieceSpring3D(EnvironmentSpring3D):
@@ -190,9 +211,11 @@ class WorkpieceSpring3D(EnvironmentSpring3D):
     """
 
     def __init__(self, surface_config: SurfaceConfig, geometry: WorkpieceGeometry,
-                 tool_body_index, X_ST, wheel_outer_radius, *, faults=()):
+                 tool_body_index, X_ST, wheel_outer_radius, *, faults=(),
+                 use_kernel: bool = True):
         super().__init__(surface_config, geometry, tool_body_index, X_ST, wheel_outer_radius,
-                         faults=faults)
+                         faults=faults, use_kernel=use_kernel)
+        self._surface_kernel = geometry.surface.kernel_params()
         self._map_port = self.DeclareAbstractInputPort("removal_map", AbstractValue.Make(None))
 
     def get_removal_map_input_port(self):
@@ -201,3 +224,18 @@ class WorkpieceSpring3D(EnvironmentSpring3D):
     def _penetration(self, context, pts_W, x_e):
         m = self._map_port.Eval(context) if self._map_port.HasValue(context) else None
         return self._geometry.penetration(pts_W, m, x_e)
+
+    def _kernel(self, context, R_WS, p_WS, v, w, k_e, x_e, out) -> bool:
+        if self._surface_kernel is None:
+            return False
+        kind, sp = self._surface_kernel
+        g, cfg = self._geometry, self._config
+        m = self._map_port.Eval(context) if self._map_port.HasValue(context) else None
+        if m is not None:
+            h, gx0, gy0, res, (px0, py0, pw, ph) = m.height_grid()
+        else:
+            h, gx0, gy0, res, px0, py0, pw, ph = NO_MAP, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0
+        workpiece_contact(self._pts_S, R_WS, p_WS, v, w, g.R_WP, g.p_WP, kind, sp, h, gx0,
+                          gy0, res, px0, py0, pw, ph, m is not None, x_e, k_e, cfg.b_e, cfg.mu,
+                          cfg.sliding_speed_eps, out)
+        return True
