@@ -696,7 +696,10 @@ def rim_contact_angle(depth: float, tilt: float, r_outer: float, curvature_x: fl
     raises it). Setting that to ``depth`` and solving for ``u`` gives ``theta_c = 2 arccos(1 - u)``;
     with ``k_x = k_y = 0`` it is the plane's ``2 arccos(1 - depth / (R2 sin(tilt)))``. On a
     concave cylinder at ``m`` times ``theta_min`` (where ``R2 k_x ~ 2 theta_min``) the plane
-    formula over-estimates the angle by about ``sqrt(1 + 2 / m)``.
+    formula over-estimates the angle by about ``sqrt(1 + 2 / m)``. When the far rim is below
+    too (``a > 0`` and ``2 R2 sin(tilt) <= depth``: an untilted wheel in a trough touches at
+    both ends of the curved diameter), the result is the shortest arc holding both parts of
+    the rim, ``2 pi`` minus the gap between them.
 
     Parameters
     ----------
@@ -731,10 +734,15 @@ def rim_contact_angle(depth: float, tilt: float, r_outer: float, curvature_x: fl
     disc = b * b - 4.0 * a * d
     if disc < 0.0 or b <= 0.0:
         return _TWO_PI
-    u = 2.0 * d / (b + math.sqrt(disc))      # the smaller root of a u^2 - b u + d = 0
+    root = math.sqrt(disc)
+    u = 2.0 * d / (b + root)                 # the smaller root of a u^2 - b u + d = 0
     if u >= 2.0:
         return _TWO_PI
-    return 2.0 * math.acos(1.0 - u)
+    near = math.acos(1.0 - u)
+    if a > 0.0 and 2.0 * r2 * math.sin(t) <= d:
+        far = math.acos(max(-1.0, 1.0 - (b + root) / (2.0 * a)))   # the larger root
+        return _TWO_PI - (far - near)
+    return 2.0 * near
 
 
 def sector_comparison(field: PressureField, wheel: BowlWheel | None = None, *,

@@ -136,6 +136,8 @@ def test_an_untilted_wheel_in_a_trough_touches_at_both_rims(rig):
     w = f.load
     np.testing.assert_allclose(w[np.abs(ang) < 90].sum(), w[np.abs(ang) > 90].sum(), rtol=1e-6)
     assert f.contact_angle() > math.pi                 # the two crescents, 180 deg apart
+    rim = rim_contact_angle(f.penetration, 0.0, R2, *rig.workpieces[1].second_form[::2])
+    np.testing.assert_allclose(f.contact_angle(), rim, rtol=0, atol=3.0 * DEG)  # 2 x half a cell
     assert (np.abs(np.abs(ang[f.contact]) - 90.0) > 80.0).all()
 
 

@@ -270,6 +270,20 @@ def test_rim_contact_angle_holds_on_a_concave_cylinder(multiple):
     np.testing.assert_allclose(plane / rim, math.sqrt(1 + 2 / multiple), rtol=0.06)
 
 
+def test_untilted_wheel_in_a_trough_touches_both_rims():
+    """Tilt 0 in a trough: the rim dips below at both ends of the curved diameter; the
+    shortest arc holding both is 180 deg plus one part, as the foundation field says."""
+    r = 0.3
+    s = LocalSurface(Cylinder(r, axis="y", x_range=(-0.29, 0.29), y_range=(-0.3, 0.3)))
+    f = foundation_pressure_field(s, 0.0, 16.0, law="winkler")
+    rim = rim_contact_angle(f.penetration, 0.0, R2, *s.second_form[::2])
+    # One part: a u (2 - u) = delta with a = R2^2 / (2 R), u = 1 - cos(phi).
+    a = R2**2 / (2 * r)
+    one = 2 * math.acos(math.sqrt(1 - f.penetration / a))
+    np.testing.assert_allclose(rim, math.pi + one, rtol=1e-9)
+    np.testing.assert_allclose(f.contact_angle(), rim, rtol=0, atol=0.5 * DEG)   # 2 parts
+
+
 def test_rim_contact_angle_is_the_plane_formula_without_curvature():
     for depth, tilt in [(1e-5, 1 * DEG), (3e-4, 2 * DEG), (1e-3, 0.5 * DEG)]:
         np.testing.assert_allclose(rim_contact_angle(depth, tilt, R2),
