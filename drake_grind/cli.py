@@ -5,6 +5,7 @@
     drake-grind run [--passes N]             # main job: the blade-patch grinding job
     drake-grind experiment                   # constant force at 4/8/12/16 N, adaptive vs fixed
     drake-grind paper                        # the paper's Section 3.4 simulations vs 0.5 s
+    drake-grind pressure [--out DIR]         # Fig. 7b: hydroelastic pressure vs the sector
     drake-grind simulate SCENARIO [--out DIR] [--set key=value ...] [--meshcat-html FILE]
     drake-grind show SCENARIO [--set ...]    # the fully resolved YAML: every key you can --set
     drake-grind list                         # shipped scenarios
@@ -296,6 +297,39 @@ def cmd_paper(args) -> int:
     return 0 if all_ok else 1
 
 
+def cmd_pressure(args) -> int:
+    """Paper Fig. 7b: hydroelastic pressure under the tilted wheel against the Fig. 8 sector."""
+    import math
+
+    from drake_grind.cell.contact_pressure import sector_sweep
+    from drake_grind.models.pressure_field import comparison_table, plot_pressure_annulus
+
+    radii = [r * 1e-3 for r in args.radii]
+    bar = _ProgressBar("pressure")
+    sweep = sector_sweep(radii, args.multiples, normal_force=args.force, blade=args.blade,
+                         mesh=args.mesh, progress=bar)
+    table = comparison_table(sweep.rows)
+    print(table)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "pressure_table.md").write_text(table + "\n")
+    (out / "pressure_table.json").write_text(json.dumps(sweep.rows, indent=2) + "\n")
+    written = [out / "pressure_table.md", out / "pressure_table.json"]
+    middle = args.multiples[len(args.multiples) // 2]
+    for (label, m), field in sweep.fields.items():
+        if m == middle and field.penetration > 0.0:
+            png = out / f"fig7b_{label}.png"
+            plot_pressure_annulus(field, sweep.rig.wheel).savefig(png, dpi=110)
+            written.append(png)
+    print(f"mesh {len(sweep.rig.mesh.tetrahedra)} tetrahedra, built in "
+          f"{sweep.rig.build_time:.1f} s; hydroelastic modulus {sweep.rig.modulus:.3g} Pa over "
+          f"H = {sweep.rig.foundation_depth * 1e3:.2f} mm; tilts x theta_min(R) "
+          f"(the plane's x theta_min(1 m) = {math.degrees(sweep.rig.wheel.min_tilt_angle(1.0)):.2f}"
+          " deg)")
+    print("wrote " + ", ".join(str(p) for p in written))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="drake-grind",
@@ -330,6 +364,20 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--format", choices=("csv", "npz"), default="csv")
     add_set(pp)
     pp.set_defaults(func=cmd_paper)
+
+    pr_help = ("paper Fig. 7b: hydroelastic contact pressure under the tilted wheel vs the "
+               "Fig. 8 sector, as a table and plots")
+    pr = sub.add_parser("pressure", help=pr_help, description=pr_help)
+    pr.add_argument("--out", default="grind_out/pressure", help="output folder")
+    pr.add_argument("--radii", type=float, nargs="+", default=[200, 300, 500, 1000, float("inf")],
+                    metavar="MM", help="concave radii, mm ('inf' for the plane)")
+    pr.add_argument("--multiples", type=float, nargs="+", default=[0, 0.5, 1, 2, 4],
+                    metavar="M", help="tilts as multiples of theta_min(R)")
+    pr.add_argument("--force", type=float, default=16.0, help="normal force, N (default 16)")
+    pr.add_argument("--mesh", choices=("coarse", "default", "fine"), default="default",
+                    help="resolution of the wheel's mesh (default: 156 k tetrahedra, 1 deg)")
+    pr.add_argument("--blade", action="store_true", help="add the blade's paper patch")
+    pr.set_defaults(func=cmd_pressure)
 
     s = sub.add_parser("simulate", help="simulate one scenario and write plots, signals, metrics")
     s.add_argument("scenario", help="shipped scenario name or YAML path")
