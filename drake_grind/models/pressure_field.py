@@ -55,12 +55,20 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
 from drake_grind.models.annulus_mesh import graded_stations
 from drake_grind.models.contact import BowlWheel
-from drake_grind.models.removal_map import contact_angle_from_depth
+from drake_grind.models.removal_map import (
+    PAPER_FEED_SPEED,
+    PAPER_TRACK_SPACING,
+    LoadFootprint,
+    RemovalMap,
+    Uniformity,
+    contact_angle_from_depth,
+)
 from drake_grind.models.workpiece import GraphSurface, Plane
 from drake_grind.validation import (
     check_choice,
@@ -87,6 +95,8 @@ __all__ = [
     "sector_comparison",
     "comparison_table",
     "plot_pressure_annulus",
+    "OnePass",
+    "one_pass",
 ]
 
 #: Largest tilt accepted, rad (as :func:`~drake_grind.models.removal_map.contact_angle_from_depth`).
@@ -499,6 +509,29 @@ class PressureField:
         :func:`~drake_grind.models.removal_map.contact_angle_from_depth`."""
         m = self.area > 0.0
         return angular_extent(self.phi_lo[m], self.phi_hi[m])
+
+    def footprint(self, spacing: float = 1e-4) -> LoadFootprint:
+        """The field as a :class:`~drake_grind.models.removal_map.LoadFootprint`, for a
+        pressure-weighted removal map.
+
+        Each element's share of the load is spread evenly along its angular extent, at its
+        centroid's radius, on points at most ``spacing`` (m, > 0; default 0.1 mm) apart, so
+        that no cell of a removal map finer than the elements is skipped.
+        """
+        step = check_positive("spacing", spacing, "m")
+        w = self.load
+        if not w.sum() > 0.0:
+            raise ValueError("the field carries no load")
+        m = np.flatnonzero(w > 0.0)
+        r = np.hypot(self.x[m], self.y[m])
+        lo, hi = self.phi_lo[m], self.phi_hi[m]
+        n = np.maximum(1, np.ceil(r * (hi - lo) / step).astype(int))
+        k = np.repeat(np.arange(m.size), n)
+        j = np.arange(k.size) - np.repeat(np.cumsum(n) - n, n)
+        phi = lo[k] + (j + 0.5) / n[k] * (hi - lo)[k]
+        share = (w[m] / w.sum())[k] / n[k]
+        return LoadFootprint(r[k] * np.cos(phi), r[k] * np.sin(phi), share / share.sum(),
+                             self.contact_angle(), self.contact_area)
 
     def radial_extent(self) -> tuple[float, float]:
         """Smallest and largest radius (m) of the loaded elements' outlines (centroids when
@@ -966,3 +999,97 @@ def plot_pressure_annulus(field: PressureField, wheel: BowlWheel | None = None, 
     fig.suptitle(title, fontsize=10)
     return fig
 
+
+
+# ---------------------------------------------------------------------------
+# What the footprint changes in one pass
+# ---------------------------------------------------------------------------
+
+class OnePass(NamedTuple):
+    """Result of :func:`one_pass`.
+
+    Attributes
+    ----------
+    removal_map : RemovalMap
+        The map after the pass.
+    uniformity : Uniformity
+        ``(cv, ground_fraction)`` over ``region``.
+    region : tuple of float
+        ``(x0, y0, width, height)``, m: between the outer tracks' centre lines, a wheel radius
+        in from the tracks' ends.
+    track_width : float
+        Width across the travel of the cells the first track grinds (more than 0.1 % of its
+        deepest cut), at mid-length, m.
+    """
+
+    removal_map: RemovalMap
+    uniformity: Uniformity
+    region: tuple
+    track_width: float
+
+
+def one_pass(*, footprint: LoadFootprint | None = None, contact_angle: float | None = None,
+             depth: float | None = None, tilt: float = 0.0, normal_force: float = 16.0,
+             tracks: int = 3, spacing: float = PAPER_TRACK_SPACING, length: float = 0.12,
+             resolution: float = 0.5e-3, feed_speed: float = PAPER_FEED_SPEED,
+             wheel: BowlWheel | None = None) -> OnePass:
+    """One zigzag pass over a flat patch with the removal map's sector or a load footprint.
+
+    ``tracks`` straight tracks along x, ``spacing`` apart, ``length`` long, at ``feed_speed``
+    and ``normal_force``, one cell per step, the lowest point of the face leading (the map's
+    default), the default contact band, no milling marks. The same pass under the sector
+    (``contact_angle`` or ``depth``) and under a footprint shows what the footprint changes.
+
+    Parameters
+    ----------
+    footprint : LoadFootprint, optional
+        The load footprint (e.g. ``PressureField.footprint()``); None for the sector.
+    contact_angle : float, optional
+        The sector's angle, rad, when neither ``footprint`` nor ``depth`` is given. Default
+        the map's (pi/2, the job's).
+    depth : float, optional
+        Penetration for the sector angle of ``contact_angle_from_depth``, m.
+    tilt : float, optional
+        Tilt, rad (for ``depth``, and the footprint's cos(tilt)). Default 0.
+    normal_force : float, optional
+        N. Default 16.
+    tracks : int, optional
+        Number of tracks, >= 2. Default 3.
+    spacing, length, resolution, feed_speed : float, optional
+        Track spacing (m, default 20 mm, the paper's), track length (m, 0.12), cell (m, 0.5
+        mm), feed (m/s, the paper's 0.089).
+    wheel : BowlWheel, optional
+        Default ``BowlWheel()``.
+
+    Returns
+    -------
+    OnePass
+    """
+    wheel = BowlWheel() if wheel is None else wheel
+    n = check_int_range("tracks", tracks, 2)
+    sp = check_positive("spacing", spacing, "m")
+    ln = check_positive("length", length, "m")
+    res = check_positive("resolution", resolution, "m")
+    v = check_positive("feed_speed", feed_speed, "m/s")
+    margin = res * math.ceil((wheel.outer_radius + 5e-3) / res)
+    width = res * math.ceil((ln + 2 * margin) / res)
+    height = res * math.ceil(((n - 1) * sp + 2 * margin) / res)
+    kwargs = {"footprint": footprint}
+    if contact_angle is not None:
+        kwargs["contact_angle"] = contact_angle
+    m = RemovalMap((0.0, 0.0, width, height), res, **kwargs)
+    steps = int(round(ln / res))
+    dt = res / v
+    col = int(np.argmin(np.abs(m.x - (margin + ln / 2))))
+    track_width = 0.0
+    for k in range(n):
+        y = margin + k * sp
+        xs = margin + np.arange(steps + 1) * res
+        direction = (1.0, 0.0) if k % 2 == 0 else (-1.0, 0.0)
+        for x in (xs if k % 2 == 0 else xs[::-1]):
+            m.apply((x, y), direction, normal_force, dt, tilt=tilt, feed_speed=v, depth=depth)
+        if k == 0:
+            cut = m.removal_depth[:, col]
+            track_width = float(np.count_nonzero(cut > 1e-3 * cut.max())) * res
+    region = (margin + wheel.outer_radius, margin, ln - 2 * wheel.outer_radius, (n - 1) * sp)
+    return OnePass(m, m.uniformity(region=region), region, track_width)

@@ -64,6 +64,14 @@ is lowest). Its angle ``theta_c`` is either:
   simplification). The footprint's ``cos(tilt)`` shortening (< 0.1 % below
   2.5 deg) is neglected.
 
+Or, with a ``footprint`` (:class:`LoadFootprint`, off by default), the load is not spread
+uniformly over a sector but shared as a pressure field says, e.g. Drake's hydroelastic field
+under the tilted wheel (:meth:`drake_grind.models.pressure_field.PressureField.footprint`):
+each footprint point's share of the force goes to the cell under it, and ``w_i`` becomes the
+cell's load relative to the most loaded cell, so ``P_i = F_n share_i / cell_area``. The
+footprint's shape is that of the field it came from (one tilt and force); the force scales
+it, ``depth`` and ``contact_angle`` are then unused.
+
 Which cells of the sector bear the load: the face is rigid and flat, so it
 rests on the highest material under it. With ``contact_band = b`` (default
 2 um) the cells in contact are those within ``b`` of the highest cell under the
@@ -169,6 +177,7 @@ __all__ = [
     "calibrate_preston_coefficient",
     "contact_angle_from_depth",
     "ContactPatch",
+    "LoadFootprint",
     "Uniformity",
     "RemovalSnapshot",
     "RemovalMap",
@@ -424,6 +433,47 @@ def _xy(name: str, value) -> np.ndarray:
     return a
 
 
+@dataclass(frozen=True, eq=False)
+class LoadFootprint:
+    """How the normal force is shared over the wheel's face (an alternative to the sector).
+
+    Attributes
+    ----------
+    x, y : numpy.ndarray
+        Points on the face, m, in the face frame ``T`` of
+        :mod:`drake_grind.models.pressure_field`: ``x_T`` toward the face's lowest point (the
+        sector's centre line), ``y_T`` across (on the workpiece it is ``-y`` of the frame with
+        ``x`` along the lowest-point direction and ``z`` out of the material).
+    share : numpy.ndarray
+        Each point's share of the force, >= 0, summing to 1.
+    angle : float
+        Its contact angle, rad, in ``(0, 2 pi]`` (reported in :class:`ContactPatch`).
+    area : float
+        Its contact area, m^2, > 0 (reported as ``nominal_area``).
+    """
+
+    x: np.ndarray
+    y: np.ndarray
+    share: np.ndarray
+    angle: float
+    area: float
+
+    def __post_init__(self):
+        x = check_finite_array("x", self.x).ravel()
+        y = check_finite_array("y", self.y).ravel()
+        w = check_finite_array("share", self.share).ravel()
+        if not x.shape == y.shape == w.shape or x.size == 0:
+            raise ValueError(f"x, y and share must be non-empty and of one length, got "
+                             f"{x.size}, {y.size}, {w.size}")
+        if np.any(w < 0.0) or abs(float(w.sum()) - 1.0) > 1e-9:
+            raise ValueError(f"share must be >= 0 and sum to 1, got sum {float(w.sum())!r}")
+        check_range("angle", self.angle, 0.0, 2.0 * math.pi, "rad", low_inclusive=False)
+        check_positive("area", self.area, "m^2")
+        object.__setattr__(self, "x", x)
+        object.__setattr__(self, "y", y)
+        object.__setattr__(self, "share", w)
+
+
 class ContactPatch(NamedTuple):
     """The cells under the wheel's contact sector (see :meth:`RemovalMap.contact_patch`).
 
@@ -432,7 +482,8 @@ class ContactPatch(NamedTuple):
     rows, cols : slice
         Window of the map (rows are ``y``, columns ``x``) that holds the sector.
     weights : numpy.ndarray
-        Fraction of each window cell under the sector, in ``[0, 1]``.
+        Fraction of each window cell under the sector, in ``[0, 1]``; with a
+        :class:`LoadFootprint`, each cell's load relative to the most loaded cell.
     radius : numpy.ndarray
         Distance of each window cell centre from the wheel axis, m.
     angle : float
@@ -551,6 +602,9 @@ class RemovalMap:
         Default 0 (off).
     ground_threshold : float, optional
         Removal depth above which a cell counts as ground, m, >= 0. Default 0.1 um.
+    footprint : LoadFootprint, optional
+        Share the force as this footprint does instead of uniformly over the sector (see the
+        module docstring). Default None (the sector).
 
     Examples
     --------
@@ -565,7 +619,8 @@ class RemovalMap:
                  spin_rps: float = DEFAULT_SPIN_RPS,
                  contact_angle: float = DEFAULT_CONTACT_ANGLE, tilt_azimuth: float = 0.0,
                  contact_band: float | None = DEFAULT_CONTACT_BAND, wear_rate: float = 0.0,
-                 ground_threshold: float = DEFAULT_GROUND_THRESHOLD):
+                 ground_threshold: float = DEFAULT_GROUND_THRESHOLD,
+                 footprint: LoadFootprint | None = None):
         p = check_finite_array("patch", patch)
         if p.shape != (4,):
             raise ValueError(f"patch must be (x0, y0, width, height) in m, got shape {p.shape}")
@@ -592,6 +647,10 @@ class RemovalMap:
                       else check_positive("contact_band", contact_band, "m"))
         self._wear = check_nonnegative("wear_rate", wear_rate, "1/m^3")
         self._threshold = check_nonnegative("ground_threshold", ground_threshold, "m")
+        if footprint is not None and not isinstance(footprint, LoadFootprint):
+            raise ValueError(f"footprint must be a LoadFootprint or None, got "
+                             f"{type(footprint).__name__}")
+        self._footprint = footprint
 
         self._marks = None
         if initial is None:
@@ -666,6 +725,11 @@ class RemovalMap:
     def contact_angle(self) -> float:
         """Sector angle used when no ``depth`` is given, rad."""
         return self._contact_angle
+
+    @property
+    def footprint(self) -> LoadFootprint | None:
+        """The load footprint, or None (the sector)."""
+        return self._footprint
 
     @property
     def contact_band(self) -> float | None:
@@ -748,13 +812,19 @@ class RemovalMap:
             raise ValueError("travel_dir_xy must be a nonzero 2-vector, got (0, 0)")
         tilt = check_range("tilt", tilt, 0.0, math.pi / 4, "rad", high_inclusive=False)
         r1, r2 = self._wheel.inner_radius, self._wheel.outer_radius
-        if depth is None:
+        fp = self._footprint
+        if fp is not None:
+            angle = fp.angle
+        elif depth is None:
             angle = self._contact_angle
         else:
             angle = contact_angle_from_depth(depth, tilt, r2)
         ca, sa = math.cos(self._azimuth), math.sin(self._azimuth)
         u = np.array([ca * t[0] - sa * t[1], sa * t[0] + ca * t[1]]) / norm
-        nominal = contact_sector_area(r1, r2, angle) if angle > 0.0 else 0.0
+        if fp is not None:
+            nominal = fp.area
+        else:
+            nominal = contact_sector_area(r1, r2, angle) if angle > 0.0 else 0.0
 
         res = self._res
         reach = r2 + res
@@ -773,10 +843,22 @@ class RemovalMap:
         dx = (x0c + np.arange(iv_lo, iv_hi + 1) * res - c[0])[None, :]
         dy = (y0c + np.arange(jv_lo, jv_hi + 1) * res - c[1])[:, None]
         r = np.hypot(dx, dy)
-        w = np.clip((r2 - r) / res + 0.5, 0.0, 1.0)
-        if r1 > 0.0:
-            w *= np.clip((r - r1) / res + 0.5, 0.0, 1.0)
-        if angle < 2.0 * math.pi:
+        if fp is not None:
+            # Each point's share to the cell under it (x_T along u, y_T against u's left).
+            ct = math.cos(tilt)
+            px = c[0] + ct * fp.x * u[0] + fp.y * u[1]
+            py = c[1] + ct * fp.x * u[1] - fp.y * u[0]
+            iv = np.rint((px - x0c) / res).astype(int) - iv_lo
+            jv = np.rint((py - y0c) / res).astype(int) - jv_lo
+            w = np.zeros(r.shape)
+            ok = (iv >= 0) & (iv < w.shape[1]) & (jv >= 0) & (jv < w.shape[0])
+            np.add.at(w, (jv[ok], iv[ok]), fp.share[ok])
+            w /= w.max()
+        else:
+            w = np.clip((r2 - r) / res + 0.5, 0.0, 1.0)
+            if r1 > 0.0:
+                w *= np.clip((r - r1) / res + 0.5, 0.0, 1.0)
+        if fp is None and angle < 2.0 * math.pi:
             phi = np.arctan2(u[0] * dy - u[1] * dx, u[0] * dx + u[1] * dy)
             d_edge = r * np.sin(np.clip(angle / 2.0 - np.abs(phi), -math.pi / 2, math.pi / 2))
             w *= np.clip(d_edge / res + 0.5, 0.0, 1.0)
