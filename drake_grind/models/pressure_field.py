@@ -1039,6 +1039,8 @@ def one_pass(*, footprint: LoadFootprint | None = None, contact_angle: float | N
     and ``normal_force``, one cell per step, the lowest point of the face leading (the map's
     default), the default contact band, no milling marks. The same pass under the sector
     (``contact_angle`` or ``depth``) and under a footprint shows what the footprint changes.
+    A crescent at the leading rim cuts a wheel radius ahead of the axis, so the tracks'
+    cuts are shifted by ``+-R2`` with the travel; ``region`` is where all of them overlap.
 
     Parameters
     ----------
