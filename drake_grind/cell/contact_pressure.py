@@ -22,11 +22,12 @@ Design
   one rigid geometry, or two compliant ones; a rigid-rigid pair has no pressure field (it
   falls back to point contact, or throws under ``contact_model="hydroelastic"``, used here so
   nothing falls back silently). The wheel is the compliant one (its bond is what deforms);
-  the steel workpiece is rigid: the plane a rigid ``Box`` (not a ``HalfSpace``: several
-  workpieces share the plant, side by side, and a half space would reach under all of them);
-  a concave cylinder or a blade patch a rigid triangulated surface (:func:`graph_patch_obj`,
-  an open OBJ patch, which Drake accepts for a rigid geometry), fine enough that its chords
-  sag at most :data:`PATCH_SAG` below the surface.
+  the steel workpiece is rigid: a triangulated surface patch (:func:`graph_patch_obj`, an
+  open OBJ patch, which Drake accepts for a rigid geometry) with triangles of at most 2 mm,
+  fewer where the chords would sag more than :data:`PATCH_SAG` below the surface. The plane
+  is such a patch too (exact): a ``HalfSpace`` would reach under the other workpieces that
+  share the plant, and a rigid ``Box``'s 100 mm triangles overlap the bounding box of every
+  tetrahedron of the ring, which made each query about seven times slower.
 - **Modulus.** Drake's field is ``p = E d / H`` (an elastic foundation of depth ``H``, see
   :mod:`~drake_grind.models.annulus_mesh`). :data:`DEFAULT_HYDROELASTIC_MODULUS` = 1 GPa over
   :data:`DEFAULT_FOUNDATION_DEPTH` = 2.5 mm (a foundation stiffness ``E / H`` of 4e11 Pa/m):
@@ -57,7 +58,6 @@ from pydrake.geometry import (
     AddCompliantHydroelasticProperties,
     AddContactMaterial,
     AddRigidHydroelasticProperties,
-    Box,
     InMemoryMesh,
     Mesh,
     ProximityProperties,
@@ -112,6 +112,9 @@ PATCH_SAG = 2e-8
 WORKPIECE_SPACING = 0.3
 #: Margin of a workpiece patch beyond the wheel's outer radius, m.
 _PATCH_MARGIN = 0.0125
+#: Largest triangle side of a patch, m: small triangles let Drake's bounding-volume tree cull
+#: the ring's tetrahedra (one 100 mm triangle overlaps all of them and costs ten times more).
+_PATCH_CELL = 2e-3
 
 
 # ---------------------------------------------------------------------------
@@ -154,8 +157,8 @@ def _patch_obj(surface: LocalSurface, wheel: BowlWheel) -> str:
         half = min(half, 0.98 * r)
     k_xx, k_xy, k_yy = surface.second_form
     # A triangle of sides (sx, sy) sags at most (|k_xx| sx^2 + 2 |k_xy| sx sy + |k_yy| sy^2) / 8.
-    sx = min(math.sqrt(8.0 * PATCH_SAG / max(abs(k_xx) + abs(k_xy), 1e-12)), half)
-    sy = min(math.sqrt(8.0 * PATCH_SAG / max(abs(k_yy) + abs(k_xy), 1e-12)), half)
+    sx = min(math.sqrt(8.0 * PATCH_SAG / max(abs(k_xx) + abs(k_xy), 1e-12)), _PATCH_CELL)
+    sy = min(math.sqrt(8.0 * PATCH_SAG / max(abs(k_yy) + abs(k_xy), 1e-12)), _PATCH_CELL)
     return graph_patch_obj(surface.height, half, sx, sy)
 
 
@@ -244,15 +247,9 @@ class WheelContactRig:
         self._geometry_to_workpiece = {}
         for k, surface in enumerate(self.workpieces):
             X_WL = RigidTransform([k * WORKPIECE_SPACING, 0.0, 0.0])
-            if surface.is_flat:
-                side = 2.0 * (self.wheel.outer_radius + _PATCH_MARGIN)
-                shape = Box(side, side, 0.02)
-                X_WG = X_WL.multiply(RigidTransform([0.0, 0.0, -0.01]))
-            else:
-                obj = MemoryFile(_patch_obj(surface, self.wheel), ".obj", f"{surface.label}.obj")
-                shape = Mesh(InMemoryMesh(mesh_file=obj))
-                X_WG = X_WL
-            gid = plant.RegisterCollisionGeometry(plant.world_body(), X_WG, shape,
+            obj = MemoryFile(_patch_obj(surface, self.wheel), ".obj", f"{surface.label}.obj")
+            gid = plant.RegisterCollisionGeometry(plant.world_body(), X_WL,
+                                                  Mesh(InMemoryMesh(mesh_file=obj)),
                                                   f"workpiece_{surface.label}", rigid)
             self._geometry_to_workpiece[gid] = k
             self._X_WL.append(X_WL)
@@ -418,36 +415,40 @@ def _surface_elements(surface, X_WT: RigidTransform, sign: float) -> dict:
         i += n + 1
     R_TW = X_WT.rotation().inverse().matrix()
     p_T = (p_W - X_WT.translation()) @ R_TW.T
-    polygons, cx, cy, pres, area, lo, hi, force = [], [], [], [], [], [], [], []
-    for f in faces:
-        v = np.asarray(f)
-        a, b, c = p_W[v[0]], p_W[v[1:-1]], p_W[v[2:]]
+    # Polygons of one vertex count at a time, each fanned from its first vertex.
+    sizes = np.array([len(f) for f in faces], dtype=int)
+    order, parts = [], []
+    for n in np.unique(sizes):
+        idx = np.flatnonzero(sizes == n)
+        v = np.array([faces[k] for k in idx], dtype=int)              # (m, n)
+        a, b, c = p_W[v[:, :1]], p_W[v[:, 1:-1]], p_W[v[:, 2:]]        # (m, n - 2, 3)
         cr = np.cross(b - a, c - a)
-        tri_area = 0.5 * np.linalg.norm(cr, axis=1)
-        tri_mean = (val[v[0]] + val[v[1:-1]] + val[v[2:]]) / 3.0
-        A = float(tri_area.sum())
-        if not A > 0.0:
-            continue
-        p = float(tri_area @ tri_mean / A)
-        tri_c = (p_T[v[0]] + p_T[v[1:-1]] + p_T[v[2:]]) / 3.0
-        ctr = tri_area @ tri_c / A
-        normal = cr.sum(axis=0)
-        normal /= np.linalg.norm(normal)
-        xy = p_T[v, :2]
-        phc = math.atan2(ctr[1], ctr[0])
-        d = _wrap(np.arctan2(xy[:, 1], xy[:, 0]) - phc)
-        polygons.append(xy)
-        cx.append(ctr[0])
-        cy.append(ctr[1])
-        pres.append(max(p, 0.0))
-        area.append(A)
-        lo.append(phc + d.min())
-        hi.append(phc + d.max())
-        force.append(p * A * normal)
-    f_arr = sign * np.array(force).reshape(-1, 3)
-    return {"x": np.array(cx), "y": np.array(cy), "pressure": np.array(pres),
-            "area": np.array(area), "phi_lo": np.array(lo), "phi_hi": np.array(hi),
-            "force": f_arr, "polygons": polygons}
+        tri_area = 0.5 * np.linalg.norm(cr, axis=2)
+        tri_mean = (val[v[:, :1]] + val[v[:, 1:-1]] + val[v[:, 2:]]) / 3.0
+        tri_c = (p_T[v[:, :1]] + p_T[v[:, 1:-1]] + p_T[v[:, 2:]]) / 3.0
+        area = tri_area.sum(axis=1)
+        ok = area > 0.0
+        idx, v, area, cr = idx[ok], v[ok], area[ok], cr[ok]
+        pres = (tri_area[ok] * tri_mean[ok]).sum(axis=1) / area
+        ctr = np.einsum("mt,mtk->mk", tri_area[ok], tri_c[ok]) / area[:, None]
+        normal = cr.sum(axis=1)
+        normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+        xy = p_T[v][..., :2]                                          # (m, n, 2)
+        phc = np.arctan2(ctr[:, 1], ctr[:, 0])
+        d = _wrap(np.arctan2(xy[..., 1], xy[..., 0]) - phc[:, None])
+        order.append(idx)
+        parts.append((ctr[:, 0], ctr[:, 1], np.maximum(pres, 0.0), area, phc + d.min(axis=1),
+                      phc + d.max(axis=1), sign * (pres * area)[:, None] * normal, list(xy)))
+    if not parts:
+        empty = np.zeros(0)
+        return {"x": empty, "y": empty, "pressure": empty, "area": empty, "phi_lo": empty,
+                "phi_hi": empty, "force": np.zeros((0, 3)), "polygons": []}
+    back = np.argsort(np.concatenate(order), kind="stable")           # the surface's order
+    cols = [np.concatenate([p[j] for p in parts])[back] for j in range(7)]
+    polygons = [pl for p in parts for pl in p[7]]
+    return {"x": cols[0], "y": cols[1], "pressure": cols[2], "area": cols[3],
+            "phi_lo": cols[4], "phi_hi": cols[5], "force": cols[6],
+            "polygons": [polygons[k] for k in back]}
 
 
 # ---------------------------------------------------------------------------
