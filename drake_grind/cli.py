@@ -5,6 +5,7 @@
     drake-grind run [SCENARIO] [--passes N]   # main job: the blade-patch grinding job
     drake-grind experiment                    # constant force at 4/8/12/16 N, adaptive vs fixed
     drake-grind paper                         # the paper's Section 3.4 simulations vs 0.5 s
+    drake-grind pressure [--out DIR]          # Fig. 7b: hydroelastic pressure vs the sector
     drake-grind simulate SCENARIO [--out DIR] [--set key=value ...] [--meshcat-html FILE]
     drake-grind faults [SCENARIO] [--out DIR] # each fault class, supervisor on and off
     drake-grind show SCENARIO [--set ...]     # the fully resolved YAML: every key you can --set
@@ -468,7 +469,44 @@ _EXAMPLES = {
   drake-grind show position-step --set controller.f_d=8""",
     "list": """examples:
   drake-grind list""",
+    "pressure": """examples:
+  drake-grind pressure                              # 200 mm to a plane, 0 to 4 theta_min
+  drake-grind pressure --radii 500 inf --multiples 0 1 --mesh coarse""",
 }
+
+
+def cmd_pressure(args) -> int:
+    """Paper Fig. 7b: hydroelastic pressure under the tilted wheel against the Fig. 8 sector."""
+    import math
+
+    from drake_grind.cell.contact_pressure import sector_sweep
+    from drake_grind.models.pressure_field import comparison_table, plot_pressure_annulus
+    from drake_grind.results import prepare_output_dir
+
+    out = prepare_output_dir(args.out, overwrite=args.overwrite)
+    radii = [r * 1e-3 for r in args.radii]
+    bar = Progress("pressure", enabled=args.verbosity >= 0)
+    sweep = sector_sweep(radii, args.multiples, normal_force=args.force, blade=args.blade,
+                         mesh=args.mesh, progress=bar)
+    bar.close()
+    table = comparison_table(sweep.rows)
+    print(table)
+    (out / "pressure_table.md").write_text(table + "\n")
+    (out / "pressure_table.json").write_text(json.dumps(sweep.rows, indent=2) + "\n")
+    written = [out / "pressure_table.md", out / "pressure_table.json"]
+    middle = args.multiples[len(args.multiples) // 2]
+    for (label, m), field in sweep.fields.items():
+        if m == middle and field.penetration > 0.0:
+            png = out / f"fig7b_{label}.png"
+            plot_pressure_annulus(field, sweep.rig.wheel).savefig(png, dpi=110)
+            written.append(png)
+    print(f"mesh {len(sweep.rig.mesh.tetrahedra)} tetrahedra, built in "
+          f"{sweep.rig.build_time:.1f} s; hydroelastic modulus {sweep.rig.modulus:.3g} Pa over "
+          f"H = {sweep.rig.foundation_depth * 1e3:.2f} mm; tilts x theta_min(R) "
+          f"(the plane's x theta_min(1 m) = {math.degrees(sweep.rig.wheel.min_tilt_angle(1.0)):.2f}"
+          " deg)")
+    print("wrote " + ", ".join(str(p) for p in written))
+    return EXIT_COMPLETED
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -532,6 +570,19 @@ def build_parser() -> argparse.ArgumentParser:
     add_format(pp)
     add_set(pp)
     pp.set_defaults(func=cmd_paper)
+
+    pr = parser("pressure", "paper Fig. 7b: hydroelastic contact pressure under the tilted "
+                            "wheel vs the Fig. 8 sector, as a table and plots")
+    add_out(pr, "grind_out/pressure")
+    pr.add_argument("--radii", type=float, nargs="+", default=[200, 300, 500, 1000, float("inf")],
+                    metavar="MM", help="concave radii, mm ('inf' for the plane)")
+    pr.add_argument("--multiples", type=float, nargs="+", default=[0, 0.5, 1, 2, 4],
+                    metavar="M", help="tilts as multiples of theta_min(R)")
+    pr.add_argument("--force", type=float, default=16.0, help="normal force, N (default 16)")
+    pr.add_argument("--mesh", choices=("coarse", "default", "fine"), default="default",
+                    help="resolution of the wheel's mesh (default: 156 k tetrahedra, 1 deg)")
+    pr.add_argument("--blade", action="store_true", help="add the blade's paper patch")
+    pr.set_defaults(func=cmd_pressure)
 
     s = parser("simulate", "simulate one scenario and write plots, signals, metrics")
     s.add_argument("scenario", help="shipped scenario name (see `drake-grind list`) or YAML path")

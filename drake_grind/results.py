@@ -58,7 +58,8 @@ OUTPUT_NAMES = ("signals.npz", "signals.csv", "metrics.json", "scenario.yaml", "
                 "force.png", "removal.png", "residual_marks.png", "path.png",
                 "taught_points.csv", "removal_map.npz", "replay.html", "diagram.dot",
                 "diagram.svg", "diagram_ports.txt", "faults.json", "faults.md", "faults.png",
-                "experiment.json", "experiment.txt", "summary.json")
+                "experiment.json", "experiment.txt", "summary.json", "pressure_table.md",
+                "pressure_table.json")
 
 
 class OutputDirError(ValueError):
