@@ -86,6 +86,7 @@ def AdaptiveImpedanceController_(T):
                        converter=None):
             LeafSystem_[T].__init__(self, converter=converter)
             self._read = state_reader(T)
+            self._float = T is float  # the 1 kHz path: plain Python floats
             config.validate()
             self._config = config
             self._x0 = float(initial_position)
@@ -165,9 +166,14 @@ def AdaptiveImpedanceController_(T):
         def _update(self, context, discrete_state):
             f = self._force_port.Eval(context)[0]
             x = self._position_port.Eval(context)[0]
+            if self._float:
+                f, x = float(f), float(x)
+                x_p1, x_p2, k_e_hat, x_e_hat = \
+                    context.get_discrete_state(self._state).value().tolist()
+            else:
+                x_p1, x_p2, k_e_hat, x_e_hat = self._read(context, self._state)
             check_measurement(f, "force_measured", context.get_time())
             check_measurement(x, "position_measured", context.get_time())
-            x_p1, x_p2, k_e_hat, x_e_hat = self._read(context, self._state)
             if self._engaged_port.HasValue(context) and \
                     not self._engaged_port.Eval(context)[0] > 0.5:
                 # Tracking the tool while the supervisor moves it (bumpless transfer):

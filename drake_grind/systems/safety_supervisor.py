@@ -241,7 +241,7 @@ class SafetySupervisor(LeafSystem):
 
     def _sample(self, context):
         f = float(self._force_port.Eval(context)[0])
-        sat = bool(self._sat_port.HasValue(context) and self._sat_port.Eval(context)[0] > 0.5)
+        sat = self._sat_port.HasValue(context) and self._sat_port.Eval(context)[0] > 0.5
         seq = float(self._seq_port.Eval(context)[0]) if self._seq_port.HasValue(context) \
             else None
         return f, sat, seq
@@ -301,7 +301,7 @@ class SafetySupervisor(LeafSystem):
 
     def _update(self, context, discrete_state):
         sf, ap, T = self._safety, self._approach, self._T
-        s = context.get_discrete_state(self._main).value().copy()
+        s = context.get_discrete_state(self._main).value().tolist()  # floats: cheap to index
         f, sat, seq = self._sample(context)
         x = float(self._x_port.Eval(context)[0])
         x_c = float(self._cmd_port.Eval(context)[0])
