@@ -120,7 +120,8 @@ def cell_metrics(r: CellResult, wall_time_s: float | None) -> dict:
     (3-vector, N) in free space, i.e. before first contact; ``compensation_error_rms_N``:
     RMS of the same over the whole run; ``force_error_rms_N``: RMS of ``f_d - f``
     over the last 0.5 s before each step and before the end; ``measured_force_error_N``:
-    compensated normal force minus true normal force at the end;
+    compensated normal force minus true normal force at the end of the program (the last
+    sample at or before ``duration``, not after a retract, where there is no contact);
     ``sensor_saturated_samples``, ``interface_limited_cycles``.
     """
     sc = r.scenario
@@ -135,7 +136,8 @@ def cell_metrics(r: CellResult, wall_time_s: float | None) -> dict:
     free = err[:i0] if i0 is not None else err
     m["gravity_residual_max_N"] = float(free.max()) if free.size else None
     m["compensation_error_rms_N"] = float(np.sqrt(np.mean(err**2))) if err.size else None
-    m["measured_force_error_N"] = float(r.force_measured[-1] - r.force[-1])
+    last = int(np.flatnonzero(prog)[-1])
+    m["measured_force_error_N"] = float(r.force_measured[last] - r.force[last])
     m["sensor_saturated_samples"] = int(np.count_nonzero(r.saturated > 0.5))
     m["interface_limited_cycles"] = int(r.limited_cycles[-1]) if r.limited_cycles.size else 0
     abc = np.degrees(np.unwrap(r.sensor_abc, axis=0)) if r.sensor_abc.size else None
