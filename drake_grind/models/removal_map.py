@@ -122,13 +122,22 @@ SI inside (m, s, N, rev/s); um and mm appear only in the plots and in names
 ending ``_um`` / ``_mm``. This is a plain Python object, not a Drake system: a
 system that wraps it must keep it (or its :meth:`RemovalMap.snapshot`) in
 abstract state.
+
+Milling marks are sampled at the cell centres, and a cusp is a sharp crest: a grid that
+misses it by a quarter of a 2 mm pitch reads half the height (25 um for 50 um marks at
+0.5 mm cells). So the map places the marks on its grid (:meth:`MillingMarks.on_grid`):
+their phase is moved by at most half a cell so that the cusps lie on cell centres, and
+the pitch must be an even number of cells so that the groove bottoms do too. The map
+then holds the marks' full height ``H`` and :meth:`RemovalMap.residual_mark_height`
+measures ``H`` before any grinding. (The phase of the marks is arbitrary: the mill's
+first pass is not known.)
 """
 
 from __future__ import annotations
 
 import copy as _copy
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -314,6 +323,48 @@ class MillingMarks:
         if x.ndim != 1 or y.ndim != 1:
             raise ValueError(f"x and y must be 1-D, got shapes {x.shape} and {y.shape}")
         return self.height_at(x[None, :], y[:, None])
+
+    def on_grid(self, first_centre: float, resolution: float) -> MillingMarks:
+        """These marks moved onto a grid, so that a cell centre samples every cusp and bottom.
+
+        The phase moves by at most ``resolution / 2`` to the nearest value that puts a
+        cusp (``phase + W/2``) on a cell centre ``first_centre + k * resolution``; with
+        ``W`` an even number of cells every cusp and every groove bottom is then a cell
+        centre, and the sampled marks have their full height ``H``.
+
+        Parameters
+        ----------
+        first_centre : float
+            Coordinate of the first cell centre along the profile axis (``y`` for
+            ``direction="x"``), m.
+        resolution : float
+            Cell side, m, > 0; ``W / resolution`` must be an even whole number.
+
+        Returns
+        -------
+        MillingMarks
+            The same ``H``, ``W`` and direction, with the grid's phase.
+
+        Examples
+        --------
+        >>> m = MillingMarks().on_grid(0.25e-3, 0.5e-3)     # 2 mm pitch, 0.5 mm cells
+        >>> round(m.phase * 1e3, 6)                          # cusps at 1.25 + 2 k mm
+        0.25
+        >>> round(float(m.profile(0.25e-3 + 1e-3)) * 1e6, 6) # a cell centre on a cusp, um
+        50.0
+        """
+        c = check_finite("first_centre", first_centre)
+        res = check_positive("resolution", resolution, "m")
+        cells = self.W / res
+        if abs(cells / 2.0 - round(cells / 2.0)) > 1e-6:
+            raise ValueError(
+                f"the milling marks' pitch W = {self.W * 1e3!r} mm must be an even number of "
+                f"cells of {res * 1e3!r} mm (W / resolution = {cells:.4g}), so that every cusp "
+                f"and groove bottom falls on a cell centre; e.g. a resolution of "
+                f"{self.W / 4.0 * 1e3:g} or {self.W / 8.0 * 1e3:g} mm")
+        cusp = self.phase + self.W / 2.0
+        k = math.floor((cusp - c) / res + 0.5 + 1e-9)   # a tie moves the phase up
+        return replace(self, phase=c + k * res - self.W / 2.0)
 
 
 # ---------------------------------------------------------------------------
@@ -527,7 +578,10 @@ class RemovalMap:
         at most ``W / 4`` so that the grooves are resolved.
     initial : None, MillingMarks or array_like, optional
         Initial heights: zeros (default), milling marks sampled at the cell
-        centres, or an array of shape ``(ny, nx)`` in m.
+        centres, or an array of shape ``(ny, nx)`` in m. The marks are first
+        placed on the grid (:meth:`MillingMarks.on_grid`: phase moved by at most
+        half a cell so that cells sample their cusps and bottoms; the pitch must
+        be an even number of cells); :attr:`marks` is the placed marks.
     k_p : float, optional
         Preston coefficient, m^2/N (= 1/Pa), > 0. Default
         :data:`DEFAULT_PRESTON_COEFFICIENT` (DERIVED, see the module docstring).
@@ -600,8 +654,9 @@ class RemovalMap:
             if self._res > initial.W / 4.0 * (1.0 + 1e-9):
                 raise ValueError(f"resolution must be <= W/4 = {initial.W / 4.0!r} m to resolve "
                                  f"the milling marks, got {self._res!r} m")
-            self._marks = initial
-            h = initial.heights(self._x, self._y)
+            first = self._y[0] if initial.direction == "x" else self._x[0]
+            self._marks = initial.on_grid(first, self._res)
+            h = self._marks.heights(self._x, self._y)
         else:
             h = check_finite_array("initial", initial).copy()
             if h.shape != (self._ny, self._nx):
@@ -674,7 +729,7 @@ class RemovalMap:
 
     @property
     def marks(self) -> MillingMarks | None:
-        """The initial milling marks, if any."""
+        """The initial milling marks, if any, as placed on the grid."""
         return self._marks
 
     @property
@@ -902,7 +957,7 @@ class RemovalMap:
         (``[phase + W/2 + k W, phase + 3W/2 + k W)``); the result is the mean over
         all tracks and all whole windows of ``max - min`` of the cell heights
         in the window. On the grid a cusp is seen only where a cell centre
-        falls on it.
+        falls on it, which the map's own marks do (:meth:`MillingMarks.on_grid`).
 
         Parameters
         ----------

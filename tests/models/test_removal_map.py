@@ -103,6 +103,52 @@ def test_marks_on_map_residual_is_H():
     np.testing.assert_allclose(m.residual_mark_height(direction="y"), 0.0, rtol=0, atol=1e-18)
 
 
+@pytest.mark.parametrize("patch, res, direction", [
+    ((0.78, 0.19, 0.02, 0.03), 0.5e-3, "x"),      # the blade patch's origin, 0.5 mm cells
+    ((0.0, 0.0, 0.02, 0.02), 0.5e-3, "x"),
+    ((0.0123, -0.0071, 0.02, 0.02), 0.25e-3, "x"),
+    ((0.0123, -0.0071, 0.02, 0.02), 0.5e-3, "y"),
+])
+def test_configured_marks_are_measured_at_their_full_height(patch, res, direction):
+    """The configured H is what the map holds and measures before grinding.
+
+    Sampled where they were, the default marks (phase 0) miss every cusp on these grids:
+    the cell centres sit a quarter pitch from the crests and read 25 um of the 50 um.
+    """
+    marks = MillingMarks(direction=direction)
+    m = RemovalMap(patch, res, initial=marks)
+    np.testing.assert_allclose(m.residual_mark_height(), marks.H, rtol=1e-9, atol=0)
+    np.testing.assert_allclose(m.heights.max(), marks.H, rtol=1e-9, atol=0)
+    np.testing.assert_allclose(m.min_height(), 0.0, rtol=0, atol=1e-15)
+    # Only the phase moved, by at most half a cell; the profile is the configured one.
+    placed = m.marks
+    assert (placed.H, placed.W, placed.direction) == (marks.H, marks.W, marks.direction)
+    assert abs(placed.phase - marks.phase) <= res / 2 * (1 + 1e-9)
+    # Sampled at cusps and bottoms, the grid's mean height over a pitch (the material the
+    # marks hold) is the trapezoid rule of the profile: with 4 cells a pitch
+    # (0 + 2 h(W/4) + H) / 4 = 18.74 um, for the profile's 16.65 um (the midpoint rule of
+    # the cells a quarter pitch from the cusps held 15.6 um).
+    if res == 0.5e-3:
+        q = float(marks.profile(marks.W / 4))
+        np.testing.assert_allclose(m.heights.mean(), (2 * q + marks.H) / 4, rtol=1e-9, atol=0)
+        np.testing.assert_allclose(m.heights.mean(), 18.74e-6, rtol=1e-3, atol=0)
+
+
+def test_marks_already_on_the_grid_keep_their_phase():
+    res = 0.5e-3
+    marks = MillingMarks(phase=res / 2)       # cusps at 1.25 mm + 2k mm: on cell centres
+    m = RemovalMap((0.0, 0.0, 0.02, 0.02), res, initial=marks)
+    assert m.marks == marks
+    np.testing.assert_array_equal(m.heights, marks.heights(m.x, m.y))
+
+
+@pytest.mark.parametrize("res", [0.4e-3, 0.3e-3])
+def test_marks_whose_pitch_is_not_an_even_number_of_cells_raise(res):
+    # 2 mm at 0.4 mm is 5 cells: the bottoms would fall between cell centres.
+    with pytest.raises(ValueError, match=r"pitch W = 2\.0 mm must be an even number of cells"):
+        RemovalMap((0.0, 0.0, 0.024, 0.024), res, initial=MillingMarks())
+
+
 # --- Preston removal on a flat plate --------------------------------------------------------
 
 @pytest.mark.parametrize("force", [4.0, 8.0, 12.0, 16.0])       # the paper's target forces
