@@ -147,8 +147,6 @@ from drake_grind.models.removal import (
     PAPER_GRINDING_TIME,
     PAPER_PATCH_AREA,
     contact_pressure,
-    grinding_efficiency,
-    grinding_efficiency_cm2_per_s,
     mean_sliding_speed,
     preston_removal_rate,
     sliding_speed,
@@ -1033,23 +1031,6 @@ class RemovalMap:
         if g.size == 0:
             return Uniformity(math.nan, 0.0)
         return Uniformity(float(g.std() / g.mean()), float(frac))
-
-    def efficiency(self, duration, threshold=None, region=None) -> float:
-        """Ground area per unit time, m^2/s (see
-        :func:`drake_grind.models.removal.grinding_efficiency`).
-
-        Parameters
-        ----------
-        duration : float
-            Grinding time, s, > 0.
-        threshold, region
-            As in :meth:`ground_area`.
-        """
-        return grinding_efficiency(self.ground_area(threshold, region), duration)
-
-    def efficiency_cm2_per_s(self, duration, threshold=None, region=None) -> float:
-        """:meth:`efficiency` in cm^2/s, the paper's unit (the paper: about 0.89)."""
-        return grinding_efficiency_cm2_per_s(self.ground_area(threshold, region), duration)
 
     # --- interpolation (hot path) ----------------------------------------------------------
 

@@ -12,7 +12,6 @@ from drake_grind.models.contact import BowlWheel, contact_sector_area
 from drake_grind.models.removal import (
     PAPER_GRINDING_TIME,
     PAPER_PATCH_AREA,
-    grinding_efficiency_cm2_per_s,
     mean_sliding_speed,
 )
 from drake_grind.models.removal_map import (
@@ -350,22 +349,26 @@ def test_paper_literal_uniform_removal_only_translates_the_marks():
 
 # --- read-outs ------------------------------------------------------------------------------
 
-def test_ground_area_uniformity_and_efficiency():
-    m = flat_map(contact_band=None)
-    m.apply((0.06, 0.06), (1.0, 0.0), 16.0, 0.5, tilt=TILT, feed_speed=0.0)
-    rd = m.removal_depth
-    ground = rd > 1e-7
-    np.testing.assert_allclose(m.ground_area(), ground.sum() * 1e-6, rtol=1e-12, atol=0)
+def test_ground_area_and_uniformity_of_a_stationary_annulus():
+    """A stationary full annulus, uniform pressure, no feed: the depth grows as 2 pi n r, so
+    the ground area is the annulus and the spread of the depth is that of r over it."""
+    m = RemovalMap((0.0, 0.0, 0.08, 0.08), 0.25e-3, contact_band=None,
+                   contact_angle=2 * math.pi)
+    m.apply((0.04, 0.04), (1.0, 0.0), 16.0, 0.5, tilt=TILT, feed_speed=0.0)
+    annulus = contact_sector_area(R1, R2, 2 * math.pi)
+    np.testing.assert_allclose(m.ground_area(), annulus, rtol=1e-2, atol=0)
+    # A cell counts when its depth EXCEEDS the threshold: at 0, the untouched cells do not.
+    np.testing.assert_allclose(m.ground_area(threshold=0.0), annulus, rtol=2e-2, atol=0)
     u = m.uniformity()
-    np.testing.assert_allclose(u.cv, rd[ground].std() / rd[ground].mean(), rtol=1e-12, atol=0)
-    np.testing.assert_allclose(u.ground_fraction, ground.mean(), rtol=1e-12, atol=0)
-    np.testing.assert_allclose(m.efficiency_cm2_per_s(10.0),
-                               grinding_efficiency_cm2_per_s(m.ground_area(), 10.0), rtol=1e-12,
-                               atol=0)
-    np.testing.assert_allclose(m.efficiency(10.0) * 1e4, m.efficiency_cm2_per_s(10.0),
-                               rtol=1e-12, atol=0)
-    np.testing.assert_allclose(m.ground_area(region=(0.0, 0.0, 0.03, 0.12)), 0.0, rtol=0,
-                               atol=0)
+    np.testing.assert_allclose(u.ground_fraction, annulus / 0.08**2, rtol=1e-2, atol=0)
+    # cv of r over the annulus' area: sqrt(E[r^2] - E[r]^2) / E[r] = 0.140 (the grid's
+    # partly covered rim cells add a little: 0.146 measured).
+    mean_r = 2 / 3 * (R2**3 - R1**3) / (R2**2 - R1**2)
+    mean_r2 = (R2**4 - R1**4) / (2 * (R2**2 - R1**2))
+    np.testing.assert_allclose(u.cv, math.sqrt(mean_r2 - mean_r**2) / mean_r, rtol=0.06, atol=0)
+    # Nothing is ground in a strip left of the annulus, nor with a threshold above the depth.
+    assert m.ground_area(region=(0.0, 0.0, 0.002, 0.08)) == 0.0
+    assert m.ground_area(threshold=2 * m.removal_depth.max()) == 0.0
     fresh = flat_map()
     assert math.isnan(fresh.uniformity().cv) and fresh.uniformity().ground_fraction == 0.0
 
@@ -469,7 +472,6 @@ def test_apply_rejects_bad_inputs(kw, match):
     (lambda: flat_map().residual_mark_height(), "pitch and direction are required"),
     (lambda: flat_map().ground_area(region=(0.0, 0.0, 0.0, 0.1)), "region must be"),
     (lambda: flat_map().ground_area(threshold=-1.0), "threshold must be >= 0"),
-    (lambda: flat_map().efficiency(0.0), "duration must be > 0"),
     (lambda: calibrate_preston_coefficient(0.0, 16.0, 672.0, 0.06, N, 0.1), "depth must be > 0"),
     (lambda: plot_residual_marks([]), "residual_heights_um must be a non-empty"),
 ])
