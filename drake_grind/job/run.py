@@ -45,6 +45,8 @@ class JobResult:
         The patch's height map at the end.
     residual_history_um : list of float
         Residual milling-mark height before the job and after each pass, um.
+    pass_end_times : list of float
+        When each pass ends (the TCP passes its last taught point), s.
     status : ndarray (N, 6) or None
         The safety supervisor's status (None without a supervisor).
     motion_start_s : float
@@ -112,8 +114,11 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
     if scenario.safety.enabled and ap.retract:
         t_end += ap.retract_distance / ap.retract_speed
     t0 = target.timing.start_time
-    pass_time = plan.pass_lengths[0] / scenario.path.feed_speed
-    pass_ends = [t0 + (k + 1) * pass_time for k in range(scenario.passes)]
+    # Pass k ends at its last taught point, (k + 1) (n - 1), when the trajectory manager
+    # passes it (timed along the taught TCP positions in 3-D, longer than the planar path).
+    n_pass = plan.path.n_points
+    pass_ends = [float(target.timing.breaks[(k + 1) * (n_pass - 1)])
+                 for k in range(scenario.passes)]
     sim = Simulator(cell.diagram)
     ctx = sim.get_mutable_context()
     cell.set_initial_state(ctx)
@@ -160,9 +165,7 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
         completed=completed, error=error,
         status=d["status"].T.copy() if "status" in d else None, motion_start_s=t0,
         run_status=outcome.status, final_status=final_supervisor_status(cell.diagram, ctx))
-    t_last = float(result.t[-1]) if result.t.size else 0.0
-    grinding = max(0.0, min(t_last, target.timing.end_time) - t0)
-    result.metrics = job_metrics(result, wall, grinding)
+    result.metrics = job_metrics(result, wall)
     result.metrics["completed"] = completed
     if cell.identification is not None:
         from drake_grind.cell.identification import identification_report
