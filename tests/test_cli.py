@@ -64,9 +64,12 @@ def test_run_main_job_writes_its_outputs(tmp_path, capsys):
         assert (out / name).is_file(), name
     m = json.loads((out / "metrics.json").read_text())
     for key in ("force_fluctuation_max_N", "force_fluctuation_pct", "force_error_rms_N",
-                "efficiency_cm2_per_s", "residual_mark_height_um", "removal_depth_mean_um",
-                "removal_depth_std_um", "real_time_factor"):
+                "efficiency_cm2_per_s", "efficiency_20_passes_cm2_per_s",
+                "residual_mark_height_um", "initial_mark_height_um", "removal_depth_mean_um",
+                "removal_depth_std_um", "real_time_factor", "passes_completed"):
         assert m[key] is not None, key
+    # The configured 50 um marks are what the map measures before grinding.
+    np.testing.assert_allclose(m["initial_mark_height_um"], 50.0, rtol=1e-9)
     # 16 N held within a few newtons on the moving path; some material removed.
     assert abs(m["force_mean_N"] - 16.0) < 1.0 and m["force_fluctuation_max_N"] < 4.0
     assert m["removal_depth_mean_um"] > 0.0
@@ -81,6 +84,12 @@ def test_experiment_table(tmp_path, capsys):
     assert len(rows) == 1 and rows[0]["paper_fluctuation_max_N"] == 1.5
     # The adaptive law beats the fixed impedance on the same displaced part.
     assert rows[0]["adaptive_force_error_rms_N"] < rows[0]["fixed_force_error_rms_N"]
+    # Beside the paper's 0.89 cm2/s for 20 passes: this path's measure for 20 passes, the
+    # one-pass run's efficiency over 20.
+    assert rows[0]["paper_efficiency_cm2_per_s"] == 0.89
+    assert rows[0]["adaptive_passes_completed"] == 1
+    np.testing.assert_allclose(rows[0]["adaptive_efficiency_20_passes_cm2_per_s"],
+                               rows[0]["adaptive_efficiency_cm2_per_s"] / 20, rtol=1e-9)
     assert "paper efficiency" in capsys.readouterr().out
 
 

@@ -40,7 +40,12 @@ def run_experiment(scenario: JobScenario, forces=(4.0, 8.0, 12.0, 16.0), *,
     Returns
     -------
     list of dict
-        One row per force: the paper's figures and both controllers' metrics.
+        One row per force: the paper's figures (``paper_*``) and both controllers'
+        metrics (``adaptive_*``, ``fixed_*``). The efficiency of the passes run
+        (``*_efficiency_cm2_per_s``, with ``*_passes_completed`` and
+        ``*_grinding_time_s``) and the same measure for the paper's 20 passes of the
+        path (``*_efficiency_20_passes_cm2_per_s``), which compares with
+        ``paper_efficiency_cm2_per_s``.
     """
     rows = []
     identification = None
@@ -49,6 +54,7 @@ def run_experiment(scenario: JobScenario, forces=(4.0, 8.0, 12.0, 16.0), *,
         paper = PAPER_EXPERIMENT.get(float(f_d))
         row["paper_fluctuation_max_N"] = paper[0] if paper else None
         row["paper_fluctuation_pct"] = paper[1] if paper else None
+        row["paper_efficiency_cm2_per_s"] = PAPER_EFFICIENCY_CM2_PER_S  # 20 passes, at 16 N
         for label, adaptive in (("adaptive", True), ("fixed", False)):
             sc = copy.deepcopy(scenario)
             sc.controller.f_d = float(f_d)
@@ -67,8 +73,9 @@ def run_experiment(scenario: JobScenario, forces=(4.0, 8.0, 12.0, 16.0), *,
                 identification = r.identification
             m = r.metrics
             for key in ("force_fluctuation_max_N", "force_fluctuation_pct", "force_error_rms_N",
-                        "efficiency_cm2_per_s", "residual_mark_height_um", "completed",
-                        "status", "impact_peak_N"):
+                        "efficiency_cm2_per_s", "efficiency_20_passes_cm2_per_s",
+                        "passes_completed", "grinding_time_s", "residual_mark_height_um",
+                        "completed", "status", "impact_peak_N"):
                 row[f"{label}_{key}"] = m.get(key)
             row[f"{label}_peak_force_N"] = float(np.max(r.force)) if r.t.size else None
             row[f"{label}_above_rating"] = bool(row[f"{label}_peak_force_N"] is not None and
@@ -83,11 +90,14 @@ def experiment_table(rows: list[dict]) -> str:
 
     Columns: ``F_d``; the paper's max fluctuation (N, %); the adaptive and the fixed
     impedance's max fluctuation (N, % of F_d) and RMS error (N); the adaptive run's
-    residual mark height (um) and efficiency (cm^2/s). A missing value prints ``n/a``.
+    residual mark height (um); its efficiency for the paper's 20 passes of the path
+    (cm^2/s, :func:`~drake_grind.job.metrics.job_metrics`'s
+    ``efficiency_20_passes_cm2_per_s``) beside the paper's 0.89 for its 20 passes. A
+    missing value prints ``n/a``.
     """
     head = (f"{'F_d':>5s} | {'paper max':>9s} {'paper %':>7s} | {'adaptive max':>12s} "
             f"{'%':>6s} {'RMS':>6s} | {'fixed max':>9s} {'%':>6s} {'RMS':>6s} | "
-            f"{'marks um':>8s} | {'eff. cm2/s':>10s}")
+            f"{'marks um':>8s} | {'eff. 20 passes':>14s} {'paper':>5s}")
     lines = [head, "-" * len(head)]
     for r in rows:
         def g(k, fmt="{:.2f}", r=r):
@@ -103,7 +113,10 @@ def experiment_table(rows: list[dict]) -> str:
             f"{g('fixed_force_fluctuation_pct', '{:.1f}'):>6s} "
             f"{g('fixed_force_error_rms_N'):>6s} | "
             f"{g('adaptive_residual_mark_height_um'):>8s} | "
-            f"{g('adaptive_efficiency_cm2_per_s'):>10s}")
-    lines.append(f"paper efficiency: {PAPER_EFFICIENCY_CM2_PER_S} cm2/s (600 cm2, 20 passes, "
-                 "11.2 min); fluctuation = max |f - F_d| while moving along the path")
+            f"{g('adaptive_efficiency_20_passes_cm2_per_s'):>14s} "
+            f"{g('paper_efficiency_cm2_per_s'):>5s}")
+    lines.append("eff. 20 passes = patch area covered / grinding time of 20 passes of the path; "
+                 f"paper efficiency: {PAPER_EFFICIENCY_CM2_PER_S} cm2/s (600 cm2, 20 passes, "
+                 "11.2 min)")
+    lines.append("fluctuation = max |f - F_d| while moving along the path")
     return "\n".join(lines)

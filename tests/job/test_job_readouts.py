@@ -50,12 +50,22 @@ def test_fluctuation_from_point_leaves_out_the_start_up():
 
 def test_experiment_table_puts_each_controller_beside_the_paper():
     rows = [{"f_d_N": 16.0, "paper_fluctuation_max_N": 2.7, "paper_fluctuation_pct": 16.9,
+             "paper_efficiency_cm2_per_s": 0.89,
              "adaptive_force_fluctuation_max_N": 1.126, "adaptive_force_fluctuation_pct": 7.04,
              "adaptive_force_error_rms_N": 0.253, "fixed_force_fluctuation_max_N": 7.62,
              "fixed_force_fluctuation_pct": 47.6, "fixed_force_error_rms_N": 0.89,
-             "adaptive_residual_mark_height_um": 23.51, "adaptive_efficiency_cm2_per_s": None}]
+             "adaptive_residual_mark_height_um": 23.51,
+             "adaptive_efficiency_cm2_per_s": 14.89,
+             "adaptive_efficiency_20_passes_cm2_per_s": 0.7445},
+            {"f_d_N": 4.0, "adaptive_efficiency_cm2_per_s": 30.0,
+             "adaptive_efficiency_20_passes_cm2_per_s": None}]
     lines = experiment_table(rows).splitlines()
     assert lines[0].split("|")[0].strip() == "F_d"
+    assert lines[0].split("|")[-1].split() == ["eff.", "20", "passes", "paper"]
     cells = [c.split() for c in lines[2].split("|")]
+    # The efficiency beside the paper's is the one for the paper's 20 passes (0.74), not
+    # that of the one pass run (14.89).
     assert cells == [["16"], ["2.70", "16.9"], ["1.13", "7.0", "0.25"],
-                     ["7.62", "47.6", "0.89"], ["23.51"], ["n/a"]]
+                     ["7.62", "47.6", "0.89"], ["23.51"], ["0.74", "0.89"]]
+    assert lines[3].split("|")[-1].split() == ["n/a", "n/a"]
+    assert "paper efficiency: 0.89 cm2/s" in lines[-2]
