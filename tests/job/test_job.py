@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from drake_grind.job.metrics import corrected_points
 from drake_grind.job.planning import plan_job
 from drake_grind.job.run import run_job
 from drake_grind.models.impedance import equivalent_stiffness
@@ -61,15 +62,26 @@ def test_compensation_of_the_next_point_removes_the_offset_error(fixed_runs):
     np.testing.assert_allclose(fixed_runs[True].compensation[-1, 1], -1e-3, atol=0.1e-3)
 
 
-def test_adaptive_job_on_the_blade_holds_the_force_and_removes_material():
-    r = run_job(load_scenario("blade-patch", ["workpiece.patch_mm=[800, 300, 60, 40]",
-                                              "compensation.mode=model"]))
+SMALL = ["workpiece.patch_mm=[800, 300, 60, 40]", "compensation.mode=model"]
+
+
+@pytest.fixture(scope="module")
+def small_job():
+    """One zigzag pass over a 60 x 40 mm blade patch at 16 N, with marks and noise."""
+    return run_job(load_scenario("blade-patch", SMALL))
+
+
+def test_adaptive_job_on_the_blade_holds_the_force_and_removes_material(small_job):
+    r = small_job
     m = r.metrics
     assert r.completed and m["contact_lost_samples"] == 0
     assert abs(m["force_mean_N"] - F_D) < 0.5
     assert m["force_fluctuation_max_N"] < 3.0
-    # Material was removed where the wheel went, and the marks got lower.
+    # Material was removed where the wheel went, and the marks got lower: from the
+    # configured 50 um (the map samples their cusps) to about 48 um after one pass.
     assert m["removal_depth_mean_um"] > 0.1
+    np.testing.assert_allclose(m["initial_mark_height_um"], 50.0, rtol=1e-9)
+    assert 45.0 < m["residual_mark_height_um"] < 49.5
     assert r.residual_history_um[-1] < r.residual_history_um[0]
     # The approach and the impact are part of the run: from the 10 mm stand-off at the
     # guarded 10 mm/s (never the interface's 12.5 mm/s, no lunge), contact after about
@@ -86,6 +98,97 @@ def test_adaptive_job_on_the_blade_holds_the_force_and_removes_material():
     events = [e["event"] for e in m["safety_event_log"]]
     assert events[-2:] == [Event.PROGRAM_END, Event.RETRACTED]
     assert r.force[-1] == 0.0
+
+
+def test_job_passes_every_taught_point_at_the_feed_speed(small_job):
+    r, m = small_job, small_job.metrics
+    ids, samples, _ = corrected_points(r)
+    np.testing.assert_array_equal(ids, np.arange(len(r.plan.X_WT_all)))
+    # The taught path in 3-D (over the blade's slope, longer than its 220 mm plan) at
+    # 0.09 m/s: the grinding time and the path length agree through the feed speed.
+    assert m["path_length_m"] > r.plan.path.length
+    np.testing.assert_allclose(m["grinding_time_s"], m["path_length_m"] / 0.09, rtol=1e-9)
+    np.testing.assert_allclose(r.t[samples[-1]] - r.motion_start_s, m["grinding_time_s"],
+                               atol=1.5e-3)
+    np.testing.assert_allclose(r.pass_end_times, [r.t[samples[-1]]], atol=1.5e-3)
+    # Efficiency: the patch (60 x 40 mm, all covered) over that time; for 20 passes, 1/20.
+    np.testing.assert_allclose(m["covered_area_cm2"], 24.0, rtol=1e-12)
+    np.testing.assert_allclose(m["efficiency_cm2_per_s"], 24.0 / m["grinding_time_s"],
+                               rtol=1e-9)
+    np.testing.assert_allclose(m["efficiency_20_passes_cm2_per_s"],
+                               m["efficiency_cm2_per_s"] / 20, rtol=1e-9)
+
+
+# The TCP's velocity reverses in one step at the end of a pass (PiecewisePose.MakeLinear
+# through the last taught point, then back): the tool's inertial torque saturates the F/T
+# sensor's 10 N m and the supervisor stops the run 9 ms into the second pass.
+PASS_REVERSAL = ("the pass reversal saturates the F/T sensor's torque (the planner does not "
+                 "blend the turnaround); drake-grind run --passes 2 stops there")
+
+
+@pytest.mark.xfail(strict=True, reason=PASS_REVERSAL)
+def test_two_pass_job_completes_with_the_default_sensor():
+    r = run_job(load_scenario("blade-patch", SMALL + ["passes=2"]))
+    assert r.metrics["status"] == "completed", r.metrics["status"]
+
+
+def test_two_pass_job(small_job):
+    # The turnaround's torque spike (see the xfail above) is let through the sensor here,
+    # to see what two passes do and report.
+    r = run_job(load_scenario("blade-patch", SMALL + ["passes=2",
+                                                      "sensor.torque_range_Nm=1000"]))
+    m, one = r.metrics, small_job.metrics
+    assert m["status"] == "completed" and m["passes_completed"] == 2
+    assert m["contact_lost_samples"] == 0 and m["force_fluctuation_max_N"] < 3.0
+    # The marks before, after pass 1 (as in the one-pass job) and lower after pass 2.
+    h = r.residual_history_um
+    assert len(h) == 3
+    np.testing.assert_allclose(h[:2], small_job.residual_history_um, rtol=1e-3)
+    assert h[2] < h[1] - 0.5
+    # Pass 1 ends half-way along the taught path; pass 2 runs it back to the start.
+    t0 = r.motion_start_s
+    np.testing.assert_allclose(np.diff([t0, *r.pass_end_times]), one["grinding_time_s"],
+                               rtol=1e-9)
+    k1 = int(np.searchsorted(r.t, r.pass_end_times[0]))
+    np.testing.assert_allclose(r.progress[k1], 0.5, atol=1e-3)
+    k2 = int(np.searchsorted(r.t, r.pass_end_times[1]))
+    np.testing.assert_allclose(r.progress[k2], 1.0, atol=1e-12)
+    np.testing.assert_allclose(r.tcp_position[k2], r.taught_W[0], atol=3e-3)
+    # The same area twice in twice the time: half the efficiency, the same for 20 passes.
+    np.testing.assert_allclose(m["path_length_m"], 2 * one["path_length_m"], rtol=1e-9)
+    np.testing.assert_allclose(m["efficiency_cm2_per_s"], one["efficiency_cm2_per_s"] / 2,
+                               rtol=1e-9)
+    np.testing.assert_allclose(m["efficiency_20_passes_cm2_per_s"],
+                               one["efficiency_20_passes_cm2_per_s"], rtol=1e-9)
+    assert m["taught_points"] == 2 * one["taught_points"] - 1
+
+
+@pytest.mark.parametrize("kind", [["path.kind=spiral"],
+                                  ["path.kind=hilbert", "path.hilbert_order=2"]])
+def test_spiral_and_hilbert_jobs_hold_the_force_along_their_path(kind):
+    r = run_job(load_scenario("blade-patch", SMALL + kind))
+    m = r.metrics
+    assert m["status"] == "completed" and m["contact_lost_samples"] == 0
+    assert r.plan.path.kind == kind[0].split("=")[1]
+    assert abs(m["force_mean_N"] - F_D) < 0.5 and m["force_fluctuation_max_N"] < 3.0
+    ids, _, _ = corrected_points(r)
+    np.testing.assert_array_equal(ids, np.arange(r.plan.path.n_points))
+    np.testing.assert_allclose(m["grinding_time_s"], m["path_length_m"] / 0.09, rtol=1e-9)
+    assert m["residual_mark_height_um"] < m["initial_mark_height_um"] - 1.0
+
+
+def test_wheel_wear_slows_the_removal_by_the_volume_removed(small_job):
+    """With k_eff = k_p exp(-a V) at a held force, dV/dt = k_p exp(-a V) F <v>: the volume
+    is V = ln(1 + a V0) / a, V0 that of the new wheel on the same path."""
+    r = run_job(load_scenario("blade-patch", SMALL + ["disturbances.wheel_wear_per_cm3=1.0"]))
+    rm, rm0 = r.removal_map, small_job.removal_map
+    a = 1.0e6                                        # 1 per cm^3, in 1/m^3
+    np.testing.assert_allclose(rm.effective_k_p, rm.k_p * np.exp(-a * rm.removed_volume),
+                               rtol=1e-12)
+    v0 = rm0.removed_volume
+    # The wear takes 0.064 % off here; the law holds to 0.0035 %.
+    np.testing.assert_allclose(rm.removed_volume, np.log1p(a * v0) / a, rtol=2e-4)
+    assert rm.removed_volume < v0 * (1 - 4e-4)
 
 
 def test_patch_leaving_the_surface_is_a_clear_error():
@@ -128,8 +231,46 @@ def test_unreachable_path_names_the_first_bad_point():
 
 
 def test_interrupted_job_keeps_what_it_computed(interrupt_third_advance):
-    r = run_job(load_scenario("blade-patch", ["workpiece.patch_mm=[800, 300, 60, 40]",
-                                              "compensation.mode=model"]), chunk_s=0.5)
+    r = run_job(load_scenario("blade-patch", SMALL), chunk_s=0.5)
     assert not r.completed and "interrupted" in r.error
     np.testing.assert_allclose(r.t[-1], 1.0, atol=1e-9)  # two chunks of 0.5 s ran
-    assert r.metrics["completed"] is False and r.removal_map is not None
+    m = r.metrics
+    assert m["completed"] is False and r.removal_map is not None
+    # Before the motion (at 1.8 s): nothing of the path was done.
+    assert (m["passes_completed"], m["taught_points"], m["path_length_m"]) == (0, 0, 0.0)
+    assert m["efficiency_cm2_per_s"] is None and m["path_coverage"] == 0.0
+
+
+def test_job_interrupted_on_the_path_reports_what_it_did(monkeypatch, small_job):
+    from pydrake.systems.analysis import Simulator
+
+    calls, original = {"n": 0}, Simulator.AdvanceTo
+
+    def ctrl_c_at_the_sixth(self, t):
+        calls["n"] += 1
+        if calls["n"] == 6:
+            raise KeyboardInterrupt
+        return original(self, t)
+
+    monkeypatch.setattr(Simulator, "AdvanceTo", ctrl_c_at_the_sixth)
+    r = run_job(load_scenario("blade-patch", SMALL), chunk_s=0.5)
+    m, plan = r.metrics, small_job.metrics
+    np.testing.assert_allclose(r.t[-1], 2.5, atol=1e-9)
+    # 0.7 s along the path at 0.09 m/s; the whole plan is 222 mm in 2.47 s.
+    np.testing.assert_allclose(m["grinding_time_s"], 2.5 - r.motion_start_s, atol=1e-9)
+    np.testing.assert_allclose(m["path_length_m"], 0.09 * m["grinding_time_s"], rtol=1e-3)
+    assert m["passes_completed"] == 0
+    assert 1 < m["taught_points"] < plan["taught_points"]
+    assert m["taught_points"] == int(r.index[-1]) + 1
+    # The coverage and efficiency of the 63 mm travelled (94 % of this small patch is
+    # within the wheel's radius of it), not of the plan's 222 mm (all of it) over the
+    # 0.7 s (on the blade patch that gave 1840 cm2/s).
+    assert m["path_coverage"] < 0.97 * plan["path_coverage"]
+    np.testing.assert_allclose(m["covered_area_cm2"], 24.0 * m["path_coverage"], rtol=1e-12)
+    np.testing.assert_allclose(m["efficiency_cm2_per_s"],
+                               m["covered_area_cm2"] / m["grinding_time_s"], rtol=1e-9)
+    assert m["efficiency_20_passes_cm2_per_s"] is None
+    # The marks as the interruption left them (no pass complete).
+    np.testing.assert_allclose(m["residual_mark_height_um"],
+                               1e6 * r.removal_map.residual_mark_height(), rtol=1e-12)
+    assert m["residual_mark_height_um"] < m["initial_mark_height_um"]
