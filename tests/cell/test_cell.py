@@ -7,6 +7,7 @@ import pytest
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.math import SpatialForce, SpatialVelocity
+from pydrake.multibody.tree import BodyIndex
 
 from drake_grind.cell.grinding_cell import MakeGrindingCell
 from drake_grind.cell.identification import MakeSensorRig, identify_tool_in_cell
@@ -104,13 +105,23 @@ def test_sensor_sign_bias_noise_quantisation():
                          force_resolution_N=0.25, torque_resolution_Nm=0.0)
     noise = np.array([1.0, -1.0, 0.0, 2.0, 0.0, -2.0])
     # The reaction is the force ON the tool; the sensor reports the tool's force on it.
-    w, sat = _sensor_reading(cfg, [10.0, 0.0, -5.0, 0.0, 1.0, 0.0], noise)
-    raw = np.array([-10.0, 0.0, 5.0, 0.0, -1.0, 0.0]) + [1, 2, 3, 0.1, 0.2, 0.3] + \
-        np.array([0.5, 0.5, 0.5, 0.05, 0.05, 0.05]) * noise
-    expected = raw.copy()
-    expected[:3] = np.round(raw[:3] / 0.25) * 0.25
-    np.testing.assert_allclose(w, expected, atol=1e-12)
+    # Raw force reading off the 0.25 N grid: -10.07 + 1 + 0.5, 0.33 + 2 - 0.5, 5.2 + 3.
+    w, sat = _sensor_reading(cfg, [10.07, -0.33, -5.2, 0.0, 1.0, 0.0], noise)
+    raw = np.array([-8.57, 1.83, 8.2])
+    np.testing.assert_allclose(w[:3], [-8.5, 1.75, 8.25], rtol=0, atol=1e-12)
+    assert np.all(np.abs(w[:3] - raw) <= 0.125 + 1e-12)   # to the nearest step
+    # Torques are not quantised (resolution 0): sign, bias and noise only.
+    np.testing.assert_allclose(w[3:], [0.0 + 0.1 + 0.1, -1.0 + 0.2, 0.0 + 0.3 - 0.1],
+                               rtol=0, atol=1e-12)
     assert sat == 0.0
+
+
+def test_sensor_torque_quantisation_off_the_grid():
+    cfg = FTSensorConfig(force_bias_N=[0, 0, 0], torque_bias_Nm=[0, 0, 0],
+                         torque_resolution_Nm=0.01)
+    w, _ = _sensor_reading(cfg, [0.0, 0.0, 0.0, -0.0349, 0.0151, 1.2345])
+    np.testing.assert_allclose(w[3:], [0.03, -0.02, -1.23], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(w[:3], 0.0, rtol=0, atol=0)
 
 
 def test_sensor_saturation_is_flagged_not_silent():
@@ -157,7 +168,7 @@ def _spring_force(surface: SurfaceConfig, X_WS: RigidTransform, p0, x0, z0, R2=0
                   tcp_offset=0.22):
     geom = SurfaceGeometry(surface, p0, x0, z0)
     X_ST = RigidTransform([0.0, 0.0, tcp_offset])
-    env = EnvironmentSpring3D(surface, geom, tool_body_index=0, X_ST=X_ST,
+    env = EnvironmentSpring3D(surface, geom, tool_body_index=BodyIndex(0), X_ST=X_ST,
                               wheel_outer_radius=R2)
     ctx = env.CreateDefaultContext()
     env.get_body_poses_input_port().FixValue(ctx, AbstractValue.Make([X_WS]))
@@ -189,6 +200,40 @@ def test_plate_contact_force_is_k_e_times_depth_and_tilt_adds_rim_depth():
     env, ctx = _spring_force(surface, X_WS, p0, [1.0, 0.0, 0.0], z0)
     np.testing.assert_allclose(env.get_normal_force_output_port().Eval(ctx)[0],
                                15000.0 * 0.0375 * math.sin(theta), rtol=1e-9)
+
+
+@pytest.mark.parametrize("v_W, scale", [
+    ([0.05, 0.02, 0.0], 1.0),              # sliding along the plate
+    ([0.0, -0.09, 0.003], 1.0),            # with a normal component (no damping here)
+    ([0.0003, -0.0004, 0.0], 0.5),         # below sliding_speed_eps (1 mm/s): scaled down
+])
+def test_friction_opposes_sliding_with_size_mu_f_n(v_W, scale):
+    # Tool straight down, 1 mm into the plate, moving with v_W (no rotation).
+    R_down = RollPitchYaw(math.pi, 0.0, 0.0).ToRotationMatrix()
+    p0 = np.array([0.0, 0.0, 0.3])
+    z0 = np.array([0.0, 0.0, -1.0])
+    surface = SurfaceConfig(k_e=15000.0, x_e=0.010, mu=0.3)
+    p_T = p0 + 0.011 * z0
+    X_WS = RigidTransform(R_down, p_T - 0.22 * z0)
+    env, ctx = _spring_force(surface, X_WS, p0, [1.0, 0.0, 0.0], z0)
+    env.get_body_spatial_velocities_input_port().FixValue(
+        ctx, AbstractValue.Make([SpatialVelocity(np.zeros(3), np.asarray(v_W))]))
+    f_n = env.get_normal_force_output_port().Eval(ctx)[0]
+    np.testing.assert_allclose(f_n, 15.0, rtol=1e-9)
+    F = env.get_contact_force_W_output_port().Eval(ctx)
+    n = np.array([0.0, 0.0, 1.0])                    # the plate's outward normal
+    np.testing.assert_allclose(F @ n, f_n, rtol=1e-12)
+    v_t = np.asarray(v_W) - (np.asarray(v_W) @ n) * n
+    F_t = F - (F @ n) * n
+    # Against the sliding, of size mu f_n (a fraction of it below eps).
+    np.testing.assert_allclose(F_t, -scale * 0.3 * f_n * v_t / np.linalg.norm(v_t),
+                               rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(F_t), scale * 0.3 * 15.0, rtol=1e-9)
+    # The same force on the tool body, and in S (the sensor frame).
+    applied = env.get_applied_spatial_force_output_port().Eval(ctx)[0]
+    np.testing.assert_allclose(applied.F_Bq_W.translational(), F, rtol=1e-12)
+    np.testing.assert_allclose(env.get_contact_force_S_output_port().Eval(ctx),
+                               R_down.matrix().T @ F, rtol=1e-12, atol=1e-12)
 
 
 def test_no_contact_means_no_applied_force():

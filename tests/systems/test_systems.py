@@ -10,6 +10,7 @@ from drake_grind.analysis.linear import linearize_discrete
 from drake_grind.config import (
     ControllerConfig,
     EnvironmentConfig,
+    ForceSensorConfig,
     RobotLoopConfig,
     Step,
 )
@@ -17,6 +18,7 @@ from drake_grind.models.adaptive import estimator_step
 from drake_grind.models.impedance import discrete_coefficients
 from drake_grind.systems.adaptive_impedance import AdaptiveImpedanceController
 from drake_grind.systems.environment_spring import EnvironmentSpring
+from drake_grind.systems.force_sensor import ForceSensor
 from drake_grind.systems.robot_position_loop import RobotPositionLoop
 
 
@@ -149,6 +151,35 @@ def test_spring_schedules_and_damping():
     # Damping never pulls: retracting fast while barely in contact gives 0, not < 0.
     env.get_velocity_input_port().FixValue(ctx, [-10.0])
     assert env.get_force_output_port().Eval(ctx)[0] == 0.0
+
+
+@pytest.mark.parametrize("f, noise, expected", [
+    (4.98, 0.0, 5.0),        # to the nearest 0.25 N step: 4.98 + 0.1 bias = 5.08 -> 5.0
+    (5.20, 0.0, 5.25),       # 5.30 -> 5.25
+    (4.93, -1.0, 4.75),      # 4.93 + 0.1 - 0.2 = 4.83 -> 4.75
+    (-0.32, 0.0, -0.25),     # -0.22 -> -0.25
+])
+def test_force_sensor_quantises_to_the_nearest_step(f, noise, expected):
+    cfg = ForceSensorConfig(force_bias_N=0.1, force_noise_std_N=0.2, force_resolution_N=0.25)
+    s = ForceSensor(cfg, period=1e-3)
+    ctx = s.CreateDefaultContext()
+    s.get_force_true_input_port().FixValue(ctx, [f])
+    s.get_noise_input_port().FixValue(ctx, [noise])
+    np.testing.assert_allclose(s.get_force_measured_output_port().Eval(ctx), [expected],
+                               rtol=0, atol=1e-12)
+    assert s.get_saturated_output_port().Eval(ctx)[0] == 0.0
+
+
+def test_force_sensor_saturates_after_quantising():
+    cfg = ForceSensorConfig(force_resolution_N=0.5, force_range_N=20.0)
+    s = ForceSensor(cfg, period=1e-3)
+    ctx = s.CreateDefaultContext()
+    s.get_noise_input_port().FixValue(ctx, [0.0])
+    for f, out, sat in [(19.8, 20.0, 0.0), (20.3, 20.0, 1.0), (-25.0, -20.0, 1.0)]:
+        s.get_force_true_input_port().FixValue(ctx, [f])
+        np.testing.assert_allclose(s.get_force_measured_output_port().Eval(ctx), [out],
+                                   rtol=0, atol=1e-12)
+        assert s.get_saturated_output_port().Eval(ctx)[0] == sat
 
 
 def _run_robot(cfg, commands, period=1e-3):
