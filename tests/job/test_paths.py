@@ -321,6 +321,24 @@ def test_concave_cylinder_tilt_and_axis():
     np.testing.assert_allclose(tp.X_WT[0].rotation().matrix()[:, 0], [0, 1, 0], atol=1e-12)
 
 
+def test_tilt_margin_adds_to_the_minimum_tilt_on_a_curved_surface():
+    cyl = ConcaveCylinder(radius=0.5)
+    path = _line([[x, y] for x in (-0.1, 0.0, 0.1) for y in (0.0, 0.025)])
+    theta = min_tilt_angle(0.5, D75)                    # 2.15 deg for R = 0.5 m
+    tp = tcp_poses(cyl, path, wheel_diameter=D75, tilt_margin_deg=1.5)
+    expected = theta + math.radians(1.5)
+    np.testing.assert_allclose(tp.tilt_angle, expected, rtol=1e-12)
+    n = cyl.normal(path.xy[:, 0], path.xy[:, 1])
+    d1 = cyl.principal_curvatures(path.xy[:, 0], path.xy[:, 1])[3]
+    for i, X in enumerate(tp.X_WT):
+        z = X.rotation().matrix()[:, 2]
+        # The axis is -n turned by theta_min + margin, in the same (curved) plane.
+        np.testing.assert_allclose(z, -math.cos(expected) * n[i] + math.sin(expected) * d1[i],
+                                   atol=1e-12)
+        np.testing.assert_allclose(math.degrees(math.acos(-z @ n[i])),
+                                   math.degrees(theta) + 1.5, rtol=1e-9)
+
+
 def test_tilt_direction_kept_continuous():
     class FlippingCylinder(ConcaveCylinder):
         def principal_curvatures(self, x, y):

@@ -30,6 +30,13 @@ CASES = {
     "second-order": ("stiffness-step", ["robot.model=second_order", "duration=1.0",
                                         "safety.enabled=false"]),
     "contact-damping": ("position-step", ["environment.b_e=50", "duration=1.0"]),
+    # Damping with the robot models whose velocity is their own (the second-order state,
+    # the delayed command's difference), not the ideal robot's command difference.
+    "second-order-damping": ("stiffness-step", ["robot.model=second_order",
+                                                "environment.b_e=50", "duration=1.0",
+                                                "safety.enabled=false"]),
+    "delay-damping": ("position-step", ["robot.model=delay", "robot.delay_samples=3",
+                                        "environment.b_e=50", "duration=1.0"]),
     "ungated": ("position-step", ["controller.adaptation.gate_on_contact=false",
                                   "robot.x0=0.009", "duration=1.0"]),
 }
@@ -53,6 +60,30 @@ def test_reference_matches_drake(case):
     name, overrides = CASES[case]
     scenario = load_scenario(name, overrides)
     _assert_same(simulate_line(scenario), simulate_line_reference(scenario))
+
+
+@pytest.mark.parametrize("robot", [["robot.model=second_order", "safety.enabled=false"],
+                                   ["robot.model=delay", "robot.delay_samples=3"]])
+def test_contact_damping_acts_while_moving_and_not_at_rest(robot):
+    """b_e adds b_e v while in contact: the force differs while the tool moves into the
+    part, and not once it is at rest (f -> f_d either way)."""
+    base = load_scenario("position-step", robot + ["duration=1.5"])
+    damped = load_scenario("position-step", robot + ["duration=1.5", "environment.b_e=50"])
+    a, b = simulate_line_reference(base), simulate_line_reference(damped)
+    np.testing.assert_allclose([a["force"][-1], b["force"][-1]], 5.0, atol=1e-3)
+    x, f = b["position"], b["force"]
+    spring = b["k_e"] * (x - b["x_e"])
+    touch = (spring > 0.0) & (f > 0.0)
+    assert touch.sum() > 1000
+    if robot[0] == "robot.model=delay":
+        # The delayed robot's velocity is the difference of its positions: exactly
+        # f = k_e (x - x_e) + b_e (x(k) - x(k-1)) / T.
+        v = np.diff(x, prepend=x[0]) / 1e-3
+        np.testing.assert_allclose(f[touch], spring[touch] + 50.0 * v[touch], rtol=0,
+                                   atol=1e-9)
+    # Pressing in (the impact), damping pushes back harder than the spring alone.
+    assert (f - spring)[touch].max() > 0.05
+    assert np.abs(b["force"] - a["force"]).max() > 0.05
 
 
 def test_plain_impedance_holds_fixed_reference():

@@ -247,19 +247,31 @@ def test_contact_patch_area_is_contact_sector_area(angle, tcp, travel):
     np.testing.assert_allclose(full.sum() * m.cell_area, cp.area, rtol=1e-12, atol=0)
 
 
-@pytest.mark.parametrize("azimuth, sign", [(0.0, 1.0), (math.pi, -1.0)])
-def test_sector_lies_on_the_lowest_side(azimuth, sign):
+TRAVEL = np.array([1.0, 1.0]) / math.sqrt(2.0)
+
+
+@pytest.mark.parametrize("azimuth, lowest", [
+    (0.0, TRAVEL),                                   # the leading edge
+    (math.pi, -TRAVEL),                              # the trailing edge
+    (math.pi / 2, np.array([-1.0, 1.0]) / math.sqrt(2.0)),   # travel turned CCW: the left
+    (-math.pi / 2, np.array([1.0, -1.0]) / math.sqrt(2.0)),  # and the right
+])
+def test_sector_lies_on_the_lowest_side(azimuth, lowest):
     m = flat_map(tilt_azimuth=azimuth)
-    travel = np.array([1.0, 1.0]) / math.sqrt(2.0)
-    cp = m.contact_patch((0.06, 0.06), travel, TILT)
+    cp = m.contact_patch((0.06, 0.06), TRAVEL, TILT)
     full = cp.full_weights(m.shape)
     cx = (full.sum(axis=0) * m.x).sum() / full.sum() - 0.06
     cy = (full.sum(axis=1) * m.y).sum() / full.sum() - 0.06
-    np.testing.assert_allclose(cp.lowest_dir, sign * travel, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(cp.lowest_dir, lowest, rtol=0, atol=1e-15)
     # Centroid of a quarter-annulus: (2/3) (R2^3 - R1^3)/(R2^2 - R1^2) sin(a)/a, a = pi/4.
     a = math.pi / 4
     dist = 2 / 3 * (R2**3 - R1**3) / (R2**2 - R1**2) * math.sin(a) / a
-    np.testing.assert_allclose([cx, cy], sign * dist * travel, rtol=0, atol=2e-4)
+    np.testing.assert_allclose([cx, cy], dist * lowest, rtol=0, atol=2e-4)
+    # The same footprint cuts there: a short stationary dwell removes only on that side.
+    m.apply((0.06, 0.06), TRAVEL, 16.0, 0.01, tilt=TILT, feed_speed=0.0)
+    rd = m.removal_depth
+    side = ((m.x[None, :] - 0.06) * lowest[0] + (m.y[:, None] - 0.06) * lowest[1])
+    assert rd[side > 0].sum() > 0.0 and rd[side < -1e-3].sum() == 0.0
 
 
 def test_contact_angle_from_depth_and_tilt():
