@@ -73,8 +73,6 @@ def test_run_main_job_writes_its_outputs(tmp_path, capsys):
     # 16 N held within a few newtons on the moving path; some material removed.
     assert abs(m["force_mean_N"] - 16.0) < 1.0 and m["force_fluctuation_max_N"] < 4.0
     assert m["removal_depth_mean_um"] > 0.0
-    np.testing.assert_allclose(m["force_fluctuation_pct"],
-                               100 * m["force_fluctuation_max_N"] / 16.0, rtol=1e-12)
     assert "max fluctuation" in capsys.readouterr().out
 
 

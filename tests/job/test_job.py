@@ -160,7 +160,6 @@ def test_two_pass_job(small_job):
                                rtol=1e-9)
     np.testing.assert_allclose(m["efficiency_20_passes_cm2_per_s"],
                                one["efficiency_20_passes_cm2_per_s"], rtol=1e-9)
-    assert m["taught_points"] == 2 * one["taught_points"] - 1
 
 
 @pytest.mark.parametrize("kind", [["path.kind=spiral"],

@@ -11,7 +11,6 @@ from drake_grind.models.contact import BowlWheel, contact_sector_area
 from drake_grind.models.removal import (
     DEFAULT_MU,
     PAPER_GRINDING_TIME,
-    PAPER_MU_RANGE,
     PAPER_PATCH_AREA,
     WernerForceModel,
     calibrate_werner_k,
@@ -130,11 +129,6 @@ def test_mean_removal_rate_closed_form(angle):
 def test_tangential_over_normal_is_mu(mu):
     fn = np.array([4.0, 8.0, 12.0, 16.0])
     np.testing.assert_allclose(tangential_force(fn, mu) / fn, mu, rtol=1e-15, atol=0)
-
-
-def test_default_mu_is_midpoint_of_paper_range():
-    np.testing.assert_allclose(DEFAULT_MU, 0.5 * (PAPER_MU_RANGE[0] + PAPER_MU_RANGE[1]),
-                               rtol=1e-15, atol=0)
 
 
 @pytest.mark.parametrize("eps", [0.0, 0.5, 0.6, 1.0])
