@@ -12,7 +12,6 @@ from drake_grind.models.contact import BowlWheel, contact_sector_area
 from drake_grind.models.removal import (
     PAPER_GRINDING_TIME,
     PAPER_PATCH_AREA,
-    grinding_efficiency_cm2_per_s,
     mean_sliding_speed,
 )
 from drake_grind.models.removal_map import (
@@ -101,6 +100,52 @@ def test_marks_on_map_residual_is_H():
     np.testing.assert_allclose(m.min_height(), 0.0, rtol=0, atol=1e-18)
     # The same marks seen as grooves along y read as nothing with the wrong direction.
     np.testing.assert_allclose(m.residual_mark_height(direction="y"), 0.0, rtol=0, atol=1e-18)
+
+
+@pytest.mark.parametrize("patch, res, direction", [
+    ((0.78, 0.19, 0.02, 0.03), 0.5e-3, "x"),      # the blade patch's origin, 0.5 mm cells
+    ((0.0, 0.0, 0.02, 0.02), 0.5e-3, "x"),
+    ((0.0123, -0.0071, 0.02, 0.02), 0.25e-3, "x"),
+    ((0.0123, -0.0071, 0.02, 0.02), 0.5e-3, "y"),
+])
+def test_configured_marks_are_measured_at_their_full_height(patch, res, direction):
+    """The configured H is what the map holds and measures before grinding.
+
+    Sampled where they were, the default marks (phase 0) miss every cusp on these grids:
+    the cell centres sit a quarter pitch from the crests and read 25 um of the 50 um.
+    """
+    marks = MillingMarks(direction=direction)
+    m = RemovalMap(patch, res, initial=marks)
+    np.testing.assert_allclose(m.residual_mark_height(), marks.H, rtol=1e-9, atol=0)
+    np.testing.assert_allclose(m.heights.max(), marks.H, rtol=1e-9, atol=0)
+    np.testing.assert_allclose(m.min_height(), 0.0, rtol=0, atol=1e-15)
+    # Only the phase moved, by at most half a cell; the profile is the configured one.
+    placed = m.marks
+    assert (placed.H, placed.W, placed.direction) == (marks.H, marks.W, marks.direction)
+    assert abs(placed.phase - marks.phase) <= res / 2 * (1 + 1e-9)
+    # Sampled at cusps and bottoms, the grid's mean height over a pitch (the material the
+    # marks hold) is the trapezoid rule of the profile: with 4 cells a pitch
+    # (0 + 2 h(W/4) + H) / 4 = 18.74 um, for the profile's 16.65 um (the midpoint rule of
+    # the cells a quarter pitch from the cusps held 15.6 um).
+    if res == 0.5e-3:
+        q = float(marks.profile(marks.W / 4))
+        np.testing.assert_allclose(m.heights.mean(), (2 * q + marks.H) / 4, rtol=1e-9, atol=0)
+        np.testing.assert_allclose(m.heights.mean(), 18.74e-6, rtol=1e-3, atol=0)
+
+
+def test_marks_already_on_the_grid_keep_their_phase():
+    res = 0.5e-3
+    marks = MillingMarks(phase=res / 2)       # cusps at 1.25 mm + 2k mm: on cell centres
+    m = RemovalMap((0.0, 0.0, 0.02, 0.02), res, initial=marks)
+    assert m.marks == marks
+    np.testing.assert_array_equal(m.heights, marks.heights(m.x, m.y))
+
+
+@pytest.mark.parametrize("res", [0.4e-3, 0.3e-3])
+def test_marks_whose_pitch_is_not_an_even_number_of_cells_raise(res):
+    # 2 mm at 0.4 mm is 5 cells: the bottoms would fall between cell centres.
+    with pytest.raises(ValueError, match=r"pitch W = 2\.0 mm must be an even number of cells"):
+        RemovalMap((0.0, 0.0, 0.024, 0.024), res, initial=MillingMarks())
 
 
 # --- Preston removal on a flat plate --------------------------------------------------------
@@ -202,19 +247,31 @@ def test_contact_patch_area_is_contact_sector_area(angle, tcp, travel):
     np.testing.assert_allclose(full.sum() * m.cell_area, cp.area, rtol=1e-12, atol=0)
 
 
-@pytest.mark.parametrize("azimuth, sign", [(0.0, 1.0), (math.pi, -1.0)])
-def test_sector_lies_on_the_lowest_side(azimuth, sign):
+TRAVEL = np.array([1.0, 1.0]) / math.sqrt(2.0)
+
+
+@pytest.mark.parametrize("azimuth, lowest", [
+    (0.0, TRAVEL),                                   # the leading edge
+    (math.pi, -TRAVEL),                              # the trailing edge
+    (math.pi / 2, np.array([-1.0, 1.0]) / math.sqrt(2.0)),   # travel turned CCW: the left
+    (-math.pi / 2, np.array([1.0, -1.0]) / math.sqrt(2.0)),  # and the right
+])
+def test_sector_lies_on_the_lowest_side(azimuth, lowest):
     m = flat_map(tilt_azimuth=azimuth)
-    travel = np.array([1.0, 1.0]) / math.sqrt(2.0)
-    cp = m.contact_patch((0.06, 0.06), travel, TILT)
+    cp = m.contact_patch((0.06, 0.06), TRAVEL, TILT)
     full = cp.full_weights(m.shape)
     cx = (full.sum(axis=0) * m.x).sum() / full.sum() - 0.06
     cy = (full.sum(axis=1) * m.y).sum() / full.sum() - 0.06
-    np.testing.assert_allclose(cp.lowest_dir, sign * travel, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(cp.lowest_dir, lowest, rtol=0, atol=1e-15)
     # Centroid of a quarter-annulus: (2/3) (R2^3 - R1^3)/(R2^2 - R1^2) sin(a)/a, a = pi/4.
     a = math.pi / 4
     dist = 2 / 3 * (R2**3 - R1**3) / (R2**2 - R1**2) * math.sin(a) / a
-    np.testing.assert_allclose([cx, cy], sign * dist * travel, rtol=0, atol=2e-4)
+    np.testing.assert_allclose([cx, cy], dist * lowest, rtol=0, atol=2e-4)
+    # The same footprint cuts there: a short stationary dwell removes only on that side.
+    m.apply((0.06, 0.06), TRAVEL, 16.0, 0.01, tilt=TILT, feed_speed=0.0)
+    rd = m.removal_depth
+    side = ((m.x[None, :] - 0.06) * lowest[0] + (m.y[:, None] - 0.06) * lowest[1])
+    assert rd[side > 0].sum() > 0.0 and rd[side < -1e-3].sum() == 0.0
 
 
 def test_contact_angle_from_depth_and_tilt():
@@ -304,22 +361,26 @@ def test_paper_literal_uniform_removal_only_translates_the_marks():
 
 # --- read-outs ------------------------------------------------------------------------------
 
-def test_ground_area_uniformity_and_efficiency():
-    m = flat_map(contact_band=None)
-    m.apply((0.06, 0.06), (1.0, 0.0), 16.0, 0.5, tilt=TILT, feed_speed=0.0)
-    rd = m.removal_depth
-    ground = rd > 1e-7
-    np.testing.assert_allclose(m.ground_area(), ground.sum() * 1e-6, rtol=1e-12, atol=0)
+def test_ground_area_and_uniformity_of_a_stationary_annulus():
+    """A stationary full annulus, uniform pressure, no feed: the depth grows as 2 pi n r, so
+    the ground area is the annulus and the spread of the depth is that of r over it."""
+    m = RemovalMap((0.0, 0.0, 0.08, 0.08), 0.25e-3, contact_band=None,
+                   contact_angle=2 * math.pi)
+    m.apply((0.04, 0.04), (1.0, 0.0), 16.0, 0.5, tilt=TILT, feed_speed=0.0)
+    annulus = contact_sector_area(R1, R2, 2 * math.pi)
+    np.testing.assert_allclose(m.ground_area(), annulus, rtol=1e-2, atol=0)
+    # A cell counts when its depth EXCEEDS the threshold: at 0, the untouched cells do not.
+    np.testing.assert_allclose(m.ground_area(threshold=0.0), annulus, rtol=2e-2, atol=0)
     u = m.uniformity()
-    np.testing.assert_allclose(u.cv, rd[ground].std() / rd[ground].mean(), rtol=1e-12, atol=0)
-    np.testing.assert_allclose(u.ground_fraction, ground.mean(), rtol=1e-12, atol=0)
-    np.testing.assert_allclose(m.efficiency_cm2_per_s(10.0),
-                               grinding_efficiency_cm2_per_s(m.ground_area(), 10.0), rtol=1e-12,
-                               atol=0)
-    np.testing.assert_allclose(m.efficiency(10.0) * 1e4, m.efficiency_cm2_per_s(10.0),
-                               rtol=1e-12, atol=0)
-    np.testing.assert_allclose(m.ground_area(region=(0.0, 0.0, 0.03, 0.12)), 0.0, rtol=0,
-                               atol=0)
+    np.testing.assert_allclose(u.ground_fraction, annulus / 0.08**2, rtol=1e-2, atol=0)
+    # cv of r over the annulus' area: sqrt(E[r^2] - E[r]^2) / E[r] = 0.140 (the grid's
+    # partly covered rim cells add a little: 0.146 measured).
+    mean_r = 2 / 3 * (R2**3 - R1**3) / (R2**2 - R1**2)
+    mean_r2 = (R2**4 - R1**4) / (2 * (R2**2 - R1**2))
+    np.testing.assert_allclose(u.cv, math.sqrt(mean_r2 - mean_r**2) / mean_r, rtol=0.06, atol=0)
+    # Nothing is ground in a strip left of the annulus, nor with a threshold above the depth.
+    assert m.ground_area(region=(0.0, 0.0, 0.002, 0.08)) == 0.0
+    assert m.ground_area(threshold=2 * m.removal_depth.max()) == 0.0
     fresh = flat_map()
     assert math.isnan(fresh.uniformity().cv) and fresh.uniformity().ground_fraction == 0.0
 
@@ -423,7 +484,6 @@ def test_apply_rejects_bad_inputs(kw, match):
     (lambda: flat_map().residual_mark_height(), "pitch and direction are required"),
     (lambda: flat_map().ground_area(region=(0.0, 0.0, 0.0, 0.1)), "region must be"),
     (lambda: flat_map().ground_area(threshold=-1.0), "threshold must be >= 0"),
-    (lambda: flat_map().efficiency(0.0), "duration must be > 0"),
     (lambda: calibrate_preston_coefficient(0.0, 16.0, 672.0, 0.06, N, 0.1), "depth must be > 0"),
     (lambda: plot_residual_marks([]), "residual_heights_um must be a non-empty"),
 ])
