@@ -159,6 +159,8 @@ def _summary(name: str, m: dict) -> str:
 
 
 def _job_summary(m: dict) -> str:
+    from drake_grind.job.experiment import PAPER_EFFICIENCY_CM2_PER_S
+
     def f(key, unit="", digits=3):
         return _fmt(m.get(key), unit, digits)
 
@@ -167,15 +169,17 @@ def _job_summary(m: dict) -> str:
         f"{f('impact_peak_N', 'N')}",
         _safety_line(m),
         f"  path {f('path_length_m', 'm')} over {m.get('taught_points')} taught points "
-        f"(coverage {f('path_coverage')}), {m.get('passes')} pass(es), "
-        f"grinding time {f('grinding_time_s', 's')}",
+        f"(coverage {f('path_coverage')}), {m.get('passes_completed')} of "
+        f"{m.get('passes')} pass(es), grinding time {f('grinding_time_s', 's')}",
         f"  force: mean {f('force_mean_N', 'N')}, max fluctuation "
         f"{f('force_fluctuation_max_N', 'N')} ({f('force_fluctuation_pct', '%')}), "
         f"RMS error {f('force_error_rms_N', 'N')}",
         f"  removal: mean depth {f('removal_depth_mean_um', 'µm')} "
         f"(std {f('removal_depth_std_um', 'µm')}), residual marks "
         f"{f('initial_mark_height_um', 'µm')} -> {f('residual_mark_height_um', 'µm')}, "
-        f"efficiency {f('efficiency_cm2_per_s', 'cm²/s')}",
+        f"efficiency {f('efficiency_cm2_per_s', 'cm²/s')} "
+        f"({f('efficiency_20_passes_cm2_per_s', 'cm²/s')} over 20 passes; the paper "
+        f"{PAPER_EFFICIENCY_CM2_PER_S:g})",
         f"  real-time factor {f('real_time_factor', 'x')}",
     ])
 

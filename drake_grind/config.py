@@ -679,8 +679,13 @@ class PathConfig:
     grinding_step_mm: float = 25.0  # between taught points along a track (paper: 25 mm)
     feed_step_mm: float = 20.0  # between taught points of the move to the next track (20 mm)
     hilbert_order: int = 3  # order of the Hilbert curve (kind hilbert)
-    # TCP speed along the path, m/s (the paper: 20 passes of ~3 m in 672 s; our zigzag is 3.5 m)
+    # TCP speed along the path, m/s (the paper: 20 passes of ~3 m in 672 s; our zigzag's
+    # taught path over the blade patch is 3.63 m)
     feed_speed: float = 0.09
+    # Between passes the path reverses: the TCP decelerates to rest at the pass end and
+    # accelerates back at this rate, m/s^2 (a step reversal would swing the tool's inertia
+    # through the F/T sensor's torque range)
+    turnaround_acceleration: float = 0.5
     approach_mm: float = 10.0  # start this far above the first taught point, mm
     dwell: float = 0.8  # time at the first point after the approach (contact settles), s
     tilt_margin_deg: float = 0.0  # extra wheel tilt beyond theta_min, deg
@@ -695,6 +700,8 @@ class PathConfig:
         check_int_range(f"{prefix}.hilbert_order", self.hilbert_order, 1, 8)
         check_range(f"{prefix}.feed_speed", self.feed_speed, 0.0, 1.0, "m/s",
                     low_inclusive=False)
+        check_range(f"{prefix}.turnaround_acceleration", self.turnaround_acceleration, 0.0,
+                    20.0, "m/s^2", low_inclusive=False)
         check_range(f"{prefix}.approach_mm", self.approach_mm, 0.0, 100.0, "mm")
         check_nonnegative(f"{prefix}.dwell", self.dwell, "s")
         check_range(f"{prefix}.tilt_margin_deg", self.tilt_margin_deg, 0.0, 20.0, "deg")
@@ -780,6 +787,16 @@ class JobScenario:
         self.path.validate()
         self.disturbances.validate()
         self.removal.validate()
+        d, res = self.disturbances, self.removal.resolution_mm
+        if self.removal.enabled and d.milling_marks:
+            cells = d.mark_width_mm / res
+            if abs(cells / 2.0 - round(cells / 2.0)) > 1e-6:
+                raise ValueError(
+                    f"disturbances.mark_width_mm = {d.mark_width_mm!r} mm must be an even "
+                    f"number of removal.resolution_mm = {res!r} mm cells (it is {cells:.4g}), "
+                    f"so that the height map samples every cusp and groove bottom; e.g. "
+                    f"removal.resolution_mm = {d.mark_width_mm / 4:g} or "
+                    f"{d.mark_width_mm / 8:g}")
         self.approach.validate()
         self.safety.validate()
         _validate_faults(self.faults)

@@ -48,6 +48,11 @@ def test_bad_1d_inputs_name_the_field(overrides, match):
     (["arm.tcp_start_xyz=[1, 0, 0.5]"], r"unknown key 'arm.tcp_start_xyz'"),
     (["sensor.rate_hz=0.5"], r"sensor.rate_hz must be in \[100.0, 100000.0\] Hz, got 0.5 Hz"),
     (["passes=1000"], r"passes must be an integer in \[1, 100\]"),
+    (["removal.resolution_mm=0.4"],
+     r"disturbances.mark_width_mm = 2.0 mm must be an even number of "
+     r"removal.resolution_mm = 0.4 mm cells \(it is 5\)"),
+    (["path.turnaround_acceleration=0"],
+     r"path.turnaround_acceleration must be in \(0.0, 20.0\] m/s\^2, got 0"),
 ])
 def test_bad_job_inputs_name_the_field(overrides, match):
     with pytest.raises(ScenarioError, match=match):

@@ -99,6 +99,7 @@ def MakeGrindingJob(scenario: JobScenario, meshcat=None, *, plan: JobPlan | None
     target = TrajectoryManager(
         plan.X_WT_all, arm_model.X_ST, arm_model.tool_body.index(),
         feed_speed=scenario.path.feed_speed, start_time=motion_start_time(scenario),
+        stops=plan.pass_reversals, acceleration=scenario.path.turnaround_acceleration,
         period=ctrl.period, k_nominal=scenario.path.k_nominal,
         compensate=scenario.path.compensate_next,
         contact_force_threshold=ctrl.adaptation.contact_force_threshold)

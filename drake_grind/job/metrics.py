@@ -115,9 +115,9 @@ def job_metrics(r: JobResult, wall_time_s: float | None) -> dict:
     ``covered_area_cm2`` (patch area times ``path_coverage``) over ``grinding_time_s``
     (from the start of the motion to the end of the path, of the run or the supervisor's
     stop). To compare like for like with the paper: ``pass_time_s``, the time of one
-    pass, and ``efficiency_20_passes_cm2_per_s``, the same measure for the paper's 20
-    passes of this path (a pass's covered area over 20 pass times; None before a pass is
-    complete).
+    pass at the feed speed, and ``efficiency_20_passes_cm2_per_s``, the same measure for
+    the paper's 20 passes of this path (a pass's covered area over 20 pass times and the
+    19 turnarounds between them, ``v / a`` each; None before a pass is complete).
 
     Removal: ``initial_mark_height_um`` (before the job), ``residual_mark_height_um``
     (after the last pass; of a partial run, at its end), ``ground_area_cm2`` (the cells
@@ -144,7 +144,9 @@ def job_metrics(r: JobResult, wall_time_s: float | None) -> dict:
     n_pass = int(r.plan.path.n_points)
     planned_cov = float(r.plan.path.coverage(WHEEL_OUTER_RADIUS, r.plan.patch))
     pass_time = float(cum[:n_pass - 1].sum()) / sc.path.feed_speed
-    path_end = t0 + float(cum.sum()) / sc.path.feed_speed
+    # Each reversal between passes adds v / a to the constant-speed time (PathTiming).
+    turnaround = sc.path.feed_speed / sc.path.turnaround_acceleration
+    path_end = t0 + float(cum.sum()) / sc.path.feed_speed + (sc.passes - 1) * turnaround
     grinding_time_s = (0.0 if k_end is None
                        else max(0.0, min(float(r.t[k_end]), path_end) - t0))
     m = {"f_d_N": f_d, "passes": sc.passes, "passes_completed": done.passes_completed,
@@ -169,7 +171,8 @@ def job_metrics(r: JobResult, wall_time_s: float | None) -> dict:
     m["efficiency_cm2_per_s"] = (float(grinding_efficiency_cm2_per_s(covered, grinding_time_s))
                                  if grinding_time_s > 0 else None)
     m["efficiency_20_passes_cm2_per_s"] = (
-        float(grinding_efficiency_cm2_per_s(w * h * planned_cov, PAPER_PASSES * pass_time))
+        float(grinding_efficiency_cm2_per_s(
+            w * h * planned_cov, PAPER_PASSES * pass_time + (PAPER_PASSES - 1) * turnaround))
         if done.passes_completed >= 1 else None)
     rm = r.removal_map
     if rm is not None:

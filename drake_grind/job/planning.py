@@ -33,6 +33,14 @@ class JobPlan:
     X_WT_all: list  # taught poses of all passes (alternating direction)
     pass_lengths: list  # path length of each pass, m
 
+    @property
+    def pass_reversals(self) -> list[int]:
+        """Indices into ``X_WT_all`` of the taught points where one pass ends and the
+        next, reversed, begins (the TCP stops there)."""
+        n = len(self.X_WT_all)
+        m = (n - 1) // len(self.pass_lengths) if self.pass_lengths else 0
+        return [(k + 1) * m for k in range(len(self.pass_lengths) - 1)]
+
 
 def _build_surface(scenario: JobScenario):
     wp = scenario.workpiece

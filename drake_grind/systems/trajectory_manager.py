@@ -22,6 +22,8 @@ compensation (a shifted path on top would count the offset twice). With
 
 from __future__ import annotations
 
+import bisect
+
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
@@ -34,13 +36,19 @@ __all__ = ["TrajectoryManager", "PathTiming"]
 
 
 class PathTiming:
-    """Arc-length timing of taught TCP poses at a constant feed speed, and the pose between.
+    """Arc-length timing of taught TCP poses at a feed speed, and the pose between.
 
-    The TCP dwells at the first pose until ``start_time``, passes pose ``i`` at
-    ``t_i = start_time + s_i / feed_speed`` (``s_i`` the path length to it) and stops at
-    the last. Between the breaks ``t_i`` Drake's ``PiecewisePose.MakeLinear``
-    interpolates (position linear, orientation slerp); outside them it holds the end
-    poses.
+    The TCP dwells at the first pose until ``start_time``, then moves at ``feed_speed``
+    along the path and stops at the last pose. Drake's ``PiecewisePose.MakeLinear``
+    interpolates between the poses (position linear, orientation slerp) in the path's
+    constant-speed time ``tau = start_time + s / feed_speed`` (``s`` the path length).
+
+    At the taught points listed in ``stops`` (a zigzag's pass reversals) the TCP comes to
+    rest and sets off again: it decelerates at ``acceleration`` over the last
+    ``v^2 / (2 a)`` of path before the point and accelerates over the same length after
+    it, so the speed is continuous and each stop adds ``v / a`` of time. Elsewhere the
+    speed is constant (the motion's start and end, and the path's corners, are steps).
+    ``breaks[i]`` is when pose ``i`` is passed.
 
     Parameters
     ----------
@@ -50,9 +58,14 @@ class PathTiming:
         Speed along the path, m/s.
     start_time : float
         When the motion starts, s.
+    stops : sequence of int, optional
+        Interior taught points (``0 < i < len(poses) - 1``) where the TCP stops.
+    acceleration : float, optional
+        The ramp into and out of a stop, m/s^2 (> 0; needed with ``stops``).
     """
 
-    def __init__(self, poses, feed_speed: float, start_time: float):
+    def __init__(self, poses, feed_speed: float, start_time: float, *, stops=(),
+                 acceleration: float | None = None):
         poses = list(poses)
         if len(poses) < 2:
             raise ValueError(f"a path needs at least 2 taught points, got {len(poses)}")
@@ -65,25 +78,93 @@ class PathTiming:
                              f"(p = {np.round(p[i], 6).tolist()} m); remove the repeated point")
         self.cumulative = np.concatenate([[0.0], np.cumsum(seg)])
         self.length = float(self.cumulative[-1])
-        self.feed_speed = float(feed_speed)
+        self.feed_speed = v = float(feed_speed)
         self.start_time = float(start_time)
-        self.breaks = self.start_time + self.cumulative / self.feed_speed
+        tau_breaks = self.start_time + self.cumulative / v
+        self._pose = PiecewisePose.MakeLinear(tau_breaks.tolist(), poses)
+        self._tau_end = float(tau_breaks[-1])
+        self.stops = sorted(int(i) for i in stops)
+        self._ramps = []  # (t_stop, tau_stop): the stop's time and its constant-speed time
+        if self.stops:
+            if acceleration is None or not acceleration > 0.0:
+                raise ValueError(f"path.turnaround_acceleration must be > 0 m/s^2 to stop "
+                                 f"at taught points, got {acceleration!r}")
+            n = len(poses)
+            if self.stops[0] <= 0 or self.stops[-1] >= n - 1 or \
+                    len(set(self.stops)) != len(self.stops):
+                raise ValueError(f"stops must be distinct interior taught points (1 to {n - 2}), "
+                                 f"got {self.stops}")
+            a = float(acceleration)
+            self.acceleration = a
+            ramp = v * v / (2.0 * a)  # path length of each ramp, m
+            edges = [0.0] + [float(self.cumulative[i]) for i in self.stops] + [self.length]
+            gaps = np.diff(edges)
+            if np.any(gaps < 2.0 * ramp - 1e-12):
+                k = int(np.argmin(gaps))
+                raise ValueError(
+                    f"a ramp of {1e3 * ramp:.1f} mm (v^2 / 2a at {v} m/s and "
+                    f"{a} m/s^2) into and out of each stop needs {2e3 * ramp:.1f} mm between "
+                    f"stops; there are {1e3 * gaps[k]:.1f} mm; raise "
+                    f"path.turnaround_acceleration")
+            self._ramp_tau = v / (2.0 * a)  # constant-speed time of a ramp's length
+            self._ramp_t = v / a  # real time of a ramp
+            for k, i in enumerate(self.stops):
+                tau_k = float(tau_breaks[i])
+                # A stop is reached half a stop's extra time (v / 2a) late, after the
+                # whole extra time v / a of the stops before it.
+                self._ramps.append((tau_k + k * self._ramp_t + self._ramp_tau, tau_k))
+            self._ramp_times = [t for t, _ in self._ramps]
+            self.breaks = np.array([self.time_at(tau) for tau in tau_breaks])
+        else:
+            self.acceleration = acceleration
+            self.breaks = tau_breaks
         self.end_time = float(self.breaks[-1])
-        self._pose = PiecewisePose.MakeLinear(self.breaks.tolist(), poses)
+
+    def time_at(self, tau: float) -> float:
+        """When the TCP is where constant speed from ``start_time`` puts it at ``tau``, s."""
+        r = self._ramp_tau if self._ramps else 0.0
+        for k, (t_k, tau_k) in enumerate(self._ramps):
+            if tau <= tau_k - r:
+                return float(tau) + k * self._ramp_t
+            if tau < tau_k + r:  # on the ramps around stop k
+                dt = (2.0 * abs(tau - tau_k) / self.acceleration * self.feed_speed) ** 0.5
+                return t_k - dt if tau < tau_k else t_k + dt
+        return float(tau) + len(self._ramps) * (self._ramp_t if self._ramps else 0.0)
+
+    def tau(self, t: float) -> float:
+        """The constant-speed time of the path's point at time ``t``: ``t`` without stops."""
+        if not self._ramps:
+            return t
+        k = bisect.bisect_right(self._ramp_times, t)  # stops already reached (t_k <= t)
+        dt_ramp = self._ramp_t
+        if k < len(self._ramps):  # approaching stop k?
+            t_k, tau_k = self._ramps[k]
+            if t > t_k - dt_ramp:
+                d = t_k - t
+                return tau_k - 0.5 * self.acceleration * d * d / self.feed_speed
+        if k > 0:  # leaving stop k - 1?
+            t_k, tau_k = self._ramps[k - 1]
+            if t < t_k + dt_ramp:
+                d = t - t_k
+                return tau_k + 0.5 * self.acceleration * d * d / self.feed_speed
+        return t - k * dt_ramp
 
     def pose(self, t: float) -> RigidTransform:
         """The interpolated TCP pose at time t."""
-        return self._pose.GetPose(t)
+        return self._pose.GetPose(self.tau(t))
 
     def locate(self, t: float) -> tuple[int, float]:
         """Segment index ``i`` (from point i to i+1) and the fraction along it at time t."""
-        i = self._pose.get_segment_index(t)
-        t0, t1 = self.breaks[i], self.breaks[i + 1]
-        return i, min(max((t - t0) / (t1 - t0), 0.0), 1.0)
+        tau = self.tau(t)
+        i = self._pose.get_segment_index(tau)
+        s0, s1 = self.cumulative[i], self.cumulative[i + 1]
+        s = (tau - self.start_time) * self.feed_speed
+        return i, min(max((s - s0) / (s1 - s0), 0.0), 1.0)
 
     def progress(self, t: float) -> float:
         """Fraction of the path length travelled at time t (0 to 1)."""
-        return min(max((t - self.start_time) * self.feed_speed / self.length, 0.0), 1.0)
+        return min(max((self.tau(t) - self.start_time) * self.feed_speed / self.length, 0.0),
+                   1.0)
 
 
 class TrajectoryManager(LeafSystem):
@@ -118,17 +199,21 @@ class TrajectoryManager(LeafSystem):
     State: ``[last passed index, c_i, c_{i+1}, learnt offsets count]``; the
     compensations are logged through the ``compensation`` port
     (``[c_i, c_{i+1}]``, m) and fed to the controller as ``reference_offset``.
+
+    ``stops`` and ``acceleration`` are :class:`PathTiming`'s: taught points where the TCP
+    comes to rest (a job's pass reversals) and the ramp into and out of them, m/s^2.
     """
 
     def __init__(self, X_WT_taught: list, X_ST: RigidTransform, tool_body_index, *,
                  feed_speed: float, start_time: float, period: float, k_nominal: float,
                  compensate: bool = True, contact_force_threshold: float = 0.5,
-                 approach: float = 0.0):
+                 approach: float = 0.0, stops=(), acceleration: float | None = None):
         super().__init__()
         self._X = list(X_WT_taught)
         self._X_ST = X_ST
         self._body = int(tool_body_index)
-        self._timing = PathTiming(self._X, feed_speed, start_time)
+        self._timing = PathTiming(self._X, feed_speed, start_time, stops=stops,
+                                  acceleration=acceleration)
         self._k_nom = float(k_nominal)
         self._compensate = bool(compensate)
         self._threshold = float(contact_force_threshold)

@@ -122,21 +122,11 @@ def test_job_passes_every_taught_point_at_the_feed_speed(small_job):
 # The TCP's velocity reverses in one step at the end of a pass (PiecewisePose.MakeLinear
 # through the last taught point, then back): the tool's inertial torque saturates the F/T
 # sensor's 10 N m and the supervisor stops the run 9 ms into the second pass.
-PASS_REVERSAL = ("the pass reversal saturates the F/T sensor's torque (the planner does not "
-                 "blend the turnaround); drake-grind run --passes 2 stops there")
-
-
-@pytest.mark.xfail(strict=True, reason=PASS_REVERSAL)
-def test_two_pass_job_completes_with_the_default_sensor():
-    r = run_job(load_scenario("blade-patch", SMALL + ["passes=2"]))
-    assert r.metrics["status"] == "completed", r.metrics["status"]
-
-
 def test_two_pass_job(small_job):
-    # The turnaround's torque spike (see the xfail above) is let through the sensor here,
-    # to see what two passes do and report.
-    r = run_job(load_scenario("blade-patch", SMALL + ["passes=2",
-                                                      "sensor.torque_range_Nm=1000"]))
+    # The pass reversal is a stop (PathTiming's ramps at path.turnaround_acceleration): a
+    # step reversal swung the tool's inertia past the F/T sensor's 10 N m torque range and
+    # the supervisor stopped the job 9 ms into pass 2.
+    r = run_job(load_scenario("blade-patch", SMALL + ["passes=2"]))
     m, one = r.metrics, small_job.metrics
     assert m["status"] == "completed" and m["passes_completed"] == 2
     assert m["contact_lost_samples"] == 0 and m["force_fluctuation_max_N"] < 3.0
@@ -145,19 +135,24 @@ def test_two_pass_job(small_job):
     assert len(h) == 3
     np.testing.assert_allclose(h[:2], small_job.residual_history_um, rtol=1e-3)
     assert h[2] < h[1] - 0.5
-    # Pass 1 ends half-way along the taught path; pass 2 runs it back to the start.
+    # Pass 1 ends half-way along the taught path; pass 2 runs it back to the start. Each
+    # takes the one-pass time and half the turnaround's v / a (decelerating or accelerating).
     t0 = r.motion_start_s
-    np.testing.assert_allclose(np.diff([t0, *r.pass_end_times]), one["grinding_time_s"],
-                               rtol=1e-9)
+    sc = r.scenario.path
+    turnaround = sc.feed_speed / sc.turnaround_acceleration
+    np.testing.assert_allclose(np.diff([t0, *r.pass_end_times]),
+                               one["grinding_time_s"] + turnaround / 2, rtol=1e-9)
     k1 = int(np.searchsorted(r.t, r.pass_end_times[0]))
     np.testing.assert_allclose(r.progress[k1], 0.5, atol=1e-3)
     k2 = int(np.searchsorted(r.t, r.pass_end_times[1]))
     np.testing.assert_allclose(r.progress[k2], 1.0, atol=1e-12)
     np.testing.assert_allclose(r.tcp_position[k2], r.taught_W[0], atol=3e-3)
-    # The same area twice in twice the time: half the efficiency, the same for 20 passes.
+    # The same area twice in twice the time and a turnaround; the same for 20 passes.
     np.testing.assert_allclose(m["path_length_m"], 2 * one["path_length_m"], rtol=1e-9)
-    np.testing.assert_allclose(m["efficiency_cm2_per_s"], one["efficiency_cm2_per_s"] / 2,
+    np.testing.assert_allclose(m["grinding_time_s"], 2 * one["grinding_time_s"] + turnaround,
                                rtol=1e-9)
+    np.testing.assert_allclose(m["efficiency_cm2_per_s"], one["covered_area_cm2"]
+                               / (2 * one["grinding_time_s"] + turnaround), rtol=1e-9)
     np.testing.assert_allclose(m["efficiency_20_passes_cm2_per_s"],
                                one["efficiency_20_passes_cm2_per_s"], rtol=1e-9)
 
