@@ -218,7 +218,7 @@ def _write_plots(result, out: Path, kind: str) -> list[Path]:
     elif kind == "arm":
         save(plotting.plot_cell_result(result), "response.png")
     else:
-        from drake_grind.models.removal_map import plot_removal, plot_residual_marks
+        from drake_grind.plotting import plot_removal, plot_residual_marks
         from drake_grind.models.workpiece import plot_zones
 
         save(plotting.plot_job_force(result), "force.png")

@@ -188,8 +188,6 @@ __all__ = [
     "Uniformity",
     "RemovalSnapshot",
     "RemovalMap",
-    "plot_removal",
-    "plot_residual_marks",
 ]
 
 #: Cusp height of the milling marks, m. ASSUMPTION (paper Fig. 1 has no numbers): the scallop
@@ -1212,92 +1210,3 @@ class RemovalMap:
         new._h = self._h.copy()
         new._removal = self._removal.copy()
         return new
-
-
-# ---------------------------------------------------------------------------
-# Plots
-# ---------------------------------------------------------------------------
-
-def _empty_figure(fig, figsize):
-    from matplotlib.figure import Figure
-
-    if fig is None:
-        return Figure(figsize=figsize, layout="constrained")
-    if not isinstance(fig, Figure):
-        raise ValueError(f"fig must be a matplotlib Figure or None, got {type(fig).__name__}")
-    if fig.axes:
-        raise ValueError(f"fig must be empty, it already has {len(fig.axes)} axes")
-    return fig
-
-
-def plot_removal(removal_map: RemovalMap, *, title: str | None = None, cmap: str = "viridis",
-                 fig=None):
-    """Removal depth map (um) over the patch (mm).
-
-    Parameters
-    ----------
-    removal_map : RemovalMap
-        The map to draw.
-    title : str, optional
-        Axes title; default states the removed volume and the deepest over-grind.
-    cmap : str, optional
-        Matplotlib colour map. Default "viridis".
-    fig : matplotlib.figure.Figure, optional
-        An empty figure to draw into. Default: a new 6 x 4.5 in figure.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    if not isinstance(removal_map, RemovalMap):
-        raise ValueError(f"removal_map must be a RemovalMap, got {type(removal_map).__name__}")
-    fig = _empty_figure(fig, (6.0, 4.5))
-    ax = fig.subplots()
-    x0, y0, w, h = removal_map.patch
-    extent_mm = [x0 * 1e3, (x0 + w) * 1e3, y0 * 1e3, (y0 + h) * 1e3]
-    im = ax.imshow(removal_map.removal_depth * 1e6, origin="lower", extent=extent_mm,
-                   cmap=cmap, aspect="equal", interpolation="nearest")
-    fig.colorbar(im, ax=ax, label="removal depth (um)")
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("y (mm)")
-    if title is None:
-        title = (f"removed {removal_map.removed_volume * 1e9:.3g} mm$^3$, "
-                 f"over-grind {removal_map.overgrind_depth() * 1e6:.3g} um")
-    ax.set_title(title)
-    return fig
-
-
-def plot_residual_marks(residual_heights_um, *, target_um: float | None = None,
-                        title: str = "Residual milling-mark height", fig=None):
-    """Residual mark height (um) against pass number.
-
-    Parameters
-    ----------
-    residual_heights_um : array_like
-        Residual peak-to-valley after each pass, um; entry 0 is before the
-        first pass.
-    target_um : float, optional
-        A horizontal reference line, um (e.g. a roughness target).
-    title : str, optional
-        Axes title.
-    fig : matplotlib.figure.Figure, optional
-        An empty figure to draw into. Default: a new 6 x 3.5 in figure.
-
-    Returns
-    -------
-    matplotlib.figure.Figure
-    """
-    r = check_finite_array("residual_heights_um", residual_heights_um)
-    if r.ndim != 1 or r.size == 0:
-        raise ValueError(f"residual_heights_um must be a non-empty 1-D array, got shape {r.shape}")
-    fig = _empty_figure(fig, (6.0, 3.5))
-    ax = fig.subplots()
-    ax.plot(np.arange(r.size), r, "o-", color="C0", ms=4)
-    if target_um is not None:
-        ax.axhline(check_finite("target_um", target_um), color="0.5", ls="--", lw=1.0)
-    ax.set_xlabel("pass")
-    ax.set_ylabel("residual mark height (um)")
-    ax.set_ylim(bottom=0.0)
-    ax.grid(True, alpha=0.3)
-    ax.set_title(title)
-    return fig

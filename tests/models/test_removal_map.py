@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-from matplotlib.figure import Figure
 
 from drake_grind.models.contact import BowlWheel, contact_sector_area
 from drake_grind.models.removal import (
@@ -23,8 +22,6 @@ from drake_grind.models.removal_map import (
     RemovalMap,
     calibrate_preston_coefficient,
     contact_angle_from_depth,
-    plot_removal,
-    plot_residual_marks,
 )
 
 WHEEL = BowlWheel()
@@ -419,21 +416,6 @@ def test_snapshot_copy_restore():
     np.testing.assert_allclose(m.removed_volume, s1.removed_volume, rtol=0, atol=0)
 
 
-# --- plots ------------------------------------------------------------------------------------
-
-def test_plots_return_figures():
-    m = flat_map()
-    m.apply((0.06, 0.06), (1.0, 0.0), 16.0, 0.1, tilt=TILT, feed_speed=0.0)
-    fig = plot_removal(m)
-    assert isinstance(fig, Figure) and len(fig.axes) == 2          # image and colour bar
-    fig = plot_residual_marks([50.0, 30.0, 12.0, 4.0], target_um=5.0)
-    assert isinstance(fig, Figure)
-    np.testing.assert_allclose(fig.axes[0].lines[0].get_ydata(), [50.0, 30.0, 12.0, 4.0],
-                               rtol=0, atol=0)
-    with pytest.raises(ValueError, match="fig must be empty"):
-        plot_removal(m, fig=fig)
-
-
 # --- bad inputs -------------------------------------------------------------------------------
 
 def _apply(m, **kw):
@@ -485,7 +467,6 @@ def test_apply_rejects_bad_inputs(kw, match):
     (lambda: flat_map().ground_area(region=(0.0, 0.0, 0.0, 0.1)), "region must be"),
     (lambda: flat_map().ground_area(threshold=-1.0), "threshold must be >= 0"),
     (lambda: calibrate_preston_coefficient(0.0, 16.0, 672.0, 0.06, N, 0.1), "depth must be > 0"),
-    (lambda: plot_residual_marks([]), "residual_heights_um must be a non-empty"),
 ])
 def test_constructors_and_readouts_reject_bad_inputs(make, match):
     with pytest.raises(ValueError, match=match):
