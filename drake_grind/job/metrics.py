@@ -102,7 +102,7 @@ def job_metrics(r: JobResult, wall_time_s: float | None) -> dict:
     (over- or undershoot); ``force_fluctuation_pct``, that over ``F_d`` in percent, as
     the paper reports it (1.5 N at 4 N is 37.5 %); ``force_error_rms_N``, the RMS of
     ``f - F_d``; ``force_mean_N``; ``contact_lost_samples``, the samples with no contact
-    force.
+    force; ``force_in_band_pct``, the share of samples within ``settle_band`` of F_d.
 
     The path (of a stopped or interrupted run, what it travelled; :func:`path_done`):
     ``path_length_m``, ``taught_points`` (passed), ``passes_completed``,
@@ -161,9 +161,12 @@ def job_metrics(r: JobResult, wall_time_s: float | None) -> dict:
         m["force_error_rms_N"] = float(np.sqrt(np.mean(err**2)))
         m["force_mean_N"] = float(np.mean(r.force[moving]))
         m["contact_lost_samples"] = int(np.count_nonzero(r.force[moving] <= 0.0))
+        m["force_in_band_pct"] = float(
+            100.0 * np.count_nonzero(np.abs(err) <= sc.settle_band * abs(f_d)) / err.size)
     else:
         m.update(force_fluctuation_max_N=None, force_fluctuation_pct=None,
-                 force_error_rms_N=None, force_mean_N=None, contact_lost_samples=None)
+                 force_error_rms_N=None, force_mean_N=None, contact_lost_samples=None,
+                 force_in_band_pct=None)
     covered = w * h * done.coverage
     m["covered_area_cm2"] = 1e4 * covered
     m["grinding_time_s"] = float(grinding_time_s)

@@ -21,7 +21,7 @@ T0 = 1.0                   # motion start, s
 DT = 0.01
 
 
-def _job(passes=1, t_last=None, removal_map=None, history=()):
+def _job(passes=1, t_last=None, removal_map=None, history=(), turnaround_acceleration=math.inf):
     """A straight pass along y = 50 mm across a 200 x 100 mm flat patch, taught every
     50 mm, at 0.1 m/s from t = 1 s; the passes alternate direction. The wheel (37.5 mm)
     covers the band |y - 50 mm| <= 37.5 mm: 75 % of the patch, 150 cm^2.
@@ -48,8 +48,11 @@ def _job(passes=1, t_last=None, removal_map=None, history=()):
     force[np.isclose(t, 0.6)] = 25.0
     force[np.isclose(t, 1.5)] = F_D + 1.0
     force[np.isclose(t, 2.0)] = F_D - 2.0
+    # (The constructed passes reverse in a step: an infinite turnaround acceleration.)
     scenario = SimpleNamespace(controller=SimpleNamespace(f_d=F_D), passes=passes,
-                               path=SimpleNamespace(feed_speed=FEED))
+                               settle_band=0.02,
+                               path=SimpleNamespace(feed_speed=FEED, turnaround_acceleration=
+                                                    turnaround_acceleration))
     plan = SimpleNamespace(path=path, patch=PATCH,
                            X_WT_all=[RigidTransform(p) for p in taught_W])
     return SimpleNamespace(
@@ -77,6 +80,8 @@ def test_complete_job():
     np.testing.assert_allclose(m["force_error_rms_N"], math.sqrt(5 / 200), rtol=1e-12)
     np.testing.assert_allclose(m["force_mean_N"], F_D - 1 / 200, rtol=1e-12)
     assert m["contact_lost_samples"] == 0
+    # 2 of the 200 samples leave the +-2 % band (0.32 N): the +1 N and the -2 N.
+    np.testing.assert_allclose(m["force_in_band_pct"], 99.0, rtol=1e-12)
     # The impact between contact (0.5 s) and the motion (1 s).
     np.testing.assert_allclose(m["t_first_contact_s"], 0.5, rtol=1e-12)
     np.testing.assert_allclose(m["impact_peak_N"], 25.0, rtol=1e-12)
@@ -99,6 +104,15 @@ def test_complete_job():
     np.testing.assert_allclose(m["efficiency_20_passes_cm2_per_s"],
                                m["covered_area_cm2"] / (20 * 2.0), rtol=1e-9)
     np.testing.assert_allclose(m["real_time_factor"], 3.5 / 2.0, rtol=1e-12)
+
+
+def test_twenty_passes_include_their_nineteen_turnarounds():
+    # At 0.5 m/s^2 each reversal takes v / a = 0.2 s: 20 passes take 40 s + 19 * 0.2 s.
+    m = job_metrics(_job(turnaround_acceleration=0.5), None)
+    np.testing.assert_allclose(m["efficiency_20_passes_cm2_per_s"],
+                               m["covered_area_cm2"] / (20 * 2.0 + 19 * 0.2), rtol=1e-9)
+    np.testing.assert_allclose(m["efficiency_cm2_per_s"], m["covered_area_cm2"] / 2.0,
+                               rtol=1e-9)                  # one pass: no turnaround
 
 
 def test_contact_lost_while_moving_is_counted():
