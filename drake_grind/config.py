@@ -753,6 +753,31 @@ class RemovalConfig:
 
 
 @dc.dataclass
+class LogConfig:
+    """What a job records and how often: the size of its signals and of its replay.
+
+    ``period`` samples the result's signals (forces, position, command, estimates,
+    supervisor status, TCP position, compensation; the metrics are computed from them, so a
+    period longer than the controller's misses the peaks between samples). ``detail_period``
+    samples the sensor chain's detail (raw and compensated wrench, saturation flag, sensor
+    angles, contact force, reference, force seen by the controller, limited interface
+    cycles; ``null``: not logged). ``replay_period`` is the frame period of the Meshcat
+    replay, when one is asked for.
+    """
+
+    period: float | None = None  # s; null: the controller period
+    detail_period: float | None = 0.01  # s; null: not logged
+    replay_period: float = 0.1  # s, a replay frame (10 per second)
+
+    def validate(self, prefix: str = "log") -> None:
+        if self.period is not None:
+            check_range(f"{prefix}.period", self.period, 1e-4, 1.0, "s")
+        if self.detail_period is not None:
+            check_range(f"{prefix}.detail_period", self.detail_period, 1e-4, 10.0, "s")
+        check_range(f"{prefix}.replay_period", self.replay_period, 1e-3, 10.0, "s")
+
+
+@dc.dataclass
 class JobScenario:
     """A grinding job: the cell running a scan path over a patch of the workpiece."""
 
@@ -772,10 +797,12 @@ class JobScenario:
         default_factory=lambda: ApproachConfig(retract=True))
     safety: SafetyConfig = dc.field(default_factory=SafetyConfig)
     faults: list[FaultConfig] = dc.field(default_factory=list)  # injected faults
+    log: LogConfig = dc.field(default_factory=LogConfig)
 
     def validate(self) -> None:
         check_name("name", self.name)
         check_int_range("passes", self.passes, 1, 100)
+        self.log.validate()
         check_range("settle_band", self.settle_band, 0.0, 1.0, low_inclusive=False)
         _check_rated_force(self.controller, self.safety)
         self.controller.validate()

@@ -3,7 +3,9 @@
 A run's folder holds:
 
 - ``signals.npz`` (default) or ``signals.csv``: every logged signal, one column each, the
-  SI unit in every column name (``t_s``, ``force_N``, ``wrench_raw_Fx_N``, ...);
+  SI unit in every column name (``t_s``, ``force_N``, ``wrench_raw_Fx_N``, ...); a job's
+  sensor-chain detail, sampled at its own period (``t_detail_s``), is in the same
+  ``signals.npz`` or in ``signals_detail.csv``;
 - ``metrics.json``: the metrics, with ``provenance`` (package and Drake versions, the git
   revision when run from a clone, the seed, the command line, the time, the scenario's
   hash);
@@ -32,13 +34,14 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["SIGNAL_UNITS", "VECTOR_LABELS", "OUTPUT_NAMES", "signal_columns",
+__all__ = ["SIGNAL_UNITS", "VECTOR_LABELS", "OUTPUT_NAMES", "signal_columns", "detail_columns",
            "write_signals", "provenance", "write_result", "load_result", "LoadedResult",
            "prepare_output_dir", "OutputDirError"]
 
 #: Unit suffix of each scalar signal (``""``: dimensionless).
 SIGNAL_UNITS = {
-    "t": "s", "force": "N", "force_measured": "N", "force_filtered": "N", "position": "m",
+    "t": "s", "t_detail": "s", "force": "N", "force_measured": "N", "force_filtered": "N",
+    "position": "m",
     "command": "m", "reference": "m", "k_e_hat": "N_per_m", "x_e_hat": "m", "k_e": "N_per_m",
     "x_e": "m", "saturated": "flag", "limited_cycles": "count", "index": "segment",
     "progress": "fraction",
@@ -54,7 +57,8 @@ VECTOR_LABELS = {
     "status": ("mode", "events", "event_code", "event_value", "stop_code", "in_contact"),
 }
 #: Every file or folder name a run may write into its folder.
-OUTPUT_NAMES = ("signals.npz", "signals.csv", "metrics.json", "scenario.yaml", "response.png",
+OUTPUT_NAMES = ("signals.npz", "signals.csv", "signals_detail.csv", "metrics.json",
+                "scenario.yaml", "response.png",
                 "force.png", "removal.png", "residual_marks.png", "path.png",
                 "taught_points.csv", "removal_map.npz", "replay.html", "diagram.dot",
                 "diagram.svg", "diagram_ports.txt", "faults.json", "faults.md", "faults.png",
@@ -71,16 +75,14 @@ def _arrays(result) -> dict[str, np.ndarray]:
     out = {}
     for f in dc.fields(result):
         v = getattr(result, f.name)
-        if isinstance(v, np.ndarray) and f.name != "taught_W":
+        if isinstance(v, np.ndarray) and f.name not in ("taught_W", "t_detail"):
             out[f.name] = v
     return dict(sorted(out.items(), key=lambda kv: kv[0] != "t"))
 
 
-def signal_columns(result) -> dict[str, np.ndarray]:
-    """The result's signals as named 1-D columns, SI units in every name."""
-    n = result.t.size
+def _columns(arrays: dict, n: int) -> dict[str, np.ndarray]:
     cols = {}
-    for name, a in _arrays(result).items():
+    for name, a in arrays.items():
         if a.ndim == 1 or a.shape == (n, 1):
             unit = SIGNAL_UNITS.get(name, "")
             cols[f"{name}_{unit}" if unit else name] = a.reshape(n)
@@ -92,19 +94,49 @@ def signal_columns(result) -> dict[str, np.ndarray]:
     return cols
 
 
-def write_signals(result, out: Path, fmt: str = "npz") -> Path:
-    """``signals.npz`` (compressed, binary) or ``signals.csv`` with :func:`signal_columns`."""
-    cols = signal_columns(result)
+def signal_columns(result) -> dict[str, np.ndarray]:
+    """The result's signals as named 1-D columns, SI units in every name."""
+    return _columns(_arrays(result), result.t.size)
+
+
+def detail_columns(result) -> dict[str, np.ndarray]:
+    """A job's detail signals (``t_detail`` and ``detail``) as named columns; ``{}`` if
+    the result has none."""
+    detail = getattr(result, "detail", None)
+    t = getattr(result, "t_detail", None)
+    if not detail or t is None:
+        return {}
+    return _columns({"t_detail": t, **detail}, t.size)
+
+
+def _write_csv(path: Path, cols: dict, rows_per_block: int = 50_000) -> None:
+    """CSV with a header of the column names, written in blocks (bounded memory)."""
+    arrays = list(cols.values())
+    n = arrays[0].shape[0] if arrays else 0
+    with open(path, "w") as f:
+        f.write(",".join(cols) + "\n")
+        for k in range(0, n, rows_per_block):
+            block = np.column_stack([a[k:k + rows_per_block] for a in arrays])
+            np.savetxt(f, block, delimiter=",", fmt="%.10g")
+
+
+def write_signals(result, out: Path, fmt: str = "npz") -> list[Path]:
+    """``signals.npz`` (compressed, binary; with the detail columns) or ``signals.csv``
+    (and ``signals_detail.csv`` when the result has detail) with :func:`signal_columns`
+    and :func:`detail_columns`. Returns the files written."""
+    if fmt not in ("npz", "csv"):
+        raise ValueError(f"format must be 'npz' or 'csv', got {fmt!r}")
+    cols, detail = signal_columns(result), detail_columns(result)
     if fmt == "npz":
         path = out / "signals.npz"
-        np.savez_compressed(path, **cols)
-    elif fmt == "csv":
-        path = out / "signals.csv"
-        np.savetxt(path, np.column_stack(list(cols.values())) if cols else np.zeros((0, 0)),
-                   delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
-    else:
-        raise ValueError(f"format must be 'npz' or 'csv', got {fmt!r}")
-    return path
+        np.savez_compressed(path, **cols, **detail)
+        return [path]
+    written = [out / "signals.csv"]
+    _write_csv(written[0], cols)
+    if detail:
+        written.append(out / "signals_detail.csv")
+        _write_csv(written[1], detail)
+    return written
 
 
 def _git_revision() -> str | None:
@@ -180,7 +212,7 @@ def write_result(result, out, *, fmt: str = "npz", plots: bool = True) -> list[P
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     kind = _kind(result)
-    written = [write_signals(result, out, fmt)]
+    written = write_signals(result, out, fmt)
     metrics = dict(result.metrics)
     metrics["provenance"] = provenance(result.scenario)
     (out / "metrics.json").write_text(json.dumps(_json_ready(metrics), indent=2,
@@ -218,8 +250,8 @@ def _write_plots(result, out: Path, kind: str) -> list[Path]:
     elif kind == "arm":
         save(plotting.plot_cell_result(result), "response.png")
     else:
-        from drake_grind.plotting import plot_removal, plot_residual_marks
         from drake_grind.models.workpiece import plot_zones
+        from drake_grind.plotting import plot_removal, plot_residual_marks
 
         save(plotting.plot_job_force(result), "force.png")
         if result.removal_map is not None:
@@ -293,8 +325,11 @@ def load_result(folder) -> LoadedResult:
         with np.load(folder / "signals.npz") as z:
             columns = {k: z[k] for k in z.files}
     elif (folder / "signals.csv").is_file():
-        data = np.genfromtxt(folder / "signals.csv", delimiter=",", names=True)
-        columns = {k: np.atleast_1d(data[k]) for k in data.dtype.names}
+        columns = {}
+        for name in ("signals.csv", "signals_detail.csv"):
+            if (folder / name).is_file():
+                data = np.genfromtxt(folder / name, delimiter=",", names=True)
+                columns.update({k: np.atleast_1d(data[k]) for k in data.dtype.names})
     else:
         raise ValueError(f"{folder}: no signals.npz or signals.csv")
     signals = {}

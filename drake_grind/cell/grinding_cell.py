@@ -283,6 +283,7 @@ def make_robot_interface(plant, arm_model, q0, arm: RobotArmConfig,
 def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, environment,
              target, initial_position: float, meshcat=None, logging: bool = True,
              identification=None, extra_logs: dict | None = None,
+             log_signals: dict | None = None, replay_period: float = 0.02,
              before_build=None, program_end: float | None = None,
              identification_progress=None) -> GrindingCell:
     """Add the sensor, compensation, controller and robot interface, and wire the cell.
@@ -293,9 +294,12 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     ``X_WT_nominal``, ``correction_T``, ``normal_position``, ``sensor_abc`` out;
     an optional ``force_measured`` input gets the compensated normal force).
     ``scenario`` supplies ``controller``, ``sensor``, ``compensation`` and ``arm``.
-    ``extra_logs`` maps log names to ``(system name, port name)``;
-    ``before_build(builder)``, if given, is called just before ``Build`` (to
-    connect systems added by the caller to the environment or the target).
+    ``extra_logs`` maps log names to ``(system name, port name)``, logged with the cell's
+    own at the controller period; ``log_signals``, if given, replaces both: log name ->
+    ``(system name, port name, period)``. ``replay_period`` is the Meshcat publish period
+    (a recorded replay's frame period), s. ``before_build(builder)``, if given, is called
+    just before ``Build`` (to connect systems added by the caller to the environment or the
+    target).
 
     With ``safety.enabled`` the :class:`SafetySupervisor` sits between the compensated
     force and the controller, and between the controller's command and the target:
@@ -408,14 +412,17 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     visualizer = None
     if meshcat is not None:
         visualizer = MeshcatVisualizer.AddToBuilder(
-            builder, scene_graph, meshcat, MeshcatVisualizerParams(publish_period=0.02))
+            builder, scene_graph, meshcat,
+            MeshcatVisualizerParams(publish_period=replay_period))
     if logging:
-        period = scenario.controller.period
-        logs = dict(CELL_LOGGED_SIGNALS)
-        if supervisor is not None:
-            logs.update(CELL_SUPERVISOR_LOGGED_SIGNALS)
-        logs.update(extra_logs or {})
-        for signal, (system, port) in logs.items():
+        if log_signals is None:
+            period = scenario.controller.period
+            logs = dict(CELL_LOGGED_SIGNALS)
+            if supervisor is not None:
+                logs.update(CELL_SUPERVISOR_LOGGED_SIGNALS)
+            logs.update(extra_logs or {})
+            log_signals = {n: (system, port, period) for n, (system, port) in logs.items()}
+        for signal, (system, port, period) in log_signals.items():
             sys = builder.GetSubsystemByName(system)
             LogVectorOutput(sys.GetOutputPort(port), builder, period).set_name(f"log_{signal}")
     if before_build is not None:

@@ -19,17 +19,46 @@ from drake_grind.systems.environment_spring_3d import WorkpieceSpring3D
 from drake_grind.systems.material_removal import MaterialRemoval
 from drake_grind.systems.trajectory_manager import TrajectoryManager
 
-__all__ = ["JOB_LOGGED_SIGNALS", "MakeGrindingJob", "motion_start_time"]
+__all__ = ["JOB_SIGNALS", "JOB_DETAIL_SIGNALS", "job_log_signals", "MakeGrindingJob",
+           "motion_start_time"]
 
 
-
-#: Logged signals of the job beyond the cell's own.
-JOB_LOGGED_SIGNALS = {
-    "index": ("target", "index"),
-    "progress": ("target", "progress"),
+#: The job's result signals (:class:`~drake_grind.job.run.JobResult`), logged every
+#: ``log.period``: name -> (system name, output port). With the safety supervisor,
+#: ``command`` is what the robot receives (the supervisor's) and ``status`` is logged too.
+JOB_SIGNALS = {
+    "force": ("environment", "normal_force"),
+    "force_measured": ("compensator", "normal_force"),
+    "position": ("target", "normal_position"),
+    "command": ("controller", "position_command"),
+    "estimates": ("controller", "estimates"),
     "compensation": ("target", "compensation"),
     "tcp_position": ("target", "tcp_position_W"),
 }
+#: The sensor chain's detail, logged every ``log.detail_period`` (unless null).
+JOB_DETAIL_SIGNALS = {
+    "wrench_raw": ("ft_sensor", "wrench_measured"),
+    "saturated": ("ft_sensor", "saturated"),
+    "wrench_compensated": ("compensator", "wrench_compensated"),
+    "sensor_abc": ("target", "sensor_abc"),
+    "contact_force_S": ("environment", "contact_force_S"),
+    "reference": ("controller", "reference"),
+    "limited_cycles": ("robot_interface", "limited_cycles"),
+}
+
+
+def job_log_signals(scenario: JobScenario) -> tuple[dict, dict]:
+    """``(result, detail)`` signals of a job, each name -> ``(system, port, period)``."""
+    period = scenario.log.period or scenario.controller.period
+    main = dict(JOB_SIGNALS)
+    detail = dict(JOB_DETAIL_SIGNALS)
+    if scenario.safety.enabled:
+        main.update(command=("supervisor", "position_command"), status=("supervisor", "status"))
+        detail["force_filtered"] = ("supervisor", "force_filtered")
+    main = {n: (sys_, port, period) for n, (sys_, port) in main.items()}
+    dp = scenario.log.detail_period
+    detail = {} if dp is None else {n: (sys_, port, dp) for n, (sys_, port) in detail.items()}
+    return main, detail
 
 
 def _removal_map(scenario: JobScenario, plan: JobPlan) -> RemovalMap:
@@ -111,10 +140,12 @@ def MakeGrindingJob(scenario: JobScenario, meshcat=None, *, plan: JobPlan | None
         builder.Connect(plant.get_body_poses_output_port(), removal.get_body_poses_input_port())
         builder.Connect(plant.get_body_spatial_velocities_output_port(),
                         removal.get_body_spatial_velocities_input_port())
+    main, detail = job_log_signals(scenario)
     cell = WireCell(builder, plant, scene_graph, arm_model, scenario, q0=q0, X_WT0=X_start,
                     environment=env, target=target, initial_position=-approach,
                     meshcat=meshcat, logging=logging, identification=identification,
-                    extra_logs=JOB_LOGGED_SIGNALS, before_build=_connect_removal(removal),
+                    log_signals={**main, **detail}, replay_period=scenario.log.replay_period,
+                    before_build=_connect_removal(removal),
                     program_end=target.timing.end_time,
                     identification_progress=identification_progress)
     return cell, plan

@@ -11,7 +11,7 @@ import numpy as np
 from pydrake.systems.analysis import Simulator
 
 from drake_grind.config import JobScenario
-from drake_grind.job.grinding_job import MakeGrindingJob
+from drake_grind.job.grinding_job import MakeGrindingJob, job_log_signals
 from drake_grind.job.metrics import job_metrics
 from drake_grind.job.planning import JobPlan
 from drake_grind.running import (
@@ -20,6 +20,7 @@ from drake_grind.running import (
     final_supervisor_status,
     save_meshcat_recording,
 )
+from drake_grind.signal_spool import SignalSpool
 
 __all__ = ["JobResult", "run_job"]
 
@@ -34,7 +35,8 @@ class JobResult:
         Time (s), true and compensated normal force (N), tool-axis position and
         command relative to the nominal path (m).
     index, progress : ndarray (N,)
-        Current segment of the taught path and the fraction of path travelled.
+        Current segment of the taught path and the fraction of path travelled (the
+        trajectory manager's clock at each sample time).
     compensation : ndarray (N, 2)
         Compensation of the current and the next taught point, m.
     tcp_position : ndarray (N, 3)
@@ -53,6 +55,17 @@ class JobResult:
         When the TCP started along the path (after the approach and the dwell), s.
     metrics : dict
         See :func:`job_metrics`.
+    t_detail : ndarray (M,)
+        Sample times of the sensor chain's detail (``log.detail_period``), s.
+    detail : dict of ndarray
+        The detail signals (``JOB_DETAIL_SIGNALS``; empty with ``log.detail_period: null``):
+        ``wrench_raw`` and ``wrench_compensated`` (M, 6) ``[F; tau]`` in the sensor frame,
+        ``saturated`` (M,), ``sensor_abc`` (M, 3) rad, ``contact_force_S`` (M, 3) N,
+        ``reference`` (M,) m, ``limited_cycles`` (M,), ``force_filtered`` (M,) N.
+
+    The signals are read-only arrays mapped from the files the run spooled them to as it
+    went (:class:`~drake_grind.signal_spool.SignalSpool`), so a long job's memory does not
+    grow with its passes.
     """
 
     scenario: JobScenario
@@ -80,6 +93,9 @@ class JobResult:
     motion_start_s: float = 0.0
     run_status: str = "completed"
     final_status: tuple | None = None  # (t, status row) after the last update
+    t_detail: np.ndarray | None = None
+    detail: dict = dc.field(default_factory=dict)
+    spool: object = dc.field(default=None, repr=False)  # holds the files of the signals
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {f.name: getattr(self, f.name) for f in dc.fields(self)
@@ -91,16 +107,19 @@ def _removal_of(cell, context):
         sys = cell.subsystem("removal")
     except RuntimeError:
         return None
-    return sys.GetMyContextFromRoot(context).get_abstract_state(0).get_value()
+    return sys.removal_map(sys.GetMyContextFromRoot(context))
 
 
 def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None = None,
             meshcat_html: str | Path | None = None, chunk_s: float = 0.5,
-            identification=None, identification_progress=None) -> JobResult:
+            identification=None, identification_progress=None,
+            signals_dir: str | Path | None = None) -> JobResult:
     """Run a grinding job (all passes) and collect its logs, removal map and metrics.
 
     Interrupting it (KeyboardInterrupt) or a failure keeps what was computed:
-    the result has ``completed=False`` and ``error`` says where it stopped.
+    the result has ``completed=False`` and ``error`` says where it stopped. Every
+    ``chunk_s`` of simulated time the loggers are emptied into files (in ``signals_dir``,
+    default a temporary folder): the run's memory stays flat in its length.
     """
     meshcat = None
     if meshcat_html is not None:
@@ -123,6 +142,15 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
     sim = Simulator(cell.diagram)
     ctx = sim.get_mutable_context()
     cell.set_initial_state(ctx)
+    main, detail = job_log_signals(scenario)
+    detail_names = list(detail)
+    groups = {"t": {n: cell.subsystem(f"log_{n}") for n in main}}
+    if detail:
+        groups["t_detail"] = {n: cell.subsystem(f"log_{n}") for n in detail}
+    timing = target.timing
+    spool = SignalSpool(groups, signals_dir,
+                        derived={"index": ("t", timing.index_at),
+                                 "progress": ("t", timing.progress_at)})
     if cell.visualizer is not None:
         cell.visualizer.StartRecording(set_transforms_while_recording=False)
     history = []
@@ -135,6 +163,7 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
             history.append(1e6 * rm0.residual_mark_height())
 
     def stop(t):
+        spool.drain(ctx)
         if state["has_marks"] and any(abs(t - pe) < 1e-9 for pe in pass_ends):
             history.append(1e6 * _removal_of(cell, ctx).residual_mark_height())
         if progress is not None:
@@ -146,26 +175,21 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
     if cell.visualizer is not None:
         save_meshcat_recording(cell.visualizer, meshcat, meshcat_html)
 
-    names = ["force", "force_measured", "position", "command", "estimates", "index",
-             "progress", "compensation", "tcp_position", "status"]
-    names = [n for n in names if cell.diagram.HasSubsystemNamed(f"log_{n}")]
-    logs = {n: cell.subsystem(f"log_{n}").FindLog(ctx) for n in names}
-    n = min(log.sample_times().size for log in logs.values())
-    d = {k: log.data()[:, :n] for k, log in logs.items()}
+    spool.drain(ctx)  # what the last (perhaps interrupted) chunk logged
+    a = spool.arrays()
     rm = _removal_of(cell, ctx)
     rm = rm.copy() if rm is not None else None
     result = JobResult(
-        scenario=scenario, plan=plan, t=logs["force"].sample_times()[:n].copy(),
-        force=d["force"][0].copy(), force_measured=d["force_measured"][0].copy(),
-        position=d["position"][0].copy(), command=d["command"][0].copy(),
-        k_e_hat=d["estimates"][0].copy(), x_e_hat=d["estimates"][1].copy(),
-        index=d["index"][0].copy(), progress=d["progress"][0].copy(),
-        compensation=d["compensation"].T.copy(), tcp_position=d["tcp_position"].T.copy(),
+        scenario=scenario, plan=plan, t=a["t"], force=a["force"],
+        force_measured=a["force_measured"], position=a["position"], command=a["command"],
+        k_e_hat=a["estimates"][:, 0], x_e_hat=a["estimates"][:, 1], index=a["index"],
+        progress=a["progress"], compensation=a["compensation"],
+        tcp_position=a["tcp_position"],
         taught_W=np.array([X.translation() for X in plan.X_WT_all]), removal_map=rm,
         residual_history_um=history, pass_end_times=pass_ends, metrics={},
-        completed=completed, error=error,
-        status=d["status"].T.copy() if "status" in d else None, motion_start_s=t0,
-        run_status=outcome.status, final_status=final_supervisor_status(cell.diagram, ctx))
+        completed=completed, error=error, status=a.get("status"), motion_start_s=t0,
+        run_status=outcome.status, final_status=final_supervisor_status(cell.diagram, ctx),
+        t_detail=a.get("t_detail"), detail={n: a[n] for n in detail_names}, spool=spool)
     result.metrics = job_metrics(result, wall)
     result.metrics["completed"] = completed
     if cell.identification is not None:

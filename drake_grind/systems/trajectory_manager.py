@@ -149,6 +149,37 @@ class PathTiming:
                 return tau_k + 0.5 * self.acceleration * d * d / self.feed_speed
         return t - k * dt_ramp
 
+    def taus(self, times) -> np.ndarray:
+        """:meth:`tau` of an array of times."""
+        t = np.asarray(times, dtype=float)
+        if not self._ramps:
+            return t.copy()
+        t_k = np.array(self._ramp_times)
+        tau_k = np.array([tau for _, tau in self._ramps])
+        k = np.searchsorted(t_k, t, side="right")  # stops reached
+        out = t - k * self._ramp_t
+        a_over_v = 0.5 * self.acceleration / self.feed_speed
+        nxt = k < len(t_k)
+        kn = np.minimum(k, len(t_k) - 1)
+        d = t_k[kn] - t
+        approach = nxt & (d < self._ramp_t)
+        out = np.where(approach, tau_k[kn] - a_over_v * d * d, out)
+        kp = np.maximum(k - 1, 0)
+        d = t - t_k[kp]
+        leave = (k > 0) & (d < self._ramp_t)
+        return np.where(leave, tau_k[kp] + a_over_v * d * d, out)
+
+    def progress_at(self, times) -> np.ndarray:
+        """:meth:`progress` of an array of times."""
+        return np.clip((self.taus(times) - self.start_time) * self.feed_speed / self.length,
+                       0.0, 1.0)
+
+    def index_at(self, times) -> np.ndarray:
+        """The segment index of :meth:`locate` of an array of times (as floats)."""
+        tau_breaks = self.start_time + self.cumulative / self.feed_speed
+        i = np.searchsorted(tau_breaks, self.taus(times), side="right") - 1
+        return np.clip(i, 0, len(tau_breaks) - 2).astype(float)
+
     def pose(self, t: float) -> RigidTransform:
         """The interpolated TCP pose at time t."""
         return self._pose.GetPose(self.tau(t))
