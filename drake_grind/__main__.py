@@ -4,4 +4,5 @@ import sys
 
 from drake_grind.cli import main
 
-sys.exit(main())
+if __name__ == "__main__":  # not in the worker processes of parallel runs (spawn)
+    sys.exit(main())

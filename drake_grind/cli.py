@@ -334,6 +334,7 @@ def cmd_simulate(args) -> int:
 def cmd_experiment(args) -> int:
     """Constant-force experiment: adaptive vs fixed impedance beside the paper's figures."""
     from drake_grind.job.experiment import experiment_table, run_experiment
+    from drake_grind.parallel import resolve_jobs
     from drake_grind.results import prepare_output_dir
     from drake_grind.scenarios import load_scenario
 
@@ -343,26 +344,61 @@ def cmd_experiment(args) -> int:
             raise ValueError(f"--forces: {f:g} N is outside (0, {scenario.safety.force_limit:g})"
                              " N (safety.force_limit, the tool's rated force)")
     out = prepare_output_dir(args.out, overwrite=args.overwrite)
-    bars = {}
-
-    def progress(label, x):
-        if label not in bars:
-            for b in bars.values():
-                b.close()
-            bars[label] = Progress(label, enabled=args.verbosity >= 0)
-        bars[label](x)
-
-    log.info("%s: %d forces x 2 controllers, %d pass(es) each", scenario.name,
-             len(args.forces), scenario.passes)
-    rows = run_experiment(scenario, args.forces, progress=progress)
-    for b in bars.values():
-        b.close()
+    n_runs = 2 * len(args.forces)
+    n_proc = min(resolve_jobs(args.jobs), n_runs)
+    progress = _set_progress(f"{scenario.name}: {n_runs} runs", n_runs, n_proc, args)
+    log.info("%s: %d forces x 2 controllers, %d pass(es) each, %d process(es)", scenario.name,
+             len(args.forces), scenario.passes, n_proc)
+    rows = run_experiment(scenario, args.forces, progress=progress, jobs=n_proc)
+    progress.close()
     table = experiment_table(rows)
     print(table)
     (out / "experiment.json").write_text(json.dumps(rows, indent=2) + "\n")
     (out / "experiment.txt").write_text(table + "\n")
     print(f"wrote {out / 'experiment.json'} and {out / 'experiment.txt'}")
-    return EXIT_COMPLETED
+    return _set_exit([r.get(f"{c}_status") for r in rows for c in ("adaptive", "fixed")])
+
+
+class _SetProgress:
+    """Progress of a set of runs: in one process a bar per run; in several, one bar of
+    the runs done (a worker's run reports only its end)."""
+
+    def __init__(self, label: str, n_runs: int, n_proc: int, enabled: bool):
+        self.label, self.n_runs, self.n_proc, self.enabled = label, n_runs, n_proc, enabled
+        self._bars = {}
+        self._done = 0
+        self._total = (Progress(f"{label} in {n_proc} processes", enabled=enabled)
+                       if n_proc > 1 else None)
+
+    def __call__(self, label: str, fraction: float = 1.0) -> None:
+        if self._total is not None:
+            self._done += 1
+            log.debug("  %s: done", label)
+            self._total(self._done / self.n_runs)
+            return
+        if label not in self._bars:
+            for b in self._bars.values():
+                b.close()
+            self._bars[label] = Progress(label, enabled=self.enabled)
+        self._bars[label](fraction)
+
+    def close(self) -> None:
+        for b in [*self._bars.values(), self._total]:
+            if b is not None:
+                b.close()
+
+
+def _set_progress(label, n_runs, n_proc, args) -> _SetProgress:
+    return _SetProgress(label, n_runs, n_proc, args.verbosity >= 0)
+
+
+def _set_exit(statuses) -> int:
+    """Exit status of a set of runs: 1 if one failed, was interrupted or did not run; 3
+    if the supervisor stopped one; 0 if all completed."""
+    statuses = [s or "not run" for s in statuses]
+    if any(not (s == "completed" or s.startswith("stopped")) for s in statuses):
+        return EXIT_INCOMPLETE
+    return EXIT_STOPPED if any(s.startswith("stopped") for s in statuses) else EXIT_COMPLETED
 
 
 def cmd_paper(args) -> int:
@@ -407,6 +443,7 @@ def cmd_faults(args) -> int:
         plot_fault_campaign,
         run_fault_campaign,
     )
+    from drake_grind.parallel import resolve_jobs
     from drake_grind.results import prepare_output_dir
     from drake_grind.scenarios import load_scenario
 
@@ -417,15 +454,21 @@ def cmd_faults(args) -> int:
         raise ValueError(f"--classes: unknown fault class(es) {', '.join(unknown)}; "
                          f"known: {', '.join(FAULT_CLASSES)}")
     out = prepare_output_dir(args.out, overwrite=args.overwrite)
-    log.info("%s: %d fault classes x supervisor on/off", scenario.name, len(classes))
-    rows, runs = run_fault_campaign(scenario, classes, t_fault=args.at,
-                                    progress=lambda label: log.info("  %s", label))
+    n_proc = min(resolve_jobs(args.jobs), 2 * len(classes))
+    log.info("%s: %d fault classes x supervisor on/off, %d process(es)", scenario.name,
+             len(classes), n_proc)
+    verb = "done" if n_proc > 1 else "running"
+    rows, runs = run_fault_campaign(scenario, classes, t_fault=args.at, jobs=n_proc,
+                                    progress=lambda label: log.info("  %s: %s", label, verb))
     table = fault_table(rows)
     print(table)
     (out / "faults.json").write_text(json.dumps(rows, indent=2) + "\n")
     (out / "faults.md").write_text(table + "\n")
     plot_fault_campaign(runs).savefig(out / "faults.png", dpi=110)
     print(f"wrote {out / 'faults.json'}, {out / 'faults.md'}, {out / 'faults.png'}")
+    if len(rows) < 2 * len(classes) or any(
+            str(r["outcome"]).startswith(("interrupted", "failed")) for r in rows):
+        return EXIT_INCOMPLETE
     return EXIT_COMPLETED
 
 
@@ -546,6 +589,11 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--overwrite", action="store_true",
                         help="replace the outputs of a previous run in that folder")
 
+    def add_jobs(sp):
+        sp.add_argument("--jobs", "-j", type=int, default=0, metavar="N",
+                        help="runs in parallel processes (default 0: every available core; "
+                             "1: one after the other); the results are the same")
+
     def add_format(sp):
         sp.add_argument("--format", choices=("npz", "csv"), default="npz",
                         help="signals as compressed binary NumPy (default) or CSV")
@@ -565,6 +613,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a job scenario (default: blade-patch)")
     e.add_argument("--forces", type=float, nargs="+", default=[4.0, 8.0, 12.0, 16.0],
                    metavar="N", help="target forces, N (default: the paper's 4 8 12 16)")
+    add_jobs(e)
     add_out(e, "grind_out/experiment")
     add_set(e)
     e.set_defaults(func=cmd_experiment)
@@ -607,6 +656,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "FAULT_CLASSES)")
     fa.add_argument("--at", type=float, metavar="SECONDS",
                     help="when the faults start (default: once contact has settled)")
+    add_jobs(fa)
     add_set(fa)
     fa.set_defaults(func=cmd_faults)
 

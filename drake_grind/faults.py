@@ -10,6 +10,7 @@ recovery time, and for a stiffness step the force that physics alone allows.
 from __future__ import annotations
 
 import copy
+import dataclasses as dc
 import math
 from collections.abc import Callable
 
@@ -18,7 +19,7 @@ import numpy as np
 from drake_grind.config import ArmScenario, FaultConfig, JobScenario, LineScenario, SafetyConfig
 from drake_grind.metrics import first_contact_index, settling_time
 
-__all__ = ["FAULT_CLASSES", "fault_scenario", "default_fault_time", "fault_row",
+__all__ = ["FAULT_CLASSES", "FaultTrace", "fault_scenario", "default_fault_time", "fault_row",
            "run_fault_campaign", "fault_table", "plot_fault_campaign"]
 
 #: The campaign's fault classes: name -> the fault (its ``start`` is set by the campaign).
@@ -164,25 +165,87 @@ def fault_row(name: str, sc, result) -> dict:
     return row
 
 
+@dc.dataclass
+class FaultTrace:
+    """What :func:`plot_fault_campaign` draws of a run: its time (s) and true force (N)."""
+
+    t: np.ndarray
+    force: np.ndarray
+
+
+def _identify_once(scenario):
+    """The tool identification the campaign's runs share (arm and job scenarios with
+    ``compensation.mode: identified``; None otherwise), from the fault-free scenario."""
+    kind = _kind(scenario)
+    if kind == "line" or scenario.compensation.mode != "identified":
+        return None
+    clean = copy.deepcopy(scenario)
+    clean.faults = []
+    if kind == "arm":
+        from drake_grind.cell.grinding_cell import MakeGrindingCell
+
+        return MakeGrindingCell(clean, logging=False).identification
+    from drake_grind.job.experiment import identify_once
+
+    return identify_once(clean)
+
+
+def _campaign_run(task):
+    """One run of the campaign (in a worker process or here): its row and its trace."""
+    name, sc, identification = task
+    result, _ = _run(sc, identification)
+    return fault_row(name, sc, result), FaultTrace(np.array(result.t), np.array(result.force))
+
+
 def run_fault_campaign(scenario, classes=None, *, t_fault: float | None = None,
-                       progress: Callable[[str], None] | None = None) -> tuple[list, dict]:
+                       progress: Callable[[str], None] | None = None,
+                       jobs: int | None = 1) -> tuple[list, dict]:
     """Run each fault class alone with the supervisor on and off.
 
-    Returns ``(rows, runs)``: the table rows (:func:`fault_row`) and the results by
-    ``(class, supervisor)`` for plotting. The tool is identified once (arm and job).
+    Returns ``(rows, runs)``: the table rows (:func:`fault_row`) and, by ``(class,
+    supervisor)``, the scenario and the :class:`FaultTrace` of each run, for plotting. The
+    tool is identified once (arm and job) and shared. ``jobs`` runs that many in parallel
+    processes (:func:`drake_grind.parallel.run_tasks`; None or 0: every core), with the
+    same rows as a serial campaign; ``progress(label)`` is called as each run starts (in
+    one process) or ends (in several).
     """
+    from drake_grind.parallel import resolve_jobs, run_tasks
+
     classes = list(FAULT_CLASSES) if classes is None else list(classes)
     t_fault = default_fault_time(scenario) if t_fault is None else float(t_fault)
-    rows, runs, ident = [], {}, None
-    for name in classes:
-        for on in (True, False):
-            sc = fault_scenario(scenario, name, supervisor=on, t_fault=t_fault)
+    ident = _identify_once(scenario)
+    keys = [(name, on) for name in classes for on in (True, False)]
+    scenarios = [fault_scenario(scenario, name, supervisor=on, t_fault=t_fault)
+                 for name, on in keys]
+    labels = [f"{name} (supervisor {'on' if on else 'off'})" for name, on in keys]
+    serial = resolve_jobs(jobs) == 1 or len(keys) == 1
+    tasks = [(name, sc, ident) for (name, _), sc in zip(keys, scenarios, strict=True)]
+
+    def interrupted(res) -> bool:  # a Ctrl-C cut this run short: start no other
+        return str(res[0]["outcome"]).startswith("interrupted")
+
+    if serial:
+        results = [None] * len(tasks)
+        for i, task in enumerate(tasks):
             if progress is not None:
-                progress(f"{name} (supervisor {'on' if on else 'off'})")
-            result, ident2 = _run(sc, ident)
-            ident = ident or ident2
-            runs[(name, on)] = (sc, result)
-            rows.append(fault_row(name, sc, result))
+                progress(labels[i])
+            results[i] = _campaign_run(task)
+            if interrupted(results[i]):
+                break
+    else:
+        def done(i, _):
+            if progress is not None:
+                progress(labels[i])
+
+        results, _ = run_tasks(_campaign_run, tasks, jobs=jobs, on_done=done,
+                               interrupted_by=interrupted)
+    rows, runs = [], {}
+    for key, sc, res in zip(keys, scenarios, results, strict=True):
+        if res is None:
+            continue
+        row, trace = res
+        rows.append(row)
+        runs[key] = (sc, trace)
     return rows, runs
 
 

@@ -6,13 +6,15 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 
 from drake_grind.config import JobScenario
 from drake_grind.job.run import run_job
 
-__all__ = ["PAPER_EXPERIMENT", "PAPER_EFFICIENCY_CM2_PER_S", "run_experiment", "experiment_table"]
+__all__ = ["PAPER_EXPERIMENT", "PAPER_EFFICIENCY_CM2_PER_S", "experiment_scenario",
+           "identify_once", "run_experiment", "experiment_table"]
 
 
 #: The paper's Section 5 results: target force (N) -> max |fluctuation| (N) and percent.
@@ -23,8 +25,56 @@ FIXED_FORCE_LIMIT_N = 40.0
 PAPER_EFFICIENCY_CM2_PER_S = 0.89
 
 
+#: The metrics of each run kept in the experiment's rows (prefixed ``adaptive_``/``fixed_``).
+_ROW_KEYS = ("force_fluctuation_max_N", "force_fluctuation_pct", "force_error_rms_N",
+             "efficiency_cm2_per_s", "efficiency_20_passes_cm2_per_s", "passes_completed",
+             "grinding_time_s", "residual_mark_height_um", "completed", "status",
+             "impact_peak_N")
+
+
+def experiment_scenario(scenario: JobScenario, f_d: float, adaptive: bool) -> JobScenario:
+    """The job of one experiment run: ``f_d`` with the adaptive or the fixed impedance."""
+    sc = copy.deepcopy(scenario)
+    sc.controller.f_d = float(f_d)
+    sc.controller.adaptation.enabled = adaptive
+    sc.controller.x_d = float(f_d) / sc.path.k_nominal
+    if not adaptive:
+        # Until the first taught point is passed the fixed reference is ~1 mm too deep on
+        # the displaced part: the force passes the tool's rating and the supervisor would
+        # stop the run. The limit is raised for this baseline (as on a test bench), and
+        # how far it went is reported.
+        sc.safety.force_limit = max(sc.safety.force_limit, FIXED_FORCE_LIMIT_N)
+    return sc
+
+
+def _experiment_run(task) -> dict:
+    """One run of the experiment (in a worker process or here): its row's metrics."""
+    sc, identification, progress = task
+    r = run_job(sc, progress=progress, identification=identification)
+    m = {key: r.metrics.get(key) for key in _ROW_KEYS}
+    m["peak_force_N"] = float(np.max(r.force)) if r.t.size else None
+    return m
+
+
+def _was_interrupted(m: dict) -> bool:
+    return str(m.get("status", "")).startswith("interrupted")
+
+
+def identify_once(scenario: JobScenario):
+    """The tool identification the job's runs share (None unless ``compensation.mode`` is
+    ``identified``): identified once, from the scenario's start pose, and passed to every
+    run so that serial and parallel runs use the same one."""
+    if scenario.compensation.mode != "identified":
+        return None
+    from drake_grind.job.grinding_job import MakeGrindingJob
+
+    cell, _ = MakeGrindingJob(scenario, logging=False)
+    return cell.identification
+
+
 def run_experiment(scenario: JobScenario, forces=(4.0, 8.0, 12.0, 16.0), *,
-                   progress: Callable[[str, float], None] | None = None) -> list[dict]:
+                   progress: Callable[[str, float], None] | None = None,
+                   jobs: int | None = 1) -> list[dict]:
     """The constant-force experiment: each force with the adaptive and the fixed impedance.
 
     The same disturbances (part offset and tilt, sensor noise and seed, marks)
@@ -37,6 +87,11 @@ def run_experiment(scenario: JobScenario, forces=(4.0, 8.0, 12.0, 16.0), *,
     passed, so the fixed controller's maximum fluctuation is its start-up.)
     The tool is identified once and reused.
 
+    ``jobs`` runs that many in parallel processes (:func:`drake_grind.parallel.run_tasks`;
+    None or 0: every core); the rows are the same as a serial run's. ``progress(label,
+    fraction)`` follows each run (in parallel, only its end). A Ctrl-C keeps the rows of the
+    runs that finished (a run cut short is in its row with its status).
+
     Returns
     -------
     list of dict
@@ -47,40 +102,41 @@ def run_experiment(scenario: JobScenario, forces=(4.0, 8.0, 12.0, 16.0), *,
         path (``*_efficiency_20_passes_cm2_per_s``), which compares with
         ``paper_efficiency_cm2_per_s``.
     """
+    from drake_grind.parallel import resolve_jobs, run_tasks
+
+    identification = identify_once(scenario)
+    runs = [(float(f_d), label, adaptive) for f_d in forces
+            for label, adaptive in (("adaptive", True), ("fixed", False))]
+    labels = [f"{f_d:g} N {label}" for f_d, label, _ in runs]
+    serial = resolve_jobs(jobs) == 1 or len(runs) == 1
+    tasks = []
+    for (f_d, _, adaptive), lab in zip(runs, labels, strict=True):
+        cb = (partial(progress, lab) if serial and progress is not None else None)
+        tasks.append((experiment_scenario(scenario, f_d, adaptive), identification, cb))
+
+    def done(i, _):
+        if not serial and progress is not None:
+            progress(labels[i], 1.0)
+
+    results, _ = run_tasks(_experiment_run, tasks, jobs=1 if serial else jobs, on_done=done,
+                           interrupted_by=_was_interrupted)
     rows = []
-    identification = None
     for f_d in forces:
         row = {"f_d_N": float(f_d)}
         paper = PAPER_EXPERIMENT.get(float(f_d))
         row["paper_fluctuation_max_N"] = paper[0] if paper else None
         row["paper_fluctuation_pct"] = paper[1] if paper else None
         row["paper_efficiency_cm2_per_s"] = PAPER_EFFICIENCY_CM2_PER_S  # 20 passes, at 16 N
-        for label, adaptive in (("adaptive", True), ("fixed", False)):
-            sc = copy.deepcopy(scenario)
-            sc.controller.f_d = float(f_d)
-            sc.controller.adaptation.enabled = adaptive
-            sc.controller.x_d = float(f_d) / sc.path.k_nominal
-            if not adaptive:
-                # Until the first taught point is passed the fixed reference is ~1 mm too
-                # deep on the displaced part: the force passes the tool's rating and the
-                # supervisor would stop the run. The limit is raised for this baseline
-                # (as on a test bench), and how far it went is reported.
-                sc.safety.force_limit = max(sc.safety.force_limit, FIXED_FORCE_LIMIT_N)
-            cb = None if progress is None else (lambda x, lab=f"{f_d:g} N {label}":
-                                                progress(lab, x))
-            r = run_job(sc, progress=cb, identification=identification)
-            if identification is None:
-                identification = r.identification
-            m = r.metrics
-            for key in ("force_fluctuation_max_N", "force_fluctuation_pct", "force_error_rms_N",
-                        "efficiency_cm2_per_s", "efficiency_20_passes_cm2_per_s",
-                        "passes_completed", "grinding_time_s", "residual_mark_height_um",
-                        "completed", "status", "impact_peak_N"):
+        for (f, label, _), m in zip(runs, results, strict=True):
+            if f != float(f_d):
+                continue
+            m = m or {"status": "not run (interrupted)"}
+            for key in _ROW_KEYS:
                 row[f"{label}_{key}"] = m.get(key)
-            row[f"{label}_peak_force_N"] = float(np.max(r.force)) if r.t.size else None
-            row[f"{label}_above_rating"] = bool(row[f"{label}_peak_force_N"] is not None and
-                                                row[f"{label}_peak_force_N"] >
-                                                scenario.safety.force_limit)
+            peak = m.get("peak_force_N")
+            row[f"{label}_peak_force_N"] = peak
+            row[f"{label}_above_rating"] = bool(peak is not None and
+                                                peak > scenario.safety.force_limit)
         rows.append(row)
     return rows
 

@@ -111,17 +111,15 @@ def test_job_passes_every_taught_point_at_the_feed_speed(small_job):
     np.testing.assert_allclose(r.t[samples[-1]] - r.motion_start_s, m["grinding_time_s"],
                                atol=1.5e-3)
     np.testing.assert_allclose(r.pass_end_times, [r.t[samples[-1]]], atol=1.5e-3)
-    # Efficiency: the patch (60 x 40 mm, all covered) over that time; for 20 passes, 1/20.
+    # Efficiency: the patch (60 x 40 mm, all covered) over that time; for 20 passes, over
+    # 20 such times and 19 reversals of v / a = 0.18 s.
     np.testing.assert_allclose(m["covered_area_cm2"], 24.0, rtol=1e-12)
     np.testing.assert_allclose(m["efficiency_cm2_per_s"], 24.0 / m["grinding_time_s"],
                                rtol=1e-9)
     np.testing.assert_allclose(m["efficiency_20_passes_cm2_per_s"],
-                               m["efficiency_cm2_per_s"] / 20, rtol=1e-9)
+                               24.0 / (20 * m["grinding_time_s"] + 19 * 0.18), rtol=1e-9)
 
 
-# The TCP's velocity reverses in one step at the end of a pass (PiecewisePose.MakeLinear
-# through the last taught point, then back): the tool's inertial torque saturates the F/T
-# sensor's 10 N m and the supervisor stops the run 9 ms into the second pass.
 def test_two_pass_job(small_job):
     # The pass reversal is a stop (PathTiming's ramps at path.turnaround_acceleration): a
     # step reversal swung the tool's inertia past the F/T sensor's 10 N m torque range and
