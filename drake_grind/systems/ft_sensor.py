@@ -18,11 +18,7 @@ from pydrake.systems.framework import LeafSystem
 
 from drake_grind.config import FTSensorConfig
 from drake_grind.models.faults import sensor_fault_state, sensor_faults
-from drake_grind.systems._common import (
-    cross,
-    zero_spatial_acceleration,
-    zero_spatial_velocity,
-)
+from drake_grind.systems._common import zero_spatial_acceleration, zero_spatial_velocity
 
 __all__ = ["FTSensor"]
 
@@ -56,10 +52,12 @@ class FTSensor(LeafSystem):
         y_q  = resolution * round(y / resolution) (quantisation)
         out  = clip(y_q, -range, +range)          (saturation; flag set while clipped)
 
-    State: ``[out (6), y (6), saturated (1), a_S (3), sample counter (1)]``.
-    ``wrench_measured``, ``saturated`` and ``sample_counter`` are functions of the state
-    (held between samples); the counter advances with every new sample, as the sequence
-    number of a real sensor's data stream does.
+    State, one discrete group each: ``wrench`` (``out``, 6), ``filter`` (``y``, 6),
+    ``saturated`` (1), ``sample_counter`` (1) and, with the IMU, ``acceleration_S`` (3).
+    ``wrench_measured``, ``saturated``, ``sample_counter`` and ``acceleration_S`` are
+    those groups, published without a Python callback (``DeclareStateOutputPort``;
+    held between samples); the counter advances with every new sample, as the
+    sequence number of a real sensor's data stream does.
 
     Injected faults (``faults``, :class:`~drake_grind.config.FaultConfig`): ``spike``
     and ``bias_drift`` add to the normal force reading (``f_n = -F_z``, so ``F_z``
@@ -85,10 +83,17 @@ class FTSensor(LeafSystem):
         T = 1.0 / config.rate_hz
         self._alpha = (1.0 - math.exp(-2.0 * math.pi * config.lowpass_hz * T)
                        if config.lowpass_hz > 0 else 1.0)
-        self._bias = np.array(list(config.force_bias_N) + list(config.torque_bias_Nm))
-        self._std = np.array([config.force_noise_std_N] * 3 + [config.torque_noise_std_Nm] * 3)
-        self._res = np.array([config.force_resolution_N] * 3 + [config.torque_resolution_Nm] * 3)
-        self._range = np.array([config.force_range_N] * 3 + [config.torque_range_Nm] * 3)
+        # Per-axis constants as lists of floats: the update runs at the sensor's rate and
+        # does its arithmetic on plain floats, element by element (tiny numpy calls would
+        # dominate its cost), in the order of the formulas above.
+        self._bias = [float(v) for v in list(config.force_bias_N) + list(config.torque_bias_Nm)]
+        self._std = [float(config.force_noise_std_N)] * 3 + \
+            [float(config.torque_noise_std_Nm)] * 3
+        self._res = [float(config.force_resolution_N)] * 3 + \
+            [float(config.torque_resolution_Nm)] * 3
+        self._range = [float(config.force_range_N)] * 3 + [float(config.torque_range_Nm)] * 3
+        self._noisy = any(v != 0.0 for v in self._std)
+        self._quantised = any(v > 0.0 for v in self._res)
         self._reaction_port = self.DeclareAbstractInputPort(
             "reaction_forces", AbstractValue.Make([SpatialForce()]))
         self._noise_port = self.DeclareVectorInputPort("noise", 6)
@@ -102,24 +107,23 @@ class FTSensor(LeafSystem):
             self._acc_port = self.DeclareAbstractInputPort(
                 "body_spatial_accelerations",
                 AbstractValue.Make([zero_spatial_acceleration()]))
-        self._state = self.DeclareDiscreteState(17)
+        # One discrete group per published signal, so that each output is its group.
+        self._wrench = self.DeclareDiscreteState(6)
+        self._filter = self.DeclareDiscreteState(6)
+        self._saturated = self.DeclareDiscreteState(1)
+        self._counter = self.DeclareDiscreteState(1)
+        self._groups = [self._wrench, self._filter, self._saturated, self._counter]
+        if self._imu is not None:
+            self._accel = self.DeclareDiscreteState(3)
+            self._groups.append(self._accel)
         self.DeclarePeriodicDiscreteUpdateEvent(T, 0.0, self._update)
         self.DeclareInitializationDiscreteUpdateEvent(self._update)
-        xd = {self.xd_ticket()}
-        self._measured_port = self.DeclareVectorOutputPort(
-            "wrench_measured", 6, self._calc_measured, prerequisites_of_calc=xd)
+        self._measured_port = self.DeclareStateOutputPort("wrench_measured", self._wrench)
         self._true_port = self.DeclareVectorOutputPort("wrench_true", 6, self._calc_true)
-        self._saturated_port = self.DeclareVectorOutputPort(
-            "saturated", 1, self._calc_saturated, prerequisites_of_calc=xd)
-        self._counter_port = self.DeclareVectorOutputPort(
-            "sample_counter", 1,
-            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._state).GetAtIndex(16)),
-            prerequisites_of_calc=xd)
+        self._saturated_port = self.DeclareStateOutputPort("saturated", self._saturated)
+        self._counter_port = self.DeclareStateOutputPort("sample_counter", self._counter)
         if self._imu is not None:
-            self._accel_out = self.DeclareVectorOutputPort(
-                "acceleration_S", 3,
-                lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).value()[13:16]),
-                prerequisites_of_calc=xd)
+            self._accel_out = self.DeclareStateOutputPort("acceleration_S", self._accel)
 
     def get_reaction_forces_input_port(self):
         return self._reaction_port
@@ -155,57 +159,86 @@ class FTSensor(LeafSystem):
     def config(self) -> FTSensorConfig:
         return self._config
 
-    def _true_wrench(self, context) -> np.ndarray:
-        F = self._reaction_port.Eval(context)[self._joint]  # on the tool, at S, in S
-        f = F.translational()
-        tau = F.rotational()
-        return np.array([-f[0], -f[1], -f[2], -tau[0], -tau[1], -tau[2]])
+    def _true_wrench(self, context) -> list[float]:
+        # On the tool, at S, in S; get_coeffs() is [torque; force].
+        t0, t1, t2, f0, f1, f2 = \
+            self._reaction_port.Eval(context)[self._joint].get_coeffs().tolist()
+        return [-f0, -f1, -f2, -t0, -t1, -t2]
 
     def _update(self, context, discrete_state):
-        state = context.get_discrete_state(self._state).value()
         fault = (sensor_fault_state(self._faults, context.get_time()) if self._faults
                  else None)
         if fault is not None and (fault.stale or fault.dropout):
-            new = state.copy()  # no new sample: the counter stalls
+            # No new sample: every group holds (the counter stalls); a dropout reads zero.
+            for group in self._groups:
+                discrete_state.get_mutable_vector(group).SetFrom(
+                    context.get_discrete_state(group))
             if fault.dropout:
-                new[:6] = 0.0
-            discrete_state.get_mutable_vector(self._state).SetFromVector(new)
+                discrete_state.get_mutable_vector(self._wrench).SetZero()
             return
-        true = self._true_wrench(context)
-        raw = true + self._bias
-        if self._std.any():
-            raw = raw + self._std * self._noise_port.Eval(context)
+        bias = self._bias
+        raw = self._true_wrench(context)
+        raw = [raw[i] + bias[i] for i in range(6)]
+        if self._noisy:
+            std = self._std
+            noise = self._noise_port.Eval(context).tolist()
+            raw = [raw[i] + std[i] * noise[i] for i in range(6)]
         rng = self._range
         if fault is not None:
             raw[2] -= fault.normal_offset_N  # the normal force reading is -F_z
             if fault.force_range_N is not None:
-                rng = rng.copy()
-                rng[:3] = np.minimum(rng[:3], fault.force_range_N)
-        y_prev = state[6:12]
-        y = y_prev + self._alpha * (raw - y_prev) if self._alpha < 1.0 else raw
-        q = y
-        if self._res.any():
-            res = np.where(self._res > 0, self._res, 1.0)
-            q = np.where(self._res > 0, np.round(y / res) * res, y)
-        out = np.clip(q, -rng, rng)
-        saturated = float(np.any(np.abs(q) > rng))
-        if self._imu is not None:
-            R = self._poses_port.Eval(context)[self._imu].rotation().matrix()
-            A = self._acc_port.Eval(context)[self._imu]
-            w = self._vel_port.Eval(context)[self._imu].rotational()
-            r = R @ self._imu_point_S
-            a_W = A.translational() + cross(A.rotational(), r) + cross(w, cross(w, r))
-            a_S = R.T @ a_W
+                cap = fault.force_range_N
+                rng = [r if r <= cap else cap for r in rng[:3]] + rng[3:]
+        alpha = self._alpha
+        if alpha < 1.0:
+            y_prev = context.get_discrete_state(self._filter).value().tolist()
+            y = [y_prev[i] + alpha * (raw[i] - y_prev[i]) for i in range(6)]
         else:
-            a_S = (0.0, 0.0, 0.0)
-        discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([out, y, [saturated], a_S, [state[16] + 1.0]]))
+            y = raw
+        q = _quantise(y, self._res) if self._quantised else y
+        out = list(q)
+        saturated = 0.0
+        for i in range(6):  # clip to +-range, flag while clipped (NaN passes, unflagged)
+            r = rng[i]
+            if q[i] > r:
+                out[i], saturated = r, 1.0
+            elif q[i] < -r:
+                out[i], saturated = -r, 1.0
+        discrete_state.get_mutable_vector(self._wrench).SetFromVector(out)
+        discrete_state.get_mutable_vector(self._filter).SetFromVector(y)
+        discrete_state.get_mutable_vector(self._saturated).SetAtIndex(0, saturated)
+        counter = discrete_state.get_mutable_vector(self._counter)
+        counter.SetAtIndex(0, context.get_discrete_state(self._counter).GetAtIndex(0) + 1.0)
+        if self._imu is not None:
+            discrete_state.get_mutable_vector(self._accel).SetFromVector(
+                self._imu_acceleration_S(context))
 
-    def _calc_measured(self, context, output):
-        output.SetFromVector(context.get_discrete_state(self._state).value()[:6])
+    def _imu_acceleration_S(self, context) -> np.ndarray:
+        """``a_P`` in S, from one evaluation of each body list. The two 3x3 products stay
+        in numpy (its BLAS rounds them as before); the cross products are plain floats."""
+        i = self._imu
+        R = self._poses_port.Eval(context)[i].rotation().matrix()
+        al0, al1, al2, a0, a1, a2 = self._acc_port.Eval(context)[i].get_coeffs().tolist()
+        w0, w1, w2 = self._vel_port.Eval(context)[i].rotational().tolist()
+        r0, r1, r2 = (R @ self._imu_point_S).tolist()
+        # alpha x r
+        c0, c1, c2 = al1 * r2 - al2 * r1, al2 * r0 - al0 * r2, al0 * r1 - al1 * r0
+        # w x (w x r)
+        u0, u1, u2 = w1 * r2 - w2 * r1, w2 * r0 - w0 * r2, w0 * r1 - w1 * r0
+        e0, e1, e2 = w1 * u2 - w2 * u1, w2 * u0 - w0 * u2, w0 * u1 - w1 * u0
+        return R.T @ np.array([a0 + c0 + e0, a1 + c1 + e1, a2 + c2 + e2])
 
     def _calc_true(self, context, output):
         output.SetFromVector(self._true_wrench(context))
 
-    def _calc_saturated(self, context, output):
-        output.SetAtIndex(0, context.get_discrete_state(self._state).value()[12])
+
+def _quantise(y: list[float], res: list[float]) -> list[float]:
+    """``res * round(y / res)`` (half to even, as ``np.round``) where ``res > 0``."""
+    out = list(y)
+    for i, r in enumerate(res):
+        if r > 0.0:
+            t = y[i] / r
+            # round() is exact and half-to-even; copysign keeps np.round's -0.0; a
+            # non-finite value passes through as np.round leaves it.
+            out[i] = (math.copysign(round(t), t) if t - t == 0.0 else t) * r
+    return out

@@ -93,7 +93,7 @@ def _sensor_reading(cfg, F_on_tool, noise=None, steps=1):
     s.get_reaction_forces_input_port().FixValue(ctx, AbstractValue.Make(forces))
     s.get_noise_input_port().FixValue(ctx, noise)
     for _ in range(steps):
-        ctx.SetDiscreteState(s.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector().CopyToVector())
+        ctx.SetDiscreteState(s.EvalUniquePeriodicDiscreteUpdate(ctx))  # every state group
     return (s.get_wrench_measured_output_port().Eval(ctx),
             s.get_saturated_output_port().Eval(ctx)[0])
 
