@@ -8,8 +8,7 @@ from __future__ import annotations
 
 import math
 
-from pydrake.common.value import AbstractValue
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.systems.framework import LeafSystem
 
 from drake_grind.models.gravity import (
     STANDARD_GRAVITY,
@@ -29,6 +28,7 @@ class GravityCompensator(LeafSystem):
         input_ports:
         - wrench_measured
         - sensor_abc
+        - tool_acceleration_S (with inertia)
         output_ports:
         - wrench_compensated
         - normal_force
@@ -46,9 +46,10 @@ class GravityCompensator(LeafSystem):
     robot's KUKA ``(A, B, C)``, rad, with ``R_BS = Rz(A) Ry(B) Rx(C)``.
     ``wrench_compensated`` is the wrench the workpiece exerts on the tool, in S;
     ``normal_force`` is compression positive (the tool axis +z points into the
-    workpiece). Both outputs read one cache entry, so the compensation runs once
-    per input change. Inertia of the tool is neglected (static model, as in the
-    paper). A non-finite input raises ``ValueError`` naming the port and time.
+    workpiece). The compensation is the calc of ``wrench_compensated`` (cached by
+    Drake) and ``normal_force`` reads that cached value, so it runs once per input
+    change, in two Python callbacks. Inertia of the tool is neglected (static model,
+    as in the paper). A non-finite input raises ``ValueError`` naming the port and time.
     With ``model=None`` the reading passes through uncompensated (to show what
     compensation buys).
 
@@ -75,15 +76,13 @@ class GravityCompensator(LeafSystem):
         if self._inertia:
             self._accel_port = self.DeclareVectorInputPort("tool_acceleration_S", 3)
             tickets.add(self._accel_port.ticket())
-        allocate = AbstractValue.Make(BasicVector(6))
-        self._cache = self.DeclareCacheEntry(
-            "wrench_compensated", ValueProducer(allocate=allocate.Clone, calc=self._calc_cache),
-            tickets)
-        uses_cache = {self._cache.ticket()}
+        # The compensation runs in the wrench output's own calc (a Drake output port is
+        # cached); normal_force reads that cached value. Two Python callbacks a sample.
         self._wrench_out = self.DeclareVectorOutputPort(
-            "wrench_compensated", 6, self._calc_wrench, prerequisites_of_calc=uses_cache)
+            "wrench_compensated", 6, self._calc_wrench, prerequisites_of_calc=tickets)
         self._normal_out = self.DeclareVectorOutputPort(
-            "normal_force", 1, self._calc_normal, prerequisites_of_calc=uses_cache)
+            "normal_force", 1, self._calc_normal,
+            prerequisites_of_calc={self._wrench_out.cache_entry().ticket()})
 
     # Port getters (Drake style: never reach a port by index).
     def get_wrench_measured_input_port(self):
@@ -109,17 +108,19 @@ class GravityCompensator(LeafSystem):
     @staticmethod
     def _read_input(port, context) -> list[float]:
         vals = port.Eval(context).tolist()
-        for i, v in enumerate(vals):
-            if not math.isfinite(v):
-                raise ValueError(f"input '{port.get_name()}'[{i}] is {v} at "
-                                 f"t = {context.get_time():.6f} s; the input must be finite")
+        if not math.isfinite(sum(vals)):  # one test for all (a finite sum may overflow)
+            for i, v in enumerate(vals):
+                if not math.isfinite(v):
+                    raise ValueError(f"input '{port.get_name()}'[{i}] is {v} at "
+                                     f"t = {context.get_time():.6f} s; the input must be "
+                                     "finite")
         return vals
 
-    def _calc_cache(self, context, value):
+    def _calc_wrench(self, context, output):
         w = self._read_input(self._wrench_port, context)
         a, b, c = self._read_input(self._abc_port, context)
         if self._model is None:
-            value.get_mutable_value().SetFromVector(w)
+            output.SetFromVector(w)
             return
         g = gravity_direction_from_abc(a, b, c)
         if self._inertia:
@@ -129,10 +130,7 @@ class GravityCompensator(LeafSystem):
             ax, ay, az = self._read_input(self._accel_port, context)
             g = (g[0] - ax / STANDARD_GRAVITY, g[1] - ay / STANDARD_GRAVITY,
                  g[2] - az / STANDARD_GRAVITY)
-        value.get_mutable_value().SetFromVector(self._model.compensate_direction(w, g))
-
-    def _calc_wrench(self, context, output):
-        output.SetFromVector(self._cache.Eval(context).value())
+        output.SetFromVector(self._model.compensate_direction(w, g))
 
     def _calc_normal(self, context, output):
-        output.SetAtIndex(0, -self._cache.Eval(context)[2])
+        output.SetAtIndex(0, -self._wrench_out.Eval(context)[2])

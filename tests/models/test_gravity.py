@@ -10,7 +10,9 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_grind.models.gravity import (
     IDENTIFICATION_POSES_ABC_DEG,
+    STANDARD_GRAVITY,
     ToolGravityModel,
+    gravity_direction_from_abc,
     identification_poses_abc,
     identify_tool_gravity,
     identify_tool_gravity_abc,
@@ -492,3 +494,48 @@ def test_compensator_in_a_diagram_reads_the_contact_force(f_n):
                                rtol=0, atol=1e-12)
     np.testing.assert_allclose(diagram.GetOutputPort("wrench_compensated").Eval(context), contact,
                                rtol=0, atol=1e-12)
+
+
+def _compensated_before(model, reading, abc, accel):
+    """The compensator's output as computed before it lost its separate cache entry."""
+    w = [float(v) for v in reading]
+    if model is None:
+        return w
+    g = gravity_direction_from_abc(*abc)
+    if accel is not None:
+        g = (g[0] - accel[0] / STANDARD_GRAVITY, g[1] - accel[1] / STANDARD_GRAVITY,
+             g[2] - accel[2] / STANDARD_GRAVITY)
+    return model.compensate_direction(w, g)
+
+
+@pytest.mark.parametrize("model, inertia", [(MODEL, False), (MODEL, True), (None, False)],
+                         ids=["static", "inertia", "no_model"])
+def test_compensator_outputs_equal_the_previous_computation_bit_for_bit(model, inertia):
+    system = GravityCompensator(model, inertia=inertia)
+    rng = np.random.default_rng(3)
+    context = system.CreateDefaultContext()
+    for k in range(50):
+        reading = rng.normal(size=6) * [10, 10, 10, 1, 1, 1]
+        abc = rng.uniform(-math.pi, math.pi, 3)
+        accel = rng.normal(size=3) * 2.0 if inertia else None
+        system.get_wrench_measured_input_port().FixValue(context, reading)
+        system.get_sensor_abc_input_port().FixValue(context, abc)
+        if inertia:
+            system.get_tool_acceleration_S_input_port().FixValue(context, accel)
+        expected = _compensated_before(model, reading, abc, accel)
+        # normal_force first: it must compute the cached wrench itself.
+        np.testing.assert_array_equal(system.get_normal_force_output_port().Eval(context),
+                                      [-expected[2]], err_msg=f"sample {k}")
+        np.testing.assert_array_equal(
+            system.get_wrench_compensated_output_port().Eval(context), expected,
+            err_msg=f"sample {k}")
+
+
+def test_compensator_rejects_nan_acceleration_and_accepts_huge_finite_readings():
+    system = GravityCompensator(MODEL, inertia=True)
+    context = _fixed_context(system, np.full(6, 1e308), np.zeros(3))  # the sum overflows
+    system.get_tool_acceleration_S_input_port().FixValue(context, [0.0, np.inf, 0.0])
+    with pytest.raises(ValueError, match=r"input 'tool_acceleration_S'\[1\] is inf at t = 0"):
+        system.get_normal_force_output_port().Eval(context)
+    system.get_tool_acceleration_S_input_port().FixValue(context, [0.0, 0.0, 0.0])
+    assert system.get_wrench_compensated_output_port().Eval(context)[0] == 1e308
