@@ -16,7 +16,68 @@ from pydrake.multibody.inverse_kinematics import (
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
-__all__ = ["RobotInterface"]
+__all__ = ["RobotInterface", "CLOSED_FORM_MAX_CONDITION", "closed_form_joint_velocities"]
+
+#: Largest condition number ``sigma_max / sigma_min`` of the 6 x 6 Jacobian for which the
+#: interface takes the closed-form step ``J^-1 V``. The solve then loses at most
+#: ~1e3 * 2e-16 relative accuracy, and Drake's DiffIK sees a full-rank J (its LU rank
+#: test fails only near 1e15), so there its program is the LP whose optimum, when no
+#: limit is active, is that same step. The blade-patch job stays below about 10.
+CLOSED_FORM_MAX_CONDITION = 1.0e3
+
+
+def closed_form_joint_velocities(J, V, q, dt, position_limits, velocity_limits,
+                                 max_condition: float = CLOSED_FORM_MAX_CONDITION):
+    """The differential-IK step in closed form, or ``None`` where only the QP will do.
+
+    Drake's ``DoDifferentialInverseKinematics`` (square, full-rank ``J``, no joint
+    centering) solves ``max alpha`` s.t. ``J v = alpha V``, ``0 <= alpha <= 1``, the
+    velocity limits and ``q + dt v`` within the position limits. When
+    ``v = J^-1 V`` satisfies the limits, ``alpha = 1`` is attained and that ``v`` is
+    the program's unique solution: this function returns it. It returns ``None``
+    (the caller solves the program) when ``J`` is not square, when its condition number
+    exceeds ``max_condition`` (near a singularity) or is not finite, or when ``v``
+    breaks a velocity limit or ``q + dt v`` a position limit.
+
+    Parameters
+    ----------
+    J : ndarray, shape (6, n)
+        Spatial-velocity Jacobian of the TCP (angular rows first), 1/s and m.
+    V : ndarray, shape (6,)
+        Desired spatial velocity ``[w; v]``, rad/s and m/s.
+    q : ndarray, shape (n,)
+        Current joint positions, rad.
+    dt : float
+        Step, s.
+    position_limits, velocity_limits : (sequence, sequence)
+        Lower and upper joint position (rad) and velocity (rad/s) limits (lists of
+        floats are the fastest).
+    max_condition : float
+        Largest accepted ``sigma_max / sigma_min`` of ``J``.
+
+    Returns
+    -------
+    ndarray, shape (n,), or None
+        Joint velocities, rad/s.
+    """
+    if J.shape[0] != J.shape[1]:
+        return None
+    try:
+        sv = np.linalg.svd(J, compute_uv=False)
+        if not (sv[-1] > 0.0 and sv[0] <= max_condition * sv[-1]):  # False for NaN too
+            return None
+        v = np.linalg.solve(J, V)
+    except np.linalg.LinAlgError:  # a non-finite J
+        return None
+    q_next = q + dt * v
+    # Element by element on floats (four np.all calls cost more than the loop).
+    for vi, lo, hi in zip(v.tolist(), *velocity_limits, strict=True):
+        if not lo <= vi <= hi:  # False for NaN too
+            return None
+    for qi, lo, hi in zip(q_next.tolist(), *position_limits, strict=True):
+        if not lo <= qi <= hi:
+            return None
+    return v
 
 
 class RobotInterface(LeafSystem):
@@ -44,8 +105,12 @@ class RobotInterface(LeafSystem):
         d_prev  <- d_prev + dt u
         X_target = X_WT_nominal * translation(d_prev)
         V        = [log(R_target R_cmd^T) / dt ; (p_target - p_cmd) / dt]
-        v_next    = DoDifferentialInverseKinematics(q_cmd, V, J(q_cmd))  (joint limits)
+        v_next   = J(q_cmd)^-1 V   if cond J <= CLOSED_FORM_MAX_CONDITION and v_next
+                                   and q_cmd + dt v_next are within the joint limits,
+                 = DoDifferentialInverseKinematics(q_cmd, V, J(q_cmd))  otherwise
         q_cmd    <- q_cmd + dt v_next
+
+    (the two agree where both apply: see :func:`closed_form_joint_velocities`).
 
     Output ``desired_state = [q_cmd - (1 - s) dt v_next, v_next]``, ``s`` the
     fraction of the current cycle elapsed (the set-point ramps from the previous
@@ -56,8 +121,11 @@ class RobotInterface(LeafSystem):
     commanded TCP lags its target by more than ``tracking_error_limit`` (an unreachable target or a
     singularity), the update raises ``RuntimeError`` saying where and why.
 
-    State: ``[q_cmd (n), v_next (n), d_prev (3), limited_cycles (1), u_ff (n),
-    u_prev (3), t_update (1)]``; ``d_prev`` starts at ``initial_correction`` (where the
+    State, in discrete groups: ``command`` ``[q_cmd (n), v_next (n), t_update (1)]``,
+    ``correction`` ``d_prev`` (3), ``limited_cycles`` (1), ``feedforward`` ``u_ff`` (n) and
+    ``rate`` ``u_prev`` (3); ``correction_applied``, ``limited_cycles`` and
+    ``actuation_feedforward`` publish their groups without a Python callback
+    (``DeclareStateOutputPort``). ``d_prev`` starts at ``initial_correction`` (where the
     tool is, relative to the nominal pose, at t = 0), so the first target is there.
     A non-finite correction raises ``RuntimeError``. A
     private plant Context is used as scratch space for kinematics only (it
@@ -88,34 +156,33 @@ class RobotInterface(LeafSystem):
                                           plant.GetVelocityUpperLimits()))
         params.set_joint_centering_gain(np.zeros((n, n)))
         self._params = params
+        self._position_limits = (plant.GetPositionLowerLimits().tolist(),
+                                 plant.GetPositionUpperLimits().tolist())
+        self._velocity_limits = (plant.GetVelocityLowerLimits().tolist(),
+                                 plant.GetVelocityUpperLimits().tolist())
+        self._world = plant.world_frame()
+        self._zero3 = np.zeros(3)
+        self._zero_v = np.zeros(n)
         q0 = np.asarray(q0, dtype=float)
         plant.SetPositions(self._scratch, q0)
         u_ff0 = -plant.CalcGravityGeneralizedForces(self._scratch)
-        self._state = self.DeclareDiscreteState(
-            np.concatenate([q0, np.zeros(n), np.asarray(initial_correction, dtype=float), [0.0],
-                            u_ff0, np.zeros(3), [-period]]))
+        self._command = self.DeclareDiscreteState(np.concatenate([q0, np.zeros(n), [-period]]))
+        self._correction = self.DeclareDiscreteState(
+            np.asarray(initial_correction, dtype=float))
+        self._limited = self.DeclareDiscreteState(1)
+        self._feedforward = self.DeclareDiscreteState(u_ff0)
+        self._rate = self.DeclareDiscreteState(3)
         self._nominal_port = self.DeclareAbstractInputPort(
             "X_WT_nominal", AbstractValue.Make(RigidTransform()))
         self._correction_port = self.DeclareVectorInputPort("correction_T", 3)
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
-        xd = {self.xd_ticket()}
         self._desired_port = self.DeclareVectorOutputPort(
             "desired_state", 2 * n, self._calc_desired_state,
-            prerequisites_of_calc={self.xd_ticket(), self.time_ticket()})
-        self._tcp_port = self.DeclareVectorOutputPort(
-            "correction_applied", 3,
-            lambda c, o: o.SetFromVector(
-                c.get_discrete_state(self._state).value()[2 * n:2 * n + 3]),
-            prerequisites_of_calc=xd)
-        self._limited_port = self.DeclareVectorOutputPort(
-            "limited_cycles", 1,
-            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._state).value()[2 * n + 3]),
-            prerequisites_of_calc=xd)
-        self._ff_port = self.DeclareVectorOutputPort(
-            "actuation_feedforward", n,
-            lambda c, o: o.SetFromVector(
-                c.get_discrete_state(self._state).value()[2 * n + 4:3 * n + 4]),
-            prerequisites_of_calc=xd)
+            prerequisites_of_calc={self.discrete_state_ticket(self._command),
+                                   self.time_ticket()})
+        self._tcp_port = self.DeclareStateOutputPort("correction_applied", self._correction)
+        self._limited_port = self.DeclareStateOutputPort("limited_cycles", self._limited)
+        self._ff_port = self.DeclareStateOutputPort("actuation_feedforward", self._feedforward)
 
     def get_X_WT_nominal_input_port(self):
         return self._nominal_port
@@ -138,21 +205,23 @@ class RobotInterface(LeafSystem):
     def _calc_desired_state(self, context, output):
         # Interpolate within the cycle, as the robot's own interpolator does: the
         # set-point ramps from the previous command to the new one over the cycle.
+        # Plain floats: this runs at every plant step (tiny numpy calls would dominate).
         n = self._n
-        s = context.get_discrete_state(self._state).value()
-        q, v = s[:n], s[n:2 * n]
+        s = context.get_discrete_state(self._command).value().tolist()
         # Elapsed fraction since the last update (stored in the state), so that at an
         # update instant the plant sees the end of the old ramp, not its start.
-        frac = min(max((context.get_time() - s[3 * n + 7]) / self._period, 0.0), 1.0)
-        output.SetFromVector(np.concatenate([q - (1.0 - frac) * self._period * v, v]))
+        frac = (context.get_time() - s[2 * n]) / self._period
+        frac = 0.0 if frac < 0.0 else 1.0 if frac > 1.0 else frac
+        c = (1.0 - frac) * self._period
+        v = s[n:2 * n]
+        output.get_mutable_value()[:] = [qi - c * vi for qi, vi in zip(s[:n], v, strict=True)] + v
 
     def _update(self, context, discrete_state):
         n = self._n
-        s = context.get_discrete_state(self._state).value()
-        q = s[:n]
-        d_prev = s[2 * n:2 * n + 3]
-        limited = s[2 * n + 3]
-        u_prev = s[3 * n + 4:3 * n + 7]
+        q = context.get_discrete_state(self._command).value()[:n]
+        d_prev = context.get_discrete_state(self._correction).value()
+        limited = context.get_discrete_state(self._limited).GetAtIndex(0)
+        u_prev = context.get_discrete_state(self._rate).value()
         X_nom = self._nominal_port.Eval(context)
         request = self._correction_port.Eval(context)
         if not np.all(np.isfinite(request)):
@@ -160,31 +229,33 @@ class RobotInterface(LeafSystem):
                                f"t = {context.get_time():.3f} s ({request.tolist()} m)")
         d, u, was_limited = self._limit_motion(request, d_prev, u_prev)
         limited += was_limited
-        X_des = X_nom @ RigidTransform(d)
+        X_des = X_nom @ RigidTransform(p=d)
         p_des = X_des.translation()
-        plant, ctx = self._plant, self._scratch
+        plant, ctx, world = self._plant, self._scratch, self._world
         plant.SetPositions(ctx, q)
-        X_cmd = plant.CalcRelativeTransform(ctx, plant.world_frame(), self._frame)
+        X_cmd = plant.CalcRelativeTransform(ctx, world, self._frame)
         R_err = X_des.rotation() @ X_cmd.rotation().inverse()
         aa = R_err.ToAngleAxis()
         w = aa.axis() * aa.angle() / self._period
         v = (p_des - X_cmd.translation()) / self._period
         J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, self._frame,
-                                              np.zeros(3), plant.world_frame(),
-                                              plant.world_frame())
-        result = DoDifferentialInverseKinematics(q, np.zeros(n), np.concatenate([w, v]), J,
-                                                 self._params)
+                                              self._zero3, world, world)
+        V = np.concatenate([w, v])
         t = context.get_time()
-        if result.status == DifferentialInverseKinematicsStatus.kNoSolutionFound:
-            sv = np.linalg.svd(J, compute_uv=False)
-            raise RuntimeError(
-                f"robot interface: no joint motion reaches the TCP target at t = {t:.3f} s "
-                f"(target p = {np.round(p_des, 4).tolist()} m; smallest singular value of "
-                f"the Jacobian {sv[-1]:.2e}): the target is out of reach or at a singularity")
-        v_next = np.asarray(result.joint_velocities).ravel()
+        v_next = closed_form_joint_velocities(J, V, q, self._period, self._position_limits,
+                                              self._velocity_limits)
+        if v_next is None:  # near a singularity or a limit: the QP
+            result = DoDifferentialInverseKinematics(q, self._zero_v, V, J, self._params)
+            if result.status == DifferentialInverseKinematicsStatus.kNoSolutionFound:
+                sv = np.linalg.svd(J, compute_uv=False)
+                raise RuntimeError(
+                    f"robot interface: no joint motion reaches the TCP target at t = {t:.3f} s "
+                    f"(target p = {np.round(p_des, 4).tolist()} m; smallest singular value of "
+                    f"the Jacobian {sv[-1]:.2e}): the target is out of reach or at a singularity")
+            v_next = np.asarray(result.joint_velocities).ravel()
         q_next = q + self._period * v_next
         plant.SetPositions(ctx, q_next)
-        p_cmd = plant.CalcRelativeTransform(ctx, plant.world_frame(), self._frame).translation()
+        p_cmd = plant.CalcRelativeTransform(ctx, world, self._frame).translation()
         lag = float(np.linalg.norm(p_des - p_cmd))
         if lag > self._limit:
             lo, hi = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
@@ -196,8 +267,15 @@ class RobotInterface(LeafSystem):
                 f"{np.round(p_des, 4).tolist()} m; joint {j + 1} is {np.degrees(margin[j]):.1f} "
                 f"deg from its limit): the target is out of reach or at a singularity")
         u_ff = -plant.CalcGravityGeneralizedForces(ctx)  # ctx holds q_next
-        discrete_state.get_mutable_vector(self._state).SetFromVector(
-            np.concatenate([q_next, v_next, d, [limited], u_ff, u, [t]]))
+        write = discrete_state.get_mutable_value  # a group's values, as a numpy view
+        command = write(self._command)
+        command[:n] = q_next
+        command[n:2 * n] = v_next
+        command[2 * n] = t
+        write(self._correction)[:] = d
+        write(self._limited)[0] = limited
+        write(self._feedforward)[:] = u_ff
+        write(self._rate)[:] = u
 
     def _limit_motion(self, p_goal, p_prev, v_prev):
         """Next applied correction under the interface's speed and acceleration limits."""
