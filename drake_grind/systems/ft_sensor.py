@@ -204,14 +204,13 @@ class FTSensor(LeafSystem):
                 out[i], saturated = r, 1.0
             elif q[i] < -r:
                 out[i], saturated = -r, 1.0
-        discrete_state.get_mutable_vector(self._wrench).SetFromVector(out)
-        discrete_state.get_mutable_vector(self._filter).SetFromVector(y)
-        discrete_state.get_mutable_vector(self._saturated).SetAtIndex(0, saturated)
-        counter = discrete_state.get_mutable_vector(self._counter)
-        counter.SetAtIndex(0, context.get_discrete_state(self._counter).GetAtIndex(0) + 1.0)
+        write = discrete_state.get_mutable_value  # a group's values, as a numpy view
+        write(self._wrench)[:] = out
+        write(self._filter)[:] = y
+        write(self._saturated)[0] = saturated
+        write(self._counter)[0] = context.get_discrete_state().value(self._counter)[0] + 1.0
         if self._imu is not None:
-            discrete_state.get_mutable_vector(self._accel).SetFromVector(
-                self._imu_acceleration_S(context))
+            write(self._accel)[:] = self._imu_acceleration_S(context)
 
     def _imu_acceleration_S(self, context) -> np.ndarray:
         """``a_P`` in S, from one evaluation of each body list. The two 3x3 products stay

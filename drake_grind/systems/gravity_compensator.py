@@ -120,7 +120,7 @@ class GravityCompensator(LeafSystem):
         w = self._read_input(self._wrench_port, context)
         a, b, c = self._read_input(self._abc_port, context)
         if self._model is None:
-            output.SetFromVector(w)
+            output.get_mutable_value()[:] = w
             return
         g = gravity_direction_from_abc(a, b, c)
         if self._inertia:
@@ -130,7 +130,7 @@ class GravityCompensator(LeafSystem):
             ax, ay, az = self._read_input(self._accel_port, context)
             g = (g[0] - ax / STANDARD_GRAVITY, g[1] - ay / STANDARD_GRAVITY,
                  g[2] - az / STANDARD_GRAVITY)
-        output.SetFromVector(self._model.compensate_direction(w, g))
+        output.get_mutable_value()[:] = self._model.compensate_direction(w, g)
 
     def _calc_normal(self, context, output):
         output.SetAtIndex(0, -self._wrench_out.Eval(context)[2])
