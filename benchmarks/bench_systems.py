@@ -30,6 +30,7 @@ the two steps (joint velocities, rad/s, and the TCP position after the step, m).
 these machines are shared and timings are noisy.
 
     python benchmarks/bench_systems.py [--repeats 7] [--calls 2000] [--at 2.0] [--no-job]
+        [--no-bench] [--job-set KEY=VALUE ...]
 """
 
 from __future__ import annotations
@@ -700,8 +701,9 @@ def job_paths(scenario_overrides=SMALL_JOB):
         robot_interface_module.closed_form_joint_velocities = original
     a = np.array(rows)
     closed = int(a[:, 0].sum())
-    print(f"\nsmall blade-patch job ({r.t[-1]:.2f} s simulated, {r.run_status}): {len(a)} RSI "
-          f"cycles, closed form {closed} ({100.0 * closed / len(a):.1f} %), QP {len(a) - closed}")
+    print(f"\nblade-patch job {list(scenario_overrides)} ({r.t[-1]:.2f} s simulated, "
+          f"{r.run_status}): {len(a)} RSI cycles, closed form {closed} "
+          f"({100.0 * closed / len(a):.1f} %), QP {len(a) - closed}")
     print(f"  condition number of J: {a[:, 1].min():.2f} .. {a[:, 1].max():.2f} "
           f"(closed form up to {robot_interface_module.CLOSED_FORM_MAX_CONDITION:g})")
     if closed:
@@ -717,10 +719,16 @@ def main():
     ap.add_argument("--at", type=float, default=2.0, help="snapshot time of the job, s")
     ap.add_argument("--no-job", dest="job", action="store_false",
                     help="skip the instrumented job run")
+    ap.add_argument("--no-bench", dest="bench", action="store_false",
+                    help="skip the per-call timings")
+    ap.add_argument("--job-set", nargs="*", default=SMALL_JOB, metavar="KEY=VALUE",
+                    help="overrides of the instrumented blade-patch job (default: the small "
+                         "job; give none for the full blade-patch)")
     args = ap.parse_args()
-    bench(args)
+    if args.bench:
+        bench(args)
     if args.job:
-        job_paths()
+        job_paths(args.job_set)
 
 
 if __name__ == "__main__":

@@ -22,7 +22,8 @@ __all__ = ["RobotInterface", "CLOSED_FORM_MAX_CONDITION", "closed_form_joint_vel
 #: interface takes the closed-form step ``J^-1 V``. The solve then loses at most
 #: ~1e3 * 2e-16 relative accuracy, and Drake's DiffIK sees a full-rank J (its LU rank
 #: test fails only near 1e15), so there its program is the LP whose optimum, when no
-#: limit is active, is that same step. The blade-patch job stays below about 10.
+#: limit is active, is that same step. The blade-patch job (one pass) sees 5.3 to 5.9;
+#: the wrist singularity (A5 = 0) is far above.
 CLOSED_FORM_MAX_CONDITION = 1.0e3
 
 
@@ -224,7 +225,7 @@ class RobotInterface(LeafSystem):
         u_prev = context.get_discrete_state(self._rate).value()
         X_nom = self._nominal_port.Eval(context)
         request = self._correction_port.Eval(context)
-        if not np.all(np.isfinite(request)):
+        if not np.isfinite(request).all():
             raise RuntimeError(f"robot interface: the requested correction is not finite at "
                                f"t = {context.get_time():.3f} s ({request.tolist()} m)")
         d, u, was_limited = self._limit_motion(request, d_prev, u_prev)
