@@ -10,13 +10,13 @@ PACKAGE = Path(__file__).resolve().parents[1] / "drake_grind"
 
 #: Rank of each layer; a module may import from its own layer or a lower one. The
 #: top-level modules beside the folders are shared infrastructure: the typed
-#: configuration and its YAML loader (config, scenarios, validation), the run loop, the
-#: metrics and the plots of results (running, metrics, plotting); analysis and the CLI
-#: sit on top.
+#: configuration and its YAML loader (config, scenarios, validation), the run loop and
+#: its helpers (running, signal_spool, parallel), the metrics and the plots of results
+#: (metrics, plotting); analysis and the CLI sit on top.
 RANK = {
     "validation": 0, "config": 0, "scenarios": 1,
     "models": 1,
-    "running": 2, "metrics": 2, "plotting": 2, "results": 2, "tables": 2, "systems": 2,
+    "running": 2, "signal_spool": 2, "parallel": 2, "metrics": 2, "plotting": 2, "results": 2, "tables": 2, "systems": 2,
     "line": 3, "cell": 3,
     "analysis": 4, "job": 4,
     "faults": 5,
