@@ -266,18 +266,20 @@ def _wheel_points_W(X_WT: RigidTransform) -> np.ndarray:
 
 
 def make_robot_interface(plant, arm_model, q0, arm: RobotArmConfig,
-                         initial_correction=(0.0, 0.0, 0.0)) -> RobotInterface:
+                         initial_correction=(0.0, 0.0, 0.0), *,
+                         closed_form: bool = True) -> RobotInterface:
     """The robot interface of ``arm`` (its rate, correction limits, lag limit; SI).
 
     ``initial_correction`` (m, in the nominal tool frame) is the correction already
-    applied at t = 0, so that the first target is where the tool is.
+    applied at t = 0, so that the first target is where the tool is. ``closed_form=False``
+    solves Drake's DiffIK program on every cycle (the benchmarks' reference).
     """
     return RobotInterface(
         plant, arm_model.arm, arm_model.tcp_frame, q0, period=arm.interface_period,
         max_correction_m=1e-3 * arm.max_correction_per_cycle_mm,
         max_acceleration=arm.max_acceleration,
         tracking_error_limit_m=1e-3 * arm.tracking_error_limit_mm,
-        initial_correction=initial_correction)
+        initial_correction=initial_correction, closed_form=closed_form)
 
 
 def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, environment,

@@ -53,6 +53,7 @@ __all__ = [
     "gravity_direction_from_abc",
     "kuka_abc_to_rotation",
     "rotation_to_kuka_abc",
+    "kuka_abc_of_rows",
     "simulate_sensor_readings",
 ]
 
@@ -137,16 +138,29 @@ def rotation_to_kuka_abc(R) -> tuple[float, float, float]:
     roll). The sensor-frame weight does not depend on it (at ``B = +-90`` it is
     ``[+-G, 0, 0]`` for any A, C).
     """
-    if not isinstance(R, RotationMatrix):
+    if isinstance(R, RotationMatrix):
+        rows = R.matrix().tolist()
+    else:
         M = _as_matrix("R", R)
         _check_rotation("R", M)
-        R = RotationMatrix(M)
-    rpy = RollPitchYaw(R)
-    b = rpy.pitch_angle()
+        rows = M.tolist()
+    return kuka_abc_of_rows(rows)
+
+
+def kuka_abc_of_rows(rows) -> tuple[float, float, float]:
+    """:func:`rotation_to_kuka_abc` of a rotation given as three rows of floats (unchecked).
+
+    ``B = atan2(-R20, hypot(R00, R10))``, ``A = atan2(R10, R00)``, ``C = atan2(R21, R22)``:
+    Drake's ``RollPitchYaw`` angles to a few ulp (the tests hold them to 1e-13 rad), in
+    plain floats for the 1 kHz path.
+    """
+    r0, r1, r2 = rows  # rows of R (a 3 x 4 pose's rows will do: the 4th entry is unused)
+    r00, r01, r10, r11, r20, r21, r22 = r0[0], r0[1], r1[0], r1[1], r2[0], r2[1], r2[2]
+    cb = math.hypot(r00, r10)
+    b = math.atan2(-r20, cb)
     if abs(math.cos(b)) < _GIMBAL_LOCK_COS_B:
-        M = R.matrix()
-        return math.atan2(-M[0, 1], M[1, 1]), b, 0.0
-    return rpy.yaw_angle(), b, rpy.roll_angle()
+        return math.atan2(-r01, r11), b, 0.0
+    return math.atan2(r10, r00), b, math.atan2(r21, r22)
 
 
 # ---------------------------------------------------------------------------

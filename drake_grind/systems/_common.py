@@ -13,7 +13,7 @@ import numpy as np
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialAcceleration, SpatialVelocity
 
-from drake_grind.models.gravity import rotation_to_kuka_abc
+from drake_grind.models.gravity import kuka_abc_of_rows
 from drake_grind.models.scalar import if_then_else
 
 
@@ -71,7 +71,10 @@ def measure_tool(X_WS: RigidTransform, X_ST: RigidTransform, X_WTn: RigidTransfo
     from the nominal pose ``X_WTn`` (m), the sensor frame's KUKA angles (rad)
     and the TCP position (m).
     """
-    X_WT = X_WS @ X_ST
-    p = X_WT.translation()
-    x = float((p - X_WTn.translation()) @ X_WTn.rotation().col(2))
-    return x, rotation_to_kuka_abc(X_WS.rotation()), p
+    # Plain floats (a 1 kHz path): p_WT = R_WS p_ST + p_WS, x = (p_WT - p_n) . z_n.
+    rows = X_WS.GetAsMatrix34().tolist()
+    s0, s1, s2 = X_ST.translation().tolist()
+    p = [r[0] * s0 + r[1] * s1 + r[2] * s2 + r[3] for r in rows]
+    (_, _, z0, n0), (_, _, z1, n1), (_, _, z2, n2) = X_WTn.GetAsMatrix34().tolist()
+    x = (p[0] - n0) * z0 + (p[1] - n1) * z1 + (p[2] - n2) * z2
+    return x, kuka_abc_of_rows(rows), np.array(p)

@@ -16,6 +16,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.multibody.tree import BodyIndex
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from drake_grind.config import SurfaceConfig
@@ -25,6 +26,13 @@ from drake_grind.models.wheel_contact import NO_MAP, fixture_contact, workpiece_
 from drake_grind.systems._common import cross, schedule_value, zero_spatial_velocity
 
 __all__ = ["EnvironmentSpring3D", "WorkpieceSpring3D"]
+
+
+def _kernel_pose_args():
+    """The tool's pose and velocity as the simulation hands them to the kernel (the same
+    array layouts and flags, so that the warm-up loads the variant the run calls)."""
+    X, V = RigidTransform(), zero_spatial_velocity()
+    return X.rotation().matrix(), X.translation(), V.translational(), V.rotational()
 
 
 class EnvironmentSpring3D(LeafSystem):
@@ -73,6 +81,9 @@ class EnvironmentSpring3D(LeafSystem):
         self._X_ST = X_ST
         pts_T = wheel_points_T(wheel_outer_radius, config.rim_points)
         self._pts_S = (X_ST.rotation().matrix() @ pts_T.T).T + X_ST.translation()
+        applied = ExternallyAppliedSpatialForce()
+        applied.body_index = BodyIndex(int(tool_body_index))
+        self._applied, self._zero3 = [applied], np.zeros(3)
         self._poses_port = self.DeclareAbstractInputPort(
             "body_poses", AbstractValue.Make([RigidTransform()]))
         self._vel_port = self.DeclareAbstractInputPort(
@@ -96,6 +107,17 @@ class EnvironmentSpring3D(LeafSystem):
             prerequisites_of_calc=dep)
         self._surface_port = self.DeclareVectorOutputPort(
             "surface", 2, self._calc_surface, prerequisites_of_calc={self.time_ticket()})
+        if self._use_kernel:
+            self._warm_up()
+
+    def _warm_up(self) -> None:
+        """Load the compiled kernel now (from numba's cache, or compile it): its first call
+        costs 0.1-2 s, which belongs to the build, not to the simulation's first step."""
+        g, cfg = self._geometry, self._config
+        R, p, v, w = _kernel_pose_args()
+        fixture_contact(self._pts_S, R, p, v, w, g.kind != "plate", g.R, g.p0,
+                        g.x0, g.z0, 0.0, 1.0, cfg.b_e, cfg.mu, cfg.sliding_speed_eps,
+                        np.zeros(11))
 
     def get_body_poses_input_port(self):
         return self._poses_port
@@ -190,11 +212,10 @@ class EnvironmentSpring3D(LeafSystem):
         if c[0] <= 0.0:
             output.set_value([])
             return
-        f = ExternallyAppliedSpatialForce()
-        f.body_index = self._body
+        f = self._applied[0]  # one force object, refilled (set_value copies it out)
         f.p_BoBq_B = c[7:10]
-        f.F_Bq_W = SpatialForce(np.zeros(3), c[1:4])
-        output.set_value([f])
+        f.F_Bq_W = SpatialForce(self._zero3, c[1:4])
+        output.set_value(self._applied)
 
     def _calc_surface(self, context, output):
         k_e, x_e = self._scheduled(context.get_time())
@@ -217,6 +238,24 @@ class WorkpieceSpring3D(EnvironmentSpring3D):
                          faults=faults, use_kernel=use_kernel)
         self._surface_kernel = geometry.surface.kernel_params()
         self._map_port = self.DeclareAbstractInputPort("removal_map", AbstractValue.Make(None))
+        if self._use_kernel and self._surface_kernel is not None:
+            self._warm_up_workpiece()
+
+    def _warm_up(self) -> None:
+        pass  # the fixture kernel is not used here; see _warm_up_workpiece
+
+    def _warm_up_workpiece(self) -> None:
+        """Load both variants of the kernel (without a map, and with a removal map's
+        read-only heights) before the simulation (see EnvironmentSpring3D._warm_up)."""
+        kind, sp = self._surface_kernel
+        g, cfg = self._geometry, self._config
+        R, p, v, w = _kernel_pose_args()
+        heights = np.zeros((2, 2))
+        heights.flags.writeable = False
+        for h, has_map in ((NO_MAP, False), (heights, True)):
+            workpiece_contact(self._pts_S, R, p, v, w, g.R_WP, g.p_WP, kind, sp, h,
+                              0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, has_map, 0.0, 1.0, cfg.b_e,
+                              cfg.mu, cfg.sliding_speed_eps, np.zeros(11))
 
     def get_removal_map_input_port(self):
         return self._map_port

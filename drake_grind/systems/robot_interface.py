@@ -111,7 +111,8 @@ class RobotInterface(LeafSystem):
                  = DoDifferentialInverseKinematics(q_cmd, V, J(q_cmd))  otherwise
         q_cmd    <- q_cmd + dt v_next
 
-    (the two agree where both apply: see :func:`closed_form_joint_velocities`).
+    (the two agree where both apply: see :func:`closed_form_joint_velocities`; with
+    ``closed_form=False`` the program is solved on every cycle).
 
     Output ``desired_state = [q_cmd - (1 - s) dt v_next, v_next]``, ``s`` the
     fraction of the current cycle elapsed (the set-point ramps from the previous
@@ -135,8 +136,10 @@ class RobotInterface(LeafSystem):
 
     def __init__(self, plant, arm_instance, tcp_frame, q0, *, period: float,
                  max_correction_m: float, max_acceleration: float,
-                 tracking_error_limit_m: float, initial_correction=(0.0, 0.0, 0.0)):
+                 tracking_error_limit_m: float, initial_correction=(0.0, 0.0, 0.0),
+                 closed_form: bool = True):
         super().__init__()
+        self._closed_form = bool(closed_form)
         self._plant = plant
         self._arm = arm_instance
         self._frame = tcp_frame
@@ -243,8 +246,9 @@ class RobotInterface(LeafSystem):
                                               self._zero3, world, world)
         V = np.concatenate([w, v])
         t = context.get_time()
-        v_next = closed_form_joint_velocities(J, V, q, self._period, self._position_limits,
-                                              self._velocity_limits)
+        v_next = (closed_form_joint_velocities(J, V, q, self._period, self._position_limits,
+                                               self._velocity_limits)
+                  if self._closed_form else None)
         if v_next is None:  # near a singularity or a limit: the QP
             result = DoDifferentialInverseKinematics(q, self._zero_v, V, J, self._params)
             if result.status == DifferentialInverseKinematicsStatus.kNoSolutionFound:

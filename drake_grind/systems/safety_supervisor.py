@@ -417,11 +417,10 @@ class SafetySupervisor(LeafSystem):
             code, v = next((e for e in events if e[0] in STOP_EVENTS), events[0])
             s[_EVENTS] += 1
             s[_CODE], s[_VALUE] = code, v
-        discrete_state.get_mutable_vector(self._main).SetFromVector(s)
-        discrete_state.get_mutable_vector(self._engaged).SetAtIndex(
-            0, 1.0 if mode == Mode.FORCE else 0.0)
-        discrete_state.get_mutable_vector(self._status).SetFromVector(
-            [mode, s[_EVENTS], s[_CODE], s[_VALUE], s[_STOP], s[_CONTACT]])
+        write = discrete_state.get_mutable_value  # a group's values as a numpy view
+        write(self._main)[:] = s
+        write(self._engaged)[0] = 1.0 if mode == Mode.FORCE else 0.0
+        write(self._status)[:] = [mode, s[_EVENTS], s[_CODE], s[_VALUE], s[_STOP], s[_CONTACT]]
         if mode == Mode.STOPPED:
             return EventStatus.ReachedTermination(
                 self, "stopped: " + describe_event(s[_STOP], s[_STOPVALUE]))

@@ -245,6 +245,10 @@ class TrajectoryManager(LeafSystem):
         self._body = int(tool_body_index)
         self._timing = PathTiming(self._X, feed_speed, start_time, stops=stops,
                                   acceleration=acceleration)
+        # Segment i ends at breaks[i + 1]; a little before it, the exact test runs (PathTiming's
+        # clock maps t to the path's time with a rounding error).
+        self._last_segment = len(self._X) - 2
+        self._next_break = [b - 1e-9 for b in self._timing.breaks[1:].tolist()]
         self._k_nom = float(k_nominal)
         self._compensate = bool(compensate)
         self._threshold = float(contact_force_threshold)
@@ -362,9 +366,13 @@ class TrajectoryManager(LeafSystem):
                                               self._nominal(context.get_time())))
 
     def _update(self, context, discrete_state):
+        t = context.get_time()
+        passed = int(context.get_discrete_state(self._state).GetAtIndex(0))
+        # Cheap test first (a 1 kHz path): no taught point is passed before the next break.
+        if passed >= self._last_segment or t < self._next_break[passed]:
+            return
         s = context.get_discrete_state(self._state).value().copy()
-        i, _ = self._timing.locate(context.get_time())
-        passed = int(s[0])
+        i, _ = self._timing.locate(t)
         if i > passed:
             # Point i has just been passed: the compensation ramping in over the segment
             # that ended there is now fully applied; learn the offset for the next point.

@@ -16,6 +16,7 @@ from drake_grind.models.gravity import (
     identification_poses_abc,
     identify_tool_gravity,
     identify_tool_gravity_abc,
+    kuka_abc_of_rows,
     kuka_abc_to_rotation,
     rotation_to_kuka_abc,
     simulate_sensor_readings,
@@ -69,6 +70,22 @@ def test_abc_round_trip(abc_deg):
     rpy = RollPitchYaw(R)
     np.testing.assert_allclose(rotation_to_kuka_abc(R), [rpy.yaw_angle(), rpy.pitch_angle(),
                                                          rpy.roll_angle()], rtol=0, atol=1e-12)
+
+
+def test_float_angles_equal_drakes_roll_pitch_yaw():
+    # The 1 kHz path's float extraction against Drake's, over random rotations up to
+    # 0.1 deg from the gimbal lock (where both lose digits as 1 / cos B).
+    rng = np.random.default_rng(3)
+    worst = 0.0
+    for _ in range(2000):
+        a, c = rng.uniform(-math.pi, math.pi, 2)
+        b = rng.uniform(-1.0, 1.0) * math.radians(89.9)
+        R = RotationMatrix(RollPitchYaw(c, b, a))
+        rpy = RollPitchYaw(R)
+        got = kuka_abc_of_rows(R.matrix().tolist())
+        worst = max(worst, float(np.max(np.abs(
+            np.array(got) - [rpy.yaw_angle(), rpy.pitch_angle(), rpy.roll_angle()]))))
+    assert worst < 1e-12
 
 
 @pytest.mark.parametrize("b_deg", [90.0, -90.0])

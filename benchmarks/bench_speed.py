@@ -1,0 +1,309 @@
+"""The speed of the job and of the cell, beside a baseline tree, in one run.
+
+Measures, each in a fresh process and alternating between this tree and ``--baseline``
+(paired runs on the same scenario; medians of ``--repeats``):
+
+1. **job**: ``blade-patch``, one pass over a 100 x 100 mm patch with
+   ``compensation.mode=model`` (no tool identification): microseconds of wall time per
+   simulated millisecond of the simulation (``metrics["wall_time_s"]``);
+2. **cell**: ``arm-position-step``, 3 s, the full cell;
+3. **ceiling**: the same arm, plant step and servos with the robot interface (DiffIK at
+   the RSI rate) and every other system replaced by constants. The ceiling is measured
+   with the interface's QP on every cycle (``closed_form=False``, the interface of the
+   baseline), so that a faster interface does not move the reference the cell is
+   compared with; this tree's interface (closed form where the QP returns it) is shown
+   beside it;
+
+then the ratios (baseline / this tree; cell / ceiling as real-time factors), a 20-pass
+estimate (the job's cost per simulated millisecond times the simulated time of the
+paper's 20 passes over the full blade patch: approach, dwell, passes, the 19 reversals,
+retract), and with ``--profile`` this tree's job broken down by system (every Python
+callback of ``drake_grind.systems`` timed where it is entered from C++, exclusive of the
+callbacks it triggers; the rest is the plant, the framework and the loggers).
+
+    python benchmarks/bench_speed.py [--baseline DIR] [--repeats 3] [--profile] [--quick]
+
+``DIR`` is a source tree of another revision, e.g. ``git worktree add /tmp/base <rev>``;
+without it only this tree is measured. The baseline must be a drake_grind tree whose
+``drake_grind`` package imports from ``DIR`` (its own dependencies installed here). Times
+are reported, never asserted: these machines are shared and noisy (the load average is
+printed with the figures).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parents[1]
+JOB_OVERRIDES = ["workpiece.patch_mm=[780, 290, 100, 100]", "compensation.mode=model"]
+CELL_DURATION = 3.0
+
+
+# --------------------------------------------------------------------------------------
+# The worker: runs in a fresh process with ``sys.path[0]`` the tree under test. It uses
+# only APIs both layouts of the package have (before and after the folder layout).
+# --------------------------------------------------------------------------------------
+
+def _import_job():
+    try:
+        from drake_grind.job.run import run_job
+    except ImportError:  # the flat layout of early revisions
+        from drake_grind.job import run_job
+    return run_job
+
+
+def _import_cell():
+    try:
+        from drake_grind.cell import grinding_cell as gc
+        from drake_grind.cell.robot_models import add_arm_plant
+    except ImportError:
+        from drake_grind import cell as gc
+        add_arm_plant = gc._add_arm_plant
+    return gc, add_arm_plant
+
+
+def _measure_job(quick: bool) -> dict:
+    from drake_grind.scenarios import load_scenario
+
+    run_job = _import_job()
+    ov = list(JOB_OVERRIDES)
+    if quick:
+        ov[0] = "workpiece.patch_mm=[780, 290, 50, 50]"
+    r = run_job(load_scenario("blade-patch", ov))
+    t_end = float(r.t[-1])
+    return {"sim_s": t_end, "wall_s": float(r.metrics["wall_time_s"]),
+            "us_per_ms": 1e3 * float(r.metrics["wall_time_s"]) / t_end}
+
+
+def _simulate(diagram, init, duration: float) -> float:
+    from pydrake.systems.analysis import Simulator
+
+    sim = Simulator(diagram)
+    init(sim.get_mutable_context())
+    sim.Initialize()
+    t0 = time.perf_counter()
+    sim.AdvanceTo(duration)
+    return time.perf_counter() - t0
+
+
+def _ceiling(closed_form: bool):
+    import inspect
+
+    import numpy as np
+    from pydrake.common.value import AbstractValue
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
+
+    from drake_grind.scenarios import load_scenario
+
+    gc, add_arm_plant = _import_cell()
+    scenario = load_scenario("arm-position-step", [f"duration={CELL_DURATION}"])
+    builder = DiagramBuilder()
+    plant, _, arm = add_arm_plant(builder, scenario)
+    plant.Finalize()
+    _, X_WT0 = gc.start_pose(scenario)
+    q0 = gc.solve_start_configuration(plant, arm, X_WT0)
+    kwargs = {}
+    if "closed_form" in inspect.signature(gc.make_robot_interface).parameters:
+        kwargs["closed_form"] = closed_form
+    elif closed_form:
+        return None  # this tree's interface has no closed form
+    robot = builder.AddSystem(gc.make_robot_interface(plant, arm, q0, scenario.arm, **kwargs))
+    nominal = builder.AddSystem(ConstantValueSource(AbstractValue.Make(X_WT0)))
+    corr = builder.AddSystem(ConstantVectorSource(np.zeros(3)))
+    builder.Connect(nominal.get_output_port(), robot.get_X_WT_nominal_input_port())
+    builder.Connect(corr.get_output_port(), robot.get_correction_T_input_port())
+    builder.Connect(robot.get_desired_state_output_port(),
+                    plant.get_desired_state_input_port(arm.arm))
+    builder.Connect(robot.get_actuation_feedforward_output_port(),
+                    plant.get_actuation_input_port(arm.arm))
+    diagram = builder.Build()
+
+    def init(context):
+        plant.SetPositions(plant.GetMyMutableContextFromRoot(context), q0)
+
+    return diagram, init
+
+
+def _measure_cell() -> dict:
+    from drake_grind.scenarios import load_scenario
+
+    gc, _ = _import_cell()
+    scenario = load_scenario("arm-position-step", [f"duration={CELL_DURATION}"])
+    cell = gc.MakeGrindingCell(scenario)
+    out = {"cell_us_per_ms": 1e3 * _simulate(cell.diagram, cell.set_initial_state,
+                                             CELL_DURATION) / CELL_DURATION}
+    for key, closed in (("ceiling_us_per_ms", False), ("ceiling_closed_form_us_per_ms", True)):
+        built = _ceiling(closed)
+        out[key] = (None if built is None else
+                    1e3 * _simulate(*built, CELL_DURATION) / CELL_DURATION)
+    return out
+
+
+def _profile_job(quick: bool) -> dict:
+    """This tree's job, the time of each system's Python callbacks (exclusive)."""
+    import collections
+    import functools
+    import importlib
+    import inspect
+    import pkgutil
+
+    import drake_grind.systems as systems
+
+    spent = collections.Counter()
+    stack = []
+
+    def wrap(name, fn):
+        @functools.wraps(fn)
+        def timed(*a, **k):
+            t0 = time.perf_counter()
+            stack.append(0.0)
+            try:
+                return fn(*a, **k)
+            finally:
+                dt = time.perf_counter() - t0
+                inner = stack.pop()
+                spent[name] += dt - inner
+                if stack:
+                    stack[-1] += dt
+        return timed
+
+    for info in pkgutil.iter_modules(systems.__path__):
+        mod = importlib.import_module(f"drake_grind.systems.{info.name}")
+        for cls in [c for c in vars(mod).values()
+                    if inspect.isclass(c) and c.__module__ == mod.__name__]:
+            for attr, fn in list(vars(cls).items()):
+                if inspect.isfunction(fn) and attr.startswith(("_calc", "_update", "_sample")):
+                    setattr(cls, attr, wrap(info.name, fn))
+    res = _measure_job(quick)
+    sim_ms = 1e3 * res["sim_s"]
+    res["systems_us_per_ms"] = {k: 1e6 * v / sim_ms for k, v in spent.most_common()}
+    return res
+
+
+def _worker(kind: str, quick: bool) -> None:
+    result = {"job": lambda: _measure_job(quick), "cell": _measure_cell,
+              "profile": lambda: _profile_job(quick)}[kind]()
+    print("RESULT " + json.dumps(result))
+
+
+# --------------------------------------------------------------------------------------
+# The driver.
+# --------------------------------------------------------------------------------------
+
+def _run(tree: Path, kind: str, quick: bool) -> dict:
+    code = (f"import sys; sys.path.insert(0, {str(tree)!r}); import drake_grind; "
+            f"assert drake_grind.__file__.startswith({str(tree)!r}), drake_grind.__file__; "
+            f"sys.path.insert(0, {str(Path(__file__).parent)!r}); import bench_speed; "
+            f"bench_speed._worker({kind!r}, {quick!r})")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       cwd=str(tree))
+    lines = [ln for ln in p.stdout.splitlines() if ln.startswith("RESULT ")]
+    if p.returncode != 0 or not lines:
+        raise RuntimeError(f"{kind} in {tree} failed:\n{p.stderr[-2000:]}")
+    return json.loads(lines[-1][len("RESULT "):])
+
+
+def _median(rows, key):
+    vals = [r[key] for r in rows if r.get(key) is not None]
+    return statistics.median(vals) if vals else None
+
+
+def _fmt(x, spec=".1f"):
+    return "-" if x is None else format(x, spec)
+
+
+def _twenty_pass_sim_s() -> float:
+    """Simulated time of 20 passes over the full blade patch (this tree's planner)."""
+    from drake_grind.job.grinding_job import motion_start_time
+    from drake_grind.job.planning import plan_job
+    from drake_grind.scenarios import load_scenario
+    from drake_grind.systems.trajectory_manager import PathTiming
+
+    sc = load_scenario("blade-patch", ["passes=20"])
+    plan = plan_job(sc)
+    timing = PathTiming(plan.X_WT_all, sc.path.feed_speed, motion_start_time(sc),
+                        stops=plan.pass_reversals,
+                        acceleration=sc.path.turnaround_acceleration)
+    ap = sc.approach
+    return timing.end_time + 0.2 + (ap.retract_distance / ap.retract_speed
+                                    if sc.safety.enabled and ap.retract else 0.0)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--baseline", type=Path, help="source tree of the revision to compare with")
+    ap.add_argument("--repeats", type=int, default=3, help="paired runs of each (median)")
+    ap.add_argument("--profile", action="store_true", help="this tree's job by system")
+    ap.add_argument("--quick", action="store_true", help="a 50 x 50 mm job patch")
+    args = ap.parse_args(argv)
+    trees = {"this": HERE}
+    if args.baseline is not None:
+        trees = {"baseline": args.baseline.resolve(), "this": HERE}
+    rows = {name: {"job": [], "cell": []} for name in trees}
+    t0 = time.perf_counter()
+    for k in range(args.repeats):
+        for kind in ("job", "cell"):
+            for name, tree in trees.items():
+                rows[name][kind].append(_run(tree, kind, args.quick))
+        print(f"  repeat {k + 1}/{args.repeats} done ({time.perf_counter() - t0:.0f} s)",
+              file=sys.stderr)
+    load = " ".join(f"{x:.2f}" for x in os.getloadavg())
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cpus, "
+          f"load average {load}; python {platform.python_version()}")
+    print(f"job: blade-patch, {'50 x 50' if args.quick else '100 x 100'} mm, one pass, "
+          f"compensation.mode=model; cell: arm-position-step {CELL_DURATION:g} s; "
+          f"medians of {args.repeats} paired runs")
+    fig = {}
+    for name in trees:
+        fig[name] = {
+            "job": _median(rows[name]["job"], "us_per_ms"),
+            "cell": _median(rows[name]["cell"], "cell_us_per_ms"),
+            "ceiling": _median(rows[name]["cell"], "ceiling_us_per_ms"),
+            "ceiling_cf": _median(rows[name]["cell"], "ceiling_closed_form_us_per_ms"),
+        }
+    sim20 = _twenty_pass_sim_s()
+    head = f"{'us of wall time per simulated ms':42s}" + "".join(f"{n:>12s}" for n in trees)
+    if "baseline" in trees:
+        head += f"{'ratio':>10s}"
+    print(head)
+    print("-" * len(head))
+
+    def line(label, key, ratio=True):
+        vals = [fig[n][key] for n in trees]
+        s = f"{label:42s}" + "".join(f"{_fmt(v):>12s}" for v in vals)
+        if "baseline" in trees and ratio and None not in vals:
+            s += f"{vals[0] / vals[1]:>9.2f}x"
+        print(s)
+
+    line("job (the simulation)", "job")
+    line("cell, full", "cell")
+    line("ceiling: plant, servos, interface (QP)", "ceiling")
+    line("  the same with this tree's interface", "ceiling_cf", ratio=False)
+    for n in trees:
+        f = fig[n]
+        print(f"{n}: cell at {f['ceiling'] / f['cell']:.2f} of the ceiling (target >= 0.5); "
+              f"20 passes ({sim20:.0f} s simulated) take about "
+              f"{f['job'] * sim20 / 1e3 / 60:.1f} min")
+    if args.profile:
+        prof = _run(HERE, "profile", args.quick)
+        total = prof["us_per_ms"]
+        py = sum(prof["systems_us_per_ms"].values())
+        print(f"\nprofile of this tree's job (instrumented: {total:.0f} us/ms in all)")
+        for name, us in prof["systems_us_per_ms"].items():
+            print(f"  {us:7.1f} us/ms  systems/{name}.py")
+        print(f"  {total - py:7.1f} us/ms  the plant step, the framework, the loggers (C++)")
+    print(f"benchmark wall time {time.perf_counter() - t0:.0f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
