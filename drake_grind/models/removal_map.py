@@ -144,6 +144,7 @@ first pass is not known.)
 from __future__ import annotations
 
 import copy as _copy
+import functools
 import math
 from dataclasses import dataclass, replace
 from typing import NamedTuple
@@ -882,16 +883,21 @@ class RemovalMap:
         if fp is not None:
             nominal = fp.area
         else:
-            nominal = contact_sector_area(r1, r2, angle) if angle > 0.0 else 0.0
+            nominal = _sector_area(r1, r2, angle) if angle > 0.0 else 0.0
 
         res = self._res
         reach = r2 + res
         x0c, y0c = self._x[0], self._y[0]
         # Window of the (virtual, unbounded) grid around the wheel, then its part in the map.
-        iv_lo = math.ceil((c[0] - reach - x0c) / res)
-        iv_hi = math.floor((c[0] + reach - x0c) / res)
-        jv_lo = math.ceil((c[1] - reach - y0c) / res)
-        jv_hi = math.floor((c[1] + reach - y0c) / res)
+        # A sector (no footprint) needs only the box around it: every weight outside is 0.
+        bx_lo, bx_hi, by_lo, by_hi = c[0] - reach, c[0] + reach, c[1] - reach, c[1] + reach
+        if fp is None and 0.0 < angle < math.pi and r1 > 2.0 * res:
+            bx_lo, bx_hi, by_lo, by_hi = _sector_box(c, u, r1 - res, reach, angle / 2.0,
+                                                     res / (r1 - res))
+        iv_lo = math.ceil((bx_lo - x0c) / res)
+        iv_hi = math.floor((bx_hi - x0c) / res)
+        jv_lo = math.ceil((by_lo - y0c) / res)
+        jv_hi = math.floor((by_hi - y0c) / res)
         i_lo, i_hi = max(0, iv_lo), min(self._nx - 1, iv_hi)
         j_lo, j_hi = max(0, jv_lo), min(self._ny - 1, jv_hi)
         if angle == 0.0 or i_lo > i_hi or j_lo > j_hi:
@@ -983,7 +989,10 @@ class RemovalMap:
                 on = slice(None)
             else:
                 on = hv >= hv.max() - self._band
-            pressure = contact_pressure(force_in, float(wv[on].sum()) * self.cell_area)
+            area = float(wv[on].sum()) * self.cell_area
+            # F / A (paper Eq. 5) as contact_pressure computes it, without its checks in this
+            # inner loop (force_in >= 0 here); a zero area still gets its named error.
+            pressure = force_in / area if area > 0.0 else contact_pressure(force_in, area)
             rate = rate_per_pa[on] * pressure
             tau = remaining
             fastest = float(rate.max())
@@ -1210,3 +1219,26 @@ class RemovalMap:
         new._h = self._h.copy()
         new._removal = self._removal.copy()
         return new
+
+
+@functools.lru_cache(maxsize=256)
+def _sector_area(r1: float, r2: float, angle: float) -> float:
+    """:func:`contact_sector_area` of the (few) angles a run meets, computed once each."""
+    return float(contact_sector_area(r1, r2, angle))
+
+
+def _sector_box(c, u, r_lo: float, r_hi: float, half: float, margin: float):
+    """``(x_lo, x_hi, y_lo, y_hi)`` of the annular sector around ``c``: radii
+    ``[r_lo, r_hi]``, angles within ``half + margin`` of the direction ``u`` (``half + margin
+    < pi``). The extremes are the arcs' ends and the arcs' points facing +-x, +-y."""
+    a = math.atan2(u[1], u[0])
+    lo, hi = a - half - margin, a + half + margin
+    angles = [lo, hi] + [k * math.pi / 2.0 for k in range(-4, 5)
+                         if lo < k * math.pi / 2.0 < hi]
+    xs, ys = [], []
+    for phi in angles:
+        cp, sp = math.cos(phi), math.sin(phi)
+        for r in (r_lo, r_hi):
+            xs.append(c[0] + r * cp)
+            ys.append(c[1] + r * sp)
+    return min(xs), max(xs), min(ys), max(ys)

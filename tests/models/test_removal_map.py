@@ -471,3 +471,31 @@ def test_apply_rejects_bad_inputs(kw, match):
 def test_constructors_and_readouts_reject_bad_inputs(make, match):
     with pytest.raises(ValueError, match=match):
         make()
+
+
+def test_the_sector_window_holds_every_cell_the_full_window_weighs(monkeypatch):
+    """The contact patch is computed on the box around the sector only; over the wheel's
+    whole square window it would weigh the same cells the same (sector area to 1e-13)."""
+    # 60 random wheel positions, on and off the map, travel directions, tilts and depths.
+    import drake_grind.models.removal_map as rm_mod
+
+    m = RemovalMap((0.0, 0.0, 0.2, 0.15), 0.5e-3)
+    rng = np.random.default_rng(11)
+    cases = [((rng.uniform(-0.02, 0.22), rng.uniform(-0.02, 0.17)),
+              tuple(rng.normal(size=2)), rng.uniform(0.0, 0.3), rng.uniform(0.0, 1e-4))
+             for _ in range(60)]
+    fast = [m.contact_patch(c, d, tilt=t, depth=z) for c, d, t, z in cases]
+    def full_box(c, u, r_lo, r_hi, half, margin):  # the wheel's whole square window
+        return c[0] - r_hi, c[0] + r_hi, c[1] - r_hi, c[1] + r_hi
+
+    monkeypatch.setattr(rm_mod, "_sector_box", full_box)
+    for a, (c, d, t, z) in zip(fast, cases, strict=True):
+        b = m.contact_patch(c, d, tilt=t, depth=z)
+        full = np.zeros(m.heights.shape), np.zeros(m.heights.shape)
+        full[0][a.rows, a.cols] = a.weights
+        full[1][b.rows, b.cols] = b.weights
+        np.testing.assert_array_equal(full[0], full[1])
+        assert a.area == pytest.approx(b.area, rel=1e-13, abs=0)
+        if b.area > 0.0:  # (a sector off the map removes nothing, whatever its grid area)
+            np.testing.assert_allclose(a.sector_area, b.sector_area, rtol=1e-13, atol=0)
+        assert a.angle == b.angle and a.nominal_area == b.nominal_area
