@@ -7,7 +7,8 @@ import math
 import numpy as np
 
 __all__ = ["settling_time", "first_contact_index", "line_metrics", "approach_speed",
-           "approach_speed_max", "window_force_error", "safety_events", "safety_metrics"]
+           "approach_speed_max", "window_force_error", "safety_events", "safety_metrics",
+           "line_metrics_columns", "approach_speed_max_columns", "count_below"]
 
 
 def first_contact_index(force: np.ndarray, threshold: float = 0.0) -> int | None:
@@ -216,3 +217,190 @@ def safety_metrics(t, force, position, status, *, run_status: str, final=None) -
     v = approach_speed_max(t, position, force)
     return {"status": run_status, "safety_events": len(events), "safety_event_log": events,
             "approach_speed_max_mm_per_s": None if v is None else 1e3 * v}
+
+
+# --------------------------------------------------------------------------------------
+# The same metrics for many runs at once (the batched 1-D engine, drake_grind.line.batch).
+# --------------------------------------------------------------------------------------
+
+def _rows_at(a: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """``a[i, cols[i]]`` for every row ``i`` (cols clipped into the row)."""
+    return a[np.arange(a.shape[0]), np.clip(cols, 0, a.shape[1] - 1)]
+
+
+def count_below(a, period) -> np.ndarray:
+    """``#{k >= 0 : k * period < a}`` per element: the first sample index at or after
+    ``a`` on the grid ``t_k = k * period``, with the products compared exactly as a
+    logged time array ``t >= a`` compares them."""
+    a = np.asarray(a, dtype=float)
+    T = np.asarray(period, dtype=float)
+    with np.errstate(all="ignore"):
+        n = np.where(np.isfinite(a), np.ceil(a / T), np.where(a > 0, np.inf, 0.0))
+    n = np.clip(np.nan_to_num(n, nan=0.0, posinf=2.0**52), 0.0, 2.0**52)
+    for _ in range(4):
+        n = np.where((n > 0) & ((n - 1) * T >= a), n - 1, n)
+        n = np.where(n * T < a, n + 1, n)
+    return n.astype(np.int64)
+
+
+def _window_reduce(ufunc, a: np.ndarray, lo: np.ndarray, hi: np.ndarray, empty):
+    """``ufunc.reduce(a[i, lo[i]:hi[i]])`` of every row (``empty`` where the window is
+    empty), in one pass over ``a`` (C-contiguous, (M, n))."""
+    M, n = a.shape
+    lo = np.clip(lo, 0, n)
+    hi = np.clip(hi, 0, n)
+    flat = np.concatenate([a.ravel(), np.zeros(1, dtype=a.dtype)])
+    base = np.arange(M) * n
+    idx = np.empty(2 * M, dtype=np.int64)
+    idx[0::2] = base + lo
+    idx[1::2] = base + np.maximum(hi, lo)
+    out = ufunc.reduceat(flat, idx)[0::2]
+    return np.where(hi > lo, out, empty)
+
+
+def _settling_columns(last_outside, T, lo, hi, t_start) -> np.ndarray:
+    """:func:`settling_time` of every row over the samples ``[lo, hi)`` (NaN for None);
+    ``last_outside[i, k]`` is the last index <= k at which row i is outside the band."""
+    has = hi > lo
+    last = _rows_at(last_outside, hi - 1)
+    out = np.where(last >= lo, last, -1)
+    return np.where(~has, np.nan, np.where(
+        out < 0, 0.0, np.where(out == hi - 1, np.nan, (out + 1) * T - t_start)))
+
+
+def line_metrics_columns(force, lengths, period, *, f_d, band, step_time=None,
+                         k_e_hat_final, x_e_hat_final, wall_time_s=None) -> dict:
+    """:func:`line_metrics` of M runs at once, as columns (NaN where it has None).
+
+    The time comparisons of :func:`line_metrics` (``t >= t_start``, ``t < t_end``) are
+    turned into exact sample-index windows (:func:`count_below`), and each window is
+    reduced in one pass.
+
+    Parameters
+    ----------
+    force : ndarray (M, n)
+        Each run's force, N, sampled at ``t_k = k * period``; only the first
+        ``lengths[i]`` samples of row ``i`` are read.
+    lengths : ndarray (M,) of int
+        Samples of each run (>= 1).
+    period : ndarray (M,)
+        Sample time of each run, s.
+    f_d, band : ndarray (M,)
+        Desired force (N) and settling band (fraction of ``f_d``).
+    step_time : ndarray (M,), optional
+        The first scheduled step of each run, s (``min(step_times)``; None: no steps).
+    k_e_hat_final, x_e_hat_final : ndarray (M,)
+        The estimates at each run's last sample.
+    wall_time_s : ndarray (M,), optional
+        Wall time charged to each run, s.
+
+    Returns
+    -------
+    dict of str to ndarray (M,)
+        The keys of :func:`line_metrics`; floats are NaN where it gives None.
+    """
+    M, n = np.shape(force)
+    lengths = np.asarray(lengths, dtype=np.int64)
+    K = np.arange(n)
+    valid = K[None, :] < lengths[:, None]
+    force = np.ascontiguousarray(np.where(valid, force, 0.0), dtype=float)
+    T = np.asarray(period, dtype=float)
+    f_d = np.broadcast_to(np.asarray(f_d, dtype=float), (M,))
+    band = np.broadcast_to(np.asarray(band, dtype=float), (M,))
+    rows = np.arange(M)
+    last = lengths - 1
+    t_last = last * T
+    end = t_last + np.where(lengths > 1, T, 0.0)
+    contact = force > 0.0  # zero past each run's end
+    has_contact = contact.any(axis=1)
+    i0 = np.where(has_contact, np.argmax(contact, axis=1), lengths)
+    t0 = i0 * T
+    has_step = step_time is not None
+    t_step = np.asarray(step_time, dtype=float) if has_step else np.full(M, np.nan)
+    i_step = count_below(t_step, T) if has_step else lengths
+    i_end = count_below(end, T)
+    hi_before = np.minimum(i_step if has_step else i_end, lengths)
+    peak = _window_reduce(np.maximum, force, i0, hi_before, np.nan)
+    m = {"f_d_N": f_d.copy(), "samples": lengths.copy(), "t_end_s": t_last}
+    m["peak_force_N"] = np.where(has_contact, peak, 0.0)
+    m["impact_peak_N"] = m["peak_force_N"].copy()
+    m["t_first_contact_s"] = np.where(has_contact, t0, np.nan)
+    outside = np.abs(force - f_d[:, None]) > (band * np.abs(f_d))[:, None]
+    last_outside = np.maximum.accumulate(np.where(outside, K[None, :], -1), axis=1)
+    settle = _settling_columns(last_outside, T, i0, hi_before, t0)
+    m["settling_time_contact_s"] = np.where(has_contact, settle, np.nan)
+    lost = _window_reduce(np.logical_or, force <= 0.0, i0, lengths, False)
+    m["contact_lost"] = has_contact & lost
+    if has_step:
+        stepped = t_step < end
+        peak_after = _window_reduce(np.maximum, force, i_step, lengths, np.nan)
+        m["peak_force_after_step_N"] = np.where(stepped, peak_after, np.nan)
+        m["settling_time_step_s"] = np.where(
+            stepped, _settling_columns(last_outside, T, np.minimum(i_step, lengths),
+                                       lengths, t_step), np.nan)
+    else:
+        m["peak_force_after_step_N"] = np.full(M, np.nan)
+        m["settling_time_step_s"] = np.full(M, np.nan)
+    sq = (f_d[:, None] - force) ** 2
+    total, count = np.zeros(M), np.zeros(M, dtype=np.int64)
+    for w, i_w in ([(t_step, i_step)] if has_step else []) + [(end, i_end)]:
+        lo = np.minimum(count_below(w - 0.5, T), lengths)
+        hi = np.minimum(i_w, lengths)
+        total += _window_reduce(np.add, sq, lo, hi, 0.0)
+        count += np.maximum(hi - lo, 0)
+    m["force_error_rms_N"] = np.where(count > 0, np.sqrt(total / np.maximum(count, 1)),
+                                      np.nan)
+    m["steady_state_error_N"] = f_d - force[rows, last]
+    m["k_e_hat_final_N_per_m"] = np.asarray(k_e_hat_final, dtype=float)
+    m["x_e_hat_final_m"] = np.asarray(x_e_hat_final, dtype=float)
+    if wall_time_s is not None:
+        wall = np.broadcast_to(np.asarray(wall_time_s, dtype=float), (M,))
+        ok = wall > 0
+        m["wall_time_s"] = np.where(ok, wall, np.nan)
+        m["real_time_factor"] = np.where(ok, end / np.where(ok, wall, 1.0), np.nan)
+    else:
+        m["wall_time_s"] = np.full(M, np.nan)
+        m["real_time_factor"] = np.full(M, np.nan)
+    return m
+
+
+def approach_speed_max_columns(position, force, lengths, period) -> np.ndarray:
+    """:func:`approach_speed_max` of M runs at once, m/s (NaN where it gives None).
+
+    ``position`` and ``force`` are (M, n), sampled at ``k * period[i]``; row ``i`` has
+    ``lengths[i]`` samples. The velocity is ``numpy.gradient`` of each run on its own
+    samples (its last sample's one-sided difference included).
+    """
+    position = np.asarray(position, dtype=float)
+    force = np.asarray(force, dtype=float)
+    M, n = position.shape
+    lengths = np.asarray(lengths)
+    T = np.asarray(period, dtype=float)
+    out = np.full(M, np.nan)
+    if n < 2:
+        return out
+    idx = np.arange(n)[None, :]
+    valid = idx < lengths[:, None]
+    contact = valid & (force > 0.0)
+    i0 = np.where(contact.any(axis=1), np.argmax(contact, axis=1), lengths)
+    with np.errstate(all="ignore"):
+        for period_value in np.unique(T):
+            rows = np.flatnonzero(T == period_value)
+            # v[:i0] needs the positions up to i0 only (a central difference each)
+            c = int(min(n, i0[rows].max() + 2))
+            t = np.arange(c, dtype=float) * period_value
+            v = np.gradient(position[rows, :c], t, axis=1)
+            idx = np.arange(c)[None, :]
+            # a run shorter than the array: its last sample's one-sided difference
+            L = lengths[rows]
+            short = np.flatnonzero((L < c) & (L >= 2))
+            if short.size:
+                r, j = rows[short], L[short] - 1
+                v[short, j] = ((position[r, j] - position[r, j - 1])
+                               / (t[j] - t[j - 1]))
+            speed = np.abs(v)
+            before = idx < i0[rows, None]
+            has = before.any(axis=1) & (L >= 2)
+            best = np.max(np.where(before, speed, -np.inf), axis=1)
+            out[rows] = np.where(has, best, np.nan)
+    return out

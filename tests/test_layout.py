@@ -14,7 +14,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "drake_grind"
 #: metrics and the plots of results (running, metrics, plotting); analysis and the CLI
 #: sit on top.
 RANK = {
-    "validation": 0, "config": 0, "scenarios": 1,
+    "validation": 0, "config": 0, "scenarios": 1, "scenario_keys": 1,
     "models": 1,
     "running": 2, "metrics": 2, "plotting": 2, "results": 2, "tables": 2, "systems": 2,
     "line": 3, "cell": 3,
