@@ -8,6 +8,7 @@
     drake-grind pressure [--out DIR]          # Fig. 7b: hydroelastic pressure vs the sector
     drake-grind simulate SCENARIO [--out DIR] [--set key=value ...] [--meshcat-html FILE]
     drake-grind faults [SCENARIO] [--out DIR] # each fault class, supervisor on and off
+    drake-grind sweep SCENARIO --vary key=start:stop:num [--vary ...]   # parameter sweep
     drake-grind show SCENARIO [--set ...]     # the fully resolved YAML: every key you can --set
     drake-grind list                          # shipped scenarios
 
@@ -67,6 +68,8 @@ class Progress:
                              bar_format="{desc} {bar} {percentage:3.0f}% "
                                         "[{elapsed}<{remaining}]")
         if self._bar is not None:
+            if self._bar.desc != self.label:  # a caller may update the label (counts)
+                self._bar.set_description_str(self.label, refresh=False)
             self._bar.n = round(100 * fraction, 1)
             self._bar.refresh()
             return
@@ -469,6 +472,17 @@ _EXAMPLES = {
   drake-grind show position-step --set controller.f_d=8""",
     "list": """examples:
   drake-grind list""",
+    "sweep": """examples:
+  drake-grind sweep position-step --vary environment.k_e=5e3:4e4:8 \\
+      --vary controller.impedance.b_d=100:900:9             # 72 sets, batch engine
+  drake-grind sweep position-step --vary controller.adaptation.r1=1:1e4:9:log \\
+      --vary controller.adaptation.r2=1:1e4:9:log --metric settling_time_step_s
+  drake-grind sweep stiffness-step --vary environment.k_e=5e3:5e4 \\
+      --vary controller.f_d=2:12 --samples 1000             # Latin hypercube
+  drake-grind sweep arm-position-step --set duration=2 --vary controller.f_d=4,8
+  drake-grind sweep blade-patch --vary controller.f_d=8,16 \\
+      --vary path.feed_speed=0.05,0.09 --scheduler tcp://head:8786
+  drake-grind sweep position-step --vary environment.k_e=5e3:4e4:8 --resume""",
     "pressure": """examples:
   drake-grind pressure                              # 200 mm to a plane, 0 to 4 theta_min
   drake-grind pressure --radii 500 inf --multiples 0 1 --mesh coarse""",
@@ -506,6 +520,46 @@ def cmd_pressure(args) -> int:
           f"(the plane's x theta_min(1 m) = {math.degrees(sweep.rig.wheel.min_tilt_angle(1.0)):.2f}"
           " deg)")
     print("wrote " + ", ".join(str(p) for p in written))
+    return EXIT_COMPLETED
+
+
+def cmd_sweep(args) -> int:
+    """A parameter sweep: one table row per set, heat maps and a failure map."""
+    from collections import Counter
+
+    from drake_grind.sweep import SweepSpec, plan_sweep, prepare_sweep_dir, run_sweep
+
+    if not args.vary:
+        raise ValueError("--vary: give at least one key=start:stop:num or key=v1,v2,...")
+    spec = SweepSpec(args.scenario, list(args.set), list(args.vary), samples=args.samples,
+                     sampling=args.sampling, seed=args.seed, engine=args.engine)
+    plan = plan_sweep(spec)  # every set checked before anything runs
+    out = Path(args.out) if args.out else Path("grind_out") / f"sweep-{plan.base.name}"
+    out = prepare_sweep_dir(out, plan, resume=args.resume, overwrite=args.overwrite)
+    name = plan.base.name
+    log.info("%s: %d sets over %s, %s engine", name, plan.size, ", ".join(plan.keys),
+             plan.engine)
+    bar = Progress(f"sweep {name}", enabled=args.verbosity >= 0)
+
+    def progress(done, failed, total):
+        bar.label = f"sweep {name}: {done}/{total} sets, {failed} failed"
+        bar(done / total if total else 1.0)
+
+    result = run_sweep(plan, out, executor=args.executor, scheduler=args.scheduler,
+                       workers=args.workers, resume=args.resume, fmt=args.format,
+                       progress=progress, metrics=args.metric or None)
+    bar.close()
+    counts = Counter(r.get("outcome") for r in result.rows)
+    print(f"{name}: {result.done} of {result.total} sets ({result.resumed} resumed), "
+          f"{result.failed} failed, on {result.executor} in {_hms(result.wall_time_s)}")
+    print("  outcomes: " + ", ".join(f"{k} {v}" for k, v in counts.most_common()))
+    written = ([result.table] if result.table else []) + list(result.plots)
+    print(f"  wrote {', '.join(str(p) for p in written)}")
+    if result.interrupted:
+        log.error("drake-grind: sweep %s after %d of %d sets; the table keeps them, the "
+                  "same command with --resume runs the rest", result.message, result.done,
+                  result.total)
+        return EXIT_INCOMPLETE
     return EXIT_COMPLETED
 
 
@@ -605,6 +659,40 @@ def build_parser() -> argparse.ArgumentParser:
                     help="when the faults start (default: once contact has settled)")
     add_set(fa)
     fa.set_defaults(func=cmd_faults)
+
+    sw = parser("sweep", "parameter sweep over scenario keys: one table row per set, heat "
+                         "maps and a failure map")
+    sw.add_argument("scenario", help="the base scenario: shipped name or YAML path")
+    sw.add_argument("--vary", action="append", default=[], metavar="KEY=SPEC",
+                    help="a key and its values: start:stop:num (evenly spaced, both ends "
+                         "included; start:stop:num:log geometric) or v1,v2,...; repeatable "
+                         "(the grid is every combination)")
+    sw.add_argument("--samples", type=int, metavar="N",
+                    help="N sampled sets instead of the full grid (ranges need only "
+                         "start:stop)")
+    sw.add_argument("--sampling", choices=("lhs", "random"), default="lhs",
+                    help="with --samples: Latin hypercube (default) or independent uniform")
+    sw.add_argument("--seed", type=int, default=0, help="seed of the sampling (default 0)")
+    sw.add_argument("--engine", choices=("batch", "drake"),
+                    help="batch: the vectorised 1-D loop, all sets at once (default for 1-D "
+                         "scenarios); drake: one Drake run per set (cell and job scenarios)")
+    sw.add_argument("--scheduler", metavar="ADDRESS",
+                    help="run the Drake sets on this Dask cluster (tcp://host:8786); "
+                         "default: a local cluster of this machine's cores")
+    sw.add_argument("--executor", choices=("auto", "dask", "processes"), default="auto",
+                    help="local workers for --engine drake: Dask if installed (auto), or "
+                         "plain local processes")
+    sw.add_argument("--workers", type=int, metavar="N",
+                    help="local workers (default: the machine's cores)")
+    sw.add_argument("--resume", action="store_true",
+                    help="continue an interrupted sweep in --out: keep its rows, run the rest")
+    sw.add_argument("--format", choices=("parquet", "csv"),
+                    help="the table: sweep.parquet (default with pyarrow) or sweep.csv")
+    sw.add_argument("--metric", action="append", default=[], metavar="NAME",
+                    help="a metric of the heat maps (repeatable; default by scenario kind)")
+    add_out(sw, None, "output folder (default: grind_out/sweep-<scenario name>)")
+    add_set(sw)
+    sw.set_defaults(func=cmd_sweep)
 
     sh = parser("show", "print the fully resolved scenario YAML")
     sh.add_argument("scenario", help="shipped scenario name or YAML path")

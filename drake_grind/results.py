@@ -59,7 +59,8 @@ OUTPUT_NAMES = ("signals.npz", "signals.csv", "metrics.json", "scenario.yaml", "
                 "taught_points.csv", "removal_map.npz", "replay.html", "diagram.dot",
                 "diagram.svg", "diagram_ports.txt", "faults.json", "faults.md", "faults.png",
                 "experiment.json", "experiment.txt", "summary.json", "pressure_table.md",
-                "pressure_table.json")
+                "pressure_table.json", "sweep.parquet", "sweep.csv", "sweep_rows.jsonl",
+                "sweep.json", "heatmap.png", "failure_map.png")
 
 
 class OutputDirError(ValueError):

@@ -19,7 +19,7 @@ RANK = {
     "running": 2, "metrics": 2, "plotting": 2, "results": 2, "tables": 2, "systems": 2,
     "line": 3, "cell": 3,
     "analysis": 4, "job": 4,
-    "faults": 5,
+    "faults": 5, "sweep": 5,
     "cli": 6, "__main__": 7,
 }
 

@@ -1,0 +1,455 @@
+"""Running a sweep: the batched 1-D engine in-process, or one Drake run per set as a task
+on Dask (a ``LocalCluster`` of the machine's cores, or a cluster at ``--scheduler``) or,
+without Dask, on local processes; rows stream into the table as sets finish.
+
+Design, in a few lines (also in the README):
+
+* Task granularity: one Drake set per task (a cell or job run costs seconds to minutes,
+  far more than a task's overhead of ~1 ms); the batch engine runs chunks of ~2k sets
+  in the calling process (10,000 sets take seconds).
+* What is serialised: to a worker, the base scenario (a dataclass, ~2 KB pickled), the
+  set's varied values and its index; back, one row (a dict of scalars, the event log
+  as a list). Nothing else is shared: each task builds its own diagram.
+* What a worker needs: the same ``drake_grind`` (and Drake) installed, and any file the
+  scenario names (``workpiece.grid_file``) at the same path. No shared file system: the
+  rows come back through the scheduler and only this process writes the table.
+* A failed set is a row with its ``error``; an interrupted sweep keeps its rows
+  (``sweep_rows.jsonl``, flushed per set) and ``--resume`` runs only the sets without one.
+"""
+
+from __future__ import annotations
+
+import dataclasses as dc
+import datetime
+import json
+import logging
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from drake_grind.sweep.design import Vary, make_design, validate_sets
+from drake_grind.sweep.table import (
+    JOURNAL,
+    SPEC,
+    Journal,
+    flat_row,
+    parquet_available,
+    write_table,
+)
+
+__all__ = ["SweepSpec", "SweepPlan", "SweepOutcome", "plan_sweep", "prepare_sweep_dir",
+           "run_sweep", "batch_rows", "ENGINES", "EXECUTORS", "dask_available", "default_workers"]
+
+log = logging.getLogger("drake_grind")
+
+ENGINES = ("batch", "drake")
+EXECUTORS = ("auto", "dask", "processes")
+#: Sets the batch engine runs between two rows-to-the-table (and interrupt checks).
+BATCH_STEP = 2048
+
+
+def dask_available() -> bool:
+    try:
+        import dask.distributed  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def default_workers() -> int:
+    """The machine's cores (those this process may use)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+@dc.dataclass
+class SweepSpec:
+    """What to sweep, as the command line gives it.
+
+    Attributes
+    ----------
+    scenario : str
+        Shipped scenario name or YAML path (the base).
+    overrides : list of str
+        ``--set dotted.key=value`` applied to the base.
+    varies : list of str
+        ``--vary`` items (:class:`~drake_grind.sweep.design.Vary`).
+    samples : int, optional
+        Sample this many sets instead of the full grid.
+    sampling : str
+        ``lhs`` (Latin hypercube) or ``random``.
+    seed : int
+        Seed of the sampling.
+    engine : str, optional
+        ``batch`` or ``drake`` (default: ``batch`` for 1-D scenarios, else ``drake``).
+    """
+
+    scenario: str
+    overrides: list = dc.field(default_factory=list)
+    varies: list = dc.field(default_factory=list)
+    samples: int | None = None
+    sampling: str = "lhs"
+    seed: int = 0
+    engine: str | None = None
+
+
+@dc.dataclass
+class SweepPlan:
+    """A checked sweep: the base scenario, its kind, the engine and every set's values."""
+
+    spec: SweepSpec
+    base: object
+    kind: str
+    engine: str
+    varies: list
+    design: dict
+
+    @property
+    def size(self) -> int:
+        return len(next(iter(self.design.values())))
+
+    @property
+    def keys(self) -> list[str]:
+        return list(self.design)
+
+    def values(self, i: int) -> dict:
+        return {k: v[i] for k, v in self.design.items()}
+
+    def fingerprint(self) -> dict:
+        """What must match for ``--resume`` to continue a sweep."""
+        from drake_grind.scenarios import scenario_to_yaml
+
+        return {"scenario_yaml": scenario_to_yaml(self.base), "vary": list(self.spec.varies),
+                "samples": self.spec.samples,
+                "sampling": self.spec.sampling if self.spec.samples else None,
+                "seed": self.spec.seed if self.spec.samples else None, "engine": self.engine,
+                "sets": self.size}
+
+
+def plan_sweep(spec: SweepSpec) -> SweepPlan:
+    """Load the base scenario, make the design and check every set (before anything
+    runs); raises ValueError (a bad input) naming the key and the first offending set."""
+    from drake_grind.scenarios import load_scenario, scenario_kind
+
+    base = load_scenario(spec.scenario, spec.overrides)
+    kind = scenario_kind(base)
+    engine = spec.engine or ("batch" if kind == "line" else "drake")
+    if engine not in ENGINES:
+        raise ValueError(f"--engine must be one of {ENGINES}, got {engine!r}")
+    if engine == "batch" and kind != "line":
+        raise ValueError(f"--engine batch runs 1-D scenarios only; '{spec.scenario}' is an "
+                         f"{kind} scenario: use --engine drake")
+    varies = [Vary.parse(v) for v in spec.varies]
+    design = make_design(type(base), varies, samples=spec.samples, method=spec.sampling,
+                         seed=spec.seed)
+    if engine == "batch":
+        from drake_grind.line.batch import LineBatch
+
+        LineBatch(base, design).validate()
+    else:
+        validate_sets(base, design)
+    return SweepPlan(spec=spec, base=base, kind=kind, engine=engine, varies=varies,
+                     design=design)
+
+
+def prepare_sweep_dir(out, plan: SweepPlan, *, resume: bool = False,
+                      overwrite: bool = False) -> Path:
+    """Check the destination before anything runs. A new sweep: the folder is checked
+    (and emptied of a previous run with ``overwrite``) by
+    :func:`drake_grind.results.prepare_output_dir`. ``resume``: the folder must hold a
+    sweep of the same scenario, keys, values and engine."""
+    from drake_grind.results import OutputDirError, prepare_output_dir
+
+    out = Path(out)
+    if not resume:
+        return prepare_output_dir(out, overwrite=overwrite)
+    spec_file = out / SPEC
+    if not spec_file.is_file():
+        raise OutputDirError(f"--resume: {out} holds no sweep ({SPEC} missing); run it "
+                             "without --resume first")
+    try:
+        stored = json.loads(spec_file.read_text())["fingerprint"]
+    except (ValueError, KeyError):
+        raise OutputDirError(f"--resume: {spec_file} is not a sweep's description") from None
+    current = plan.fingerprint()
+    for key in current:
+        if stored.get(key) != current[key]:
+            what = {"scenario_yaml": "the scenario (or its --set)"}.get(key, f"--{key}")
+            raise OutputDirError(f"--resume: the sweep in {out} was made with a different "
+                                 f"{what}; resume it with the same command line, or choose "
+                                 "another --out")
+    try:
+        probe = out / ".drake_grind_write_test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as e:
+        raise OutputDirError(f"--out {out}: cannot be written ({e.strerror})") from None
+    return out
+
+
+@dc.dataclass
+class SweepOutcome:
+    """How a sweep ended: its rows (this run's and resumed ones), counts, files."""
+
+    out: Path
+    rows: list
+    total: int
+    done: int
+    failed: int
+    resumed: int
+    interrupted: bool
+    executor: str
+    wall_time_s: float
+    table: Path | None = None
+    plots: list = dc.field(default_factory=list)
+    message: str | None = None
+
+
+class _Stream:
+    """Rows into the journal, the counters and, now and then, the table."""
+
+    def __init__(self, out: Path, fmt: str, total: int, previous: list,
+                 progress: Callable[[int, int, int], None] | None, table_every_s: float):
+        self.out, self.fmt, self.total = out, fmt, total
+        self.rows = list(previous)
+        self.journal = Journal(out / JOURNAL)
+        self.progress = progress
+        self.every = table_every_s
+        self.last_table = time.perf_counter()
+        self.done = len(previous)
+        self.failed = sum(1 for r in previous if r.get("error"))
+        self.table = None
+        self._report()
+
+    def _report(self):
+        if self.progress is not None:
+            self.progress(self.done, self.failed, self.total)
+
+    def add(self, rows: list[dict]) -> None:
+        self.journal.append(rows)
+        self.rows += rows
+        self.done += len(rows)
+        self.failed += sum(1 for r in rows if r.get("error"))
+        self._report()
+        if time.perf_counter() - self.last_table >= self.every:
+            self.write()
+
+    def write(self) -> Path | None:
+        self.last_table = time.perf_counter()
+        if self.rows:
+            self.table = write_table(self.rows, self.out, self.fmt)
+        return self.table
+
+    def close(self):
+        self.journal.close()
+
+
+def _write_spec(out: Path, plan: SweepPlan, fmt: str) -> None:
+    from drake_grind.results import provenance
+
+    info = {"fingerprint": plan.fingerprint(), "kind": plan.kind, "keys": plan.keys,
+            "table": f"sweep.{fmt}", "provenance": provenance(plan.base),
+            "created_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")}
+    (out / SPEC).write_text(json.dumps(info, indent=2) + "\n")
+
+
+def _run_batch(plan: SweepPlan, todo: list[int], stream: _Stream) -> None:
+    import numpy as np
+
+    from drake_grind.line.batch import LineBatch, simulate_line_batch
+
+    columns = {k: np.asarray(v, dtype=object if isinstance(v[0], str) else None)
+               for k, v in plan.design.items()}
+    for start in range(0, len(todo), BATCH_STEP):
+        idx = np.asarray(todo[start:start + BATCH_STEP])
+        sub = LineBatch(plan.base, {k: v[idx] for k, v in columns.items()})
+        result = simulate_line_batch(sub, validate=False)
+        stream.add([flat_row(int(i), plan.values(int(i)), result.metrics(j), engine="batch",
+                             worker="batch", wall_time_s=result.wall_time_s / idx.size)
+                    for j, i in enumerate(idx)])
+
+
+def batch_rows(result) -> list[dict]:
+    """The table rows of a :class:`~drake_grind.line.batch.LineBatchResult` (its varied
+    values, every metric and the outcome), e.g. for a batch built with derived values."""
+    share = result.wall_time_s / max(result.size, 1)
+    return [flat_row(i, result.batch.set_values(i), result.metrics(i), engine="batch",
+                     worker="batch", wall_time_s=share) for i in range(result.size)]
+
+
+def _lost_row(plan: SweepPlan, i: int, error: str) -> dict:
+    return flat_row(i, plan.values(i), None, error=error, engine="drake")
+
+
+def _run_dask(plan, todo, stream, *, scheduler, workers) -> str:
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    from drake_grind.sweep.tasks import run_set
+
+    quiet = logging.getLogger("distributed")
+    level = quiet.level
+    if not log.isEnabledFor(logging.DEBUG):  # the scheduler's INFO lines only with -v
+        quiet.setLevel(logging.WARNING)
+    cluster = None
+    if scheduler:
+        client = Client(scheduler, timeout="30s")
+        label = f"dask at {scheduler}"
+    else:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        client = Client(cluster)
+        label = f"dask LocalCluster, {workers} workers"
+    log.info("sweep: %d sets on %s", len(todo), label)
+    futures = {}
+    try:
+        for i in todo:
+            fut = client.submit(run_set, plan.base, plan.values(i), i, pure=False,
+                                key=f"drake-grind-set-{i}-{os.getpid()}")
+            futures[fut] = i
+        for fut in as_completed(futures):
+            i = futures[fut]
+            try:
+                row = fut.result()
+            except Exception as e:  # the worker died with it (KilledWorker, ...)
+                row = _lost_row(plan, i, f"task lost: {type(e).__name__}: {e}")
+            if str(row.get("status", "")).startswith("interrupted"):
+                continue
+            stream.add([row])
+    finally:
+        client.cancel(list(futures))
+        client.close()
+        if cluster is not None:
+            cluster.close()
+        quiet.setLevel(level)
+    return label
+
+
+def _run_processes(plan, todo, stream, *, workers) -> str:
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    from drake_grind.sweep.tasks import run_set
+
+    label = f"local processes, {workers} workers"
+    log.info("sweep: %d sets on %s", len(todo), label)
+    pool = ProcessPoolExecutor(max_workers=workers,
+                               mp_context=multiprocessing.get_context("spawn"))
+    futures = {}
+    try:
+        for i in todo:
+            futures[pool.submit(run_set, plan.base, plan.values(i), i)] = i
+        for fut in as_completed(futures):
+            row = fut.result()
+            if str(row.get("status", "")).startswith("interrupted"):
+                continue
+            stream.add([row])
+    except BrokenProcessPool as e:
+        raise RuntimeError(f"a worker process died ({e}); the finished sets are kept, "
+                           "--resume runs the rest") from None
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)
+    return label
+
+
+def run_sweep(plan: SweepPlan, out, *, executor: str = "auto", scheduler: str | None = None,
+              workers: int | None = None, resume: bool = False, fmt: str | None = None,
+              progress: Callable[[int, int, int], None] | None = None,
+              metrics: list[str] | None = None, plots: bool = True,
+              table_every_s: float = 30.0) -> SweepOutcome:
+    """Run a planned sweep into ``out`` (checked with :func:`prepare_sweep_dir` first).
+
+    Parameters
+    ----------
+    plan : SweepPlan
+        From :func:`plan_sweep`.
+    out : path
+        The sweep's folder: ``sweep.parquet`` (or ``.csv``), ``sweep_rows.jsonl``,
+        ``sweep.json``, ``heatmap.png``, ``failure_map.png``.
+    executor : str
+        ``auto`` (Dask if installed, else local processes), ``dask`` or ``processes``;
+        for the ``drake`` engine only.
+    scheduler : str, optional
+        Address of a running Dask scheduler (``tcp://host:8786``).
+    workers : int, optional
+        Local workers (default: the machine's cores).
+    resume : bool
+        Keep the rows already in ``out`` and run only the other sets.
+    fmt : str, optional
+        ``parquet`` (default when pyarrow is installed) or ``csv``.
+    progress : callable, optional
+        Called with ``(done, failed, total)`` as rows arrive.
+    metrics : list of str, optional
+        Metrics shown in ``heatmap.png`` (default: by scenario kind).
+
+    Returns
+    -------
+    SweepOutcome
+        ``interrupted`` if Ctrl-C stopped it (the finished rows are in the table).
+    """
+    out = Path(out)
+    t0 = time.perf_counter()
+    if fmt is None:
+        fmt = "parquet" if parquet_available() else "csv"
+        if fmt == "csv":
+            log.info("sweep: pyarrow is not installed, so the table is sweep.csv "
+                     "(pip install pyarrow, or the [parquet] extra, for sweep.parquet)")
+    elif fmt == "parquet" and not parquet_available():
+        raise ValueError("--format parquet needs pyarrow (pip install pyarrow, or the "
+                         "[parquet] extra); --format csv needs nothing")
+    if executor not in EXECUTORS:
+        raise ValueError(f"--executor must be one of {EXECUTORS}, got {executor!r}")
+    if plan.engine == "drake":
+        if scheduler or executor == "dask":
+            if not dask_available():
+                raise ValueError("--scheduler and --executor dask need Dask: pip install -e "
+                                 "'.[dask]' (or pip install 'dask[distributed]')")
+            executor = "dask"
+        elif executor == "auto":
+            executor = "dask" if dask_available() else "processes"
+    workers = workers or default_workers()
+    previous = []
+    if resume:
+        known = set(range(plan.size))
+        previous = [r for r in Journal(out / JOURNAL).read() if r.get("set") in known]
+        seen = {}
+        for r in previous:  # a set resumed twice: its last row
+            seen[r["set"]] = r
+        previous = list(seen.values())
+    else:
+        _write_spec(out, plan, fmt)
+    done_sets = {r["set"] for r in previous}
+    todo = [i for i in range(plan.size) if i not in done_sets]
+    if resume:
+        log.info("sweep: resuming, %d of %d sets already done", len(done_sets), plan.size)
+    stream = _Stream(out, fmt, plan.size, previous, progress, table_every_s)
+    interrupted, message, label = False, None, "in-process"
+    try:
+        if todo:
+            if plan.engine == "batch":
+                label = "batch engine, in-process"
+                _run_batch(plan, todo, stream)
+            elif executor == "dask":
+                label = _run_dask(plan, todo, stream, scheduler=scheduler, workers=workers)
+            else:
+                label = _run_processes(plan, todo, stream, workers=workers)
+    except KeyboardInterrupt:
+        interrupted, message = True, "interrupted"
+    except RuntimeError as e:
+        interrupted, message = True, str(e)
+    finally:
+        stream.close()
+    table = stream.write()
+    files = []
+    if plots and stream.rows:
+        from drake_grind.sweep.plots import write_sweep_plots
+
+        files = write_sweep_plots(stream.rows, plan, out, metrics=metrics)
+    return SweepOutcome(out=out, rows=sorted(stream.rows, key=lambda r: r["set"]),
+                        total=plan.size, done=stream.done, failed=stream.failed,
+                        resumed=len(previous), interrupted=interrupted, executor=label,
+                        wall_time_s=time.perf_counter() - t0, table=table, plots=files,
+                        message=message)
