@@ -17,13 +17,15 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["JOURNAL", "SPEC", "TABLE_FORMATS", "Journal", "flat_row", "write_table",
+__all__ = ["JOURNAL", "SPEC", "TABLE_FORMATS", "TEXT_COLUMNS", "Journal", "flat_row", "write_table",
            "read_table", "table_path", "parquet_available", "OUTCOMES", "classify_outcome"]
 
 JOURNAL = "sweep_rows.jsonl"
 SPEC = "sweep.json"
 TABLE_FORMATS = ("parquet", "csv")
 
+#: Columns that hold text (also when every row of a table has None there).
+TEXT_COLUMNS = ("status", "error", "engine", "worker", "outcome")
 #: Outcome of a set (the failure map's colours), from best to worst.
 OUTCOMES = ("settled", "completed", "not settled", "contact lost", "unstable", "failed")
 
@@ -148,8 +150,10 @@ def _columns(rows: list[dict]) -> tuple[list[str], dict[str, list]]:
     return names, {k: [row.get(k) for row in rows] for k in names}
 
 
-def _column_kind(values: list) -> str:
+def _column_kind(values: list, name: str = "") -> str:
     present = [v for v in values if v is not None]
+    if name in TEXT_COLUMNS and all(isinstance(v, str) for v in present):
+        return "str"
     if not present:
         return "float"
     if all(isinstance(v, bool) for v in present):
@@ -175,7 +179,7 @@ def write_table(rows: list[dict], out: Path, fmt: str) -> Path:
 
         arrays = {}
         for k in names:
-            kind, vals = _column_kind(cols[k]), cols[k]
+            kind, vals = _column_kind(cols[k], k), cols[k]
             if kind == "json":
                 vals = [None if v is None else json.dumps(v) for v in vals]
                 kind = "str"
@@ -228,19 +232,23 @@ def read_table(path) -> dict[str, np.ndarray]:
         else:
             raise ValueError(f"{path}: no sweep.parquet or sweep.csv")
     if path.suffix == ".parquet":
+        import pyarrow as pa
         import pyarrow.parquet as pq
 
         table = pq.read_table(path)
         cols = {name: table.column(name).to_pylist() for name in table.column_names}
+        kinds = {f.name: ("str" if pa.types.is_string(f.type) else None)
+                 for f in table.schema}
     else:
         with open(path, newline="", encoding="utf-8") as fh:
             reader = csv.reader(fh)
             names = next(reader)
             data = [[_csv_value(x) for x in line] for line in reader]
         cols = {k: [r[j] for r in data] for j, k in enumerate(names)}
+        kinds = {}
     out = {}
     for k, vals in cols.items():
-        kind = _column_kind(vals)
+        kind = kinds.get(k) or _column_kind(vals, k)
         has_none = any(v is None for v in vals)
         if kind == "float" or (kind == "int" and has_none):
             out[k] = np.array([np.nan if v is None else float(v) for v in vals])
