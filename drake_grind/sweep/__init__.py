@@ -19,11 +19,16 @@ from drake_grind.sweep.runner import (
     prepare_sweep_dir,
     run_sweep,
 )
-from drake_grind.sweep.stability import jury_limit, limit_along, measured_boundary
+from drake_grind.sweep.stability import (
+    jury_limit,
+    limit_along,
+    measured_boundary,
+    steady_contact_sweep,
+)
 from drake_grind.sweep.table import OUTCOMES, classify_outcome, read_table
 
 __all__ = ["Vary", "make_design", "validate_sets", "SweepSpec", "SweepPlan", "SweepOutcome",
            "plan_sweep", "prepare_sweep_dir", "run_sweep", "batch_rows", "dask_available",
            "read_table", "classify_outcome", "OUTCOMES", "plot_metric_map",
            "plot_failure_map", "plot_sweep_heatmaps", "write_sweep_plots", "jury_limit",
-           "limit_along", "measured_boundary"]
+           "limit_along", "measured_boundary", "steady_contact_sweep"]

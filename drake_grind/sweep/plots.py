@@ -148,8 +148,9 @@ def _setup_axes(ax, x, y, log_x, log_y, xs, ys):
 def plot_metric_map(table, x: str, y: str, metric: str, *, ax=None, base=None,
                     kind: str = "line", grid: bool = True, title: str | None = None):
     """A metric over two varied keys (mean over any other varied key), the Jury limit in
-    ``k_e`` drawn over it when one axis is the stiffness; a set without a value (not
-    settled, stopped) is a grey cell. ``grid=False`` (sampled sweeps): a scatter.
+    ``k_e`` drawn over it when one axis is the stiffness. Only completed sets are
+    coloured: a set the supervisor stopped, one that failed, or one without a value (not
+    settled) is a grey cell. ``grid=False`` (sampled sweeps): a scatter.
 
     Returns the figure (a new one unless ``ax`` is given)."""
     cols = as_columns(table)
@@ -158,6 +159,8 @@ def plot_metric_map(table, x: str, y: str, metric: str, *, ax=None, base=None,
         fig = Figure(figsize=(6.4, 4.8), layout="constrained")
         ax = fig.subplots()
     vals = np.asarray(cols[metric], dtype=float)
+    if "status" in cols:  # a stopped or failed set's metric is of a run cut short
+        vals = np.where(np.asarray(cols["status"]) == "completed", vals, np.nan)
     xs, ys = _axis_values(cols[x]), _axis_values(cols[y])
     log_x, log_y = _is_log(xs), _is_log(ys)
     if grid:
@@ -175,7 +178,7 @@ def plot_metric_map(table, x: str, y: str, metric: str, *, ax=None, base=None,
     _setup_axes(ax, x, y, log_x, log_y, xs, ys)
     if _draw_limit(ax, base, kind, x, y, xs, ys, log_x, log_y):
         ax.legend(loc="best", fontsize=8)
-    ax.set_title(title if title is not None else f"{metric} (grey: no value)")
+    ax.set_title(title if title is not None else f"{metric} (grey: stopped, failed or none)")
     return fig if fig is not None else ax.figure
 
 
@@ -252,7 +255,10 @@ def plot_sweep_heatmaps(table, plan, metrics: list[str] | None = None) -> Figure
         if y is None:
             xv = np.asarray(cols[x], dtype=float)
             order = np.argsort(xv)
-            ax.plot(xv[order], np.asarray(cols[m], dtype=float)[order], "o-")
+            yv = np.asarray(cols[m], dtype=float)
+            if "status" in cols:
+                yv = np.where(np.asarray(cols["status"]) == "completed", yv, np.nan)
+            ax.plot(xv[order], yv[order], "o-")
             ax.set_xlabel(x)
             ax.set_ylabel(m)
             if _is_log(_axis_values(xv)):

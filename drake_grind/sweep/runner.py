@@ -389,6 +389,11 @@ def run_sweep(plan: SweepPlan, out, *, executor: str = "auto", scheduler: str | 
     -------
     SweepOutcome
         ``interrupted`` if Ctrl-C stopped it (the finished rows are in the table).
+
+    Notes
+    -----
+    Local workers are started with ``spawn``: a script that calls this must do so under
+    ``if __name__ == "__main__":`` (the command line and notebooks need nothing).
     """
     out = Path(out)
     t0 = time.perf_counter()
