@@ -18,7 +18,8 @@ __all__ = ["as_columns", "default_metrics", "plot_metric_map", "plot_failure_map
            "plot_sweep_heatmaps", "write_sweep_plots", "OUTCOME_COLOURS"]
 
 OUTCOME_COLOURS = {"settled": "#2ca02c", "completed": "#8fd18f", "not settled": "#ff9f1c",
-                   "contact lost": "#9467bd", "unstable": "#d62728", "failed": "#222222"}
+                   "contact lost": "#9467bd", "stopped": "#8c564b", "unstable": "#d62728",
+                   "failed": "#222222"}
 _DEFAULT_METRICS = {
     "line": ("settling_time_contact_s", "settling_time_step_s", "impact_peak_N",
              "force_error_rms_N"),

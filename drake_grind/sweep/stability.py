@@ -11,15 +11,13 @@ from drake_grind.models.impedance import corrected_stability_limit, printed_eq38
 from drake_grind.scenario_keys import set_value
 
 __all__ = ["STIFFNESS_KEYS", "LIMIT_KEYS", "jury_limit", "limit_along", "measured_boundary",
-           "STABLE_OUTCOMES", "steady_contact_sweep"]
+           "steady_contact_sweep"]
 
 #: The environment stiffness of each scenario kind.
 STIFFNESS_KEYS = {"line": "environment.k_e", "arm": "surface.k_e", "job": "workpiece.k_e"}
 #: The keys the limit depends on.
 LIMIT_KEYS = ("controller.impedance.m_d", "controller.impedance.b_d",
               "controller.impedance.k_d", "controller.period", "controller.discretisation")
-#: Outcomes that are not a loss of stability.
-STABLE_OUTCOMES = ("settled", "not settled", "contact lost", "completed")
 
 
 def jury_limit(controller) -> float:

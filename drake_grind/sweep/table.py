@@ -27,7 +27,8 @@ TABLE_FORMATS = ("parquet", "csv")
 #: Columns that hold text (also when every row of a table has None there).
 TEXT_COLUMNS = ("status", "error", "engine", "worker", "outcome")
 #: Outcome of a set (the failure map's colours), from best to worst.
-OUTCOMES = ("settled", "completed", "not settled", "contact lost", "unstable", "failed")
+OUTCOMES = ("settled", "completed", "not settled", "contact lost", "stopped", "unstable",
+            "failed")
 
 
 def parquet_available() -> bool:
@@ -45,15 +46,22 @@ def table_path(out: Path, fmt: str) -> Path:
 
 def classify_outcome(row: dict) -> str:
     """A set's outcome from its row: ``failed`` (an error), ``unstable`` (the supervisor
-    stopped it at the force limit or a bad command, or a measurement went non-finite),
-    ``contact lost`` (the force fell to zero after first contact, or never touched),
-    ``not settled`` / ``settled`` (within the settling band after contact and after the
-    step, for 1-D and arm runs), ``completed`` (a job: none of the above)."""
+    stopped it at the force limit or on a bad command, which is how an unstable loop
+    ends, and so does an impact above the limit; or a measurement went non-finite),
+    ``stopped`` (the supervisor stopped it for its sensor: saturated, lost), ``contact
+    lost`` (the force fell to zero after first contact, never touched, or no contact
+    within the approach), ``not settled`` / ``settled`` (within the settling band after
+    contact and after the step, for 1-D and arm runs), ``completed`` (a job: none of
+    the above)."""
     if row.get("error"):
         return "failed"
     status = str(row.get("status") or "")
     if status.startswith("stopped"):
-        return "contact lost" if "no contact" in status else "unstable"
+        if "no contact" in status:
+            return "contact lost"
+        if "force limit" in status or "position command" in status:
+            return "unstable"
+        return "stopped"
     if status.startswith("failed"):
         return "unstable" if "must be finite" in status else "failed"
     if row.get("contact_lost") or (row.get("contact_lost_samples") or 0) > 0:

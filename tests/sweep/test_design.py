@@ -91,6 +91,8 @@ def test_every_set_is_checked_by_the_scenarios_own_validate():
     ({"status": "stopped: force limit exceeded: measured 30 N"}, "unstable"),
     ({"status": "stopped: position command jumped 0.01 m in one period"}, "unstable"),
     ({"status": "stopped: no contact within 0.03 m of approach"}, "contact lost"),
+    ({"status": "stopped: sensor saturated (reading 7.771 N)"}, "stopped"),
+    ({"status": "stopped: sensor lost (not valid for 0.05 s)"}, "stopped"),
     ({"status": "failed at t = 0.1 s: input 'force_measured' is inf at t = 0.100000 s; a "
                "measurement must be finite"}, "unstable"),
     ({"status": "completed", "contact_lost": True, "settling_time_contact_s": 0.2}, "contact lost"),
