@@ -3,6 +3,7 @@ law's Jury limit in ``k_e`` drawn over them where one exists, and the failure ma
 
 from __future__ import annotations
 
+import logging
 import math
 from pathlib import Path
 
@@ -280,6 +281,11 @@ def write_sweep_plots(rows, plan, out, *, metrics=None) -> list[Path]:
     out = Path(out)
     cols = as_columns(rows)
     written = []
+    unknown = [m for m in (metrics or []) if m not in cols]
+    if unknown:
+        logging.getLogger("drake_grind").warning(
+            "drake-grind: warning: --metric %s: not a metric of this sweep's rows (see the "
+            "table's columns)", ", ".join(unknown))
     fig = plot_sweep_heatmaps(cols, plan, metrics)
     if fig is not None:
         fig.savefig(out / "heatmap.png", dpi=110)

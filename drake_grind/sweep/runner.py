@@ -25,6 +25,7 @@ import json
 import logging
 import os
 import time
+import uuid
 from collections.abc import Callable
 from pathlib import Path
 
@@ -304,10 +305,11 @@ def _run_dask(plan, todo, stream, *, scheduler, workers) -> str:
         label = f"dask LocalCluster, {workers} workers"
     log.info("sweep: %d sets on %s", len(todo), label)
     futures = {}
+    token = uuid.uuid4().hex[:12]  # two sweeps on one scheduler never share a key
     try:
         for i in todo:
             fut = client.submit(run_set, plan.base, plan.values(i), i, pure=False,
-                                key=f"drake-grind-set-{i}-{os.getpid()}")
+                                key=f"drake-grind-set-{token}-{i}")
             futures[fut] = i
         for fut in as_completed(futures):
             i = futures[fut]
@@ -415,6 +417,8 @@ def run_sweep(plan: SweepPlan, out, *, executor: str = "auto", scheduler: str | 
             executor = "dask"
         elif executor == "auto":
             executor = "dask" if dask_available() else "processes"
+    if workers is not None and workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {workers}")
     workers = workers or default_workers()
     previous = []
     if resume:
