@@ -14,13 +14,13 @@ PACKAGE = Path(__file__).resolve().parents[1] / "drake_grind"
 #: its helpers (running, signal_spool, parallel), the metrics and the plots of results
 #: (metrics, plotting); analysis and the CLI sit on top.
 RANK = {
-    "validation": 0, "config": 0, "scenarios": 1,
+    "validation": 0, "config": 0, "scenarios": 1, "scenario_keys": 1,
     "models": 1,
     "running": 2, "signal_spool": 2, "parallel": 2, "metrics": 2, "plotting": 2,
     "results": 2, "tables": 2, "systems": 2,
     "line": 3, "cell": 3,
     "analysis": 4, "job": 4,
-    "faults": 5,
+    "faults": 5, "sweep": 5,
     "cli": 6, "__main__": 7,
 }
 
