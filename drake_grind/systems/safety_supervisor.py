@@ -289,12 +289,12 @@ class SafetySupervisor(LeafSystem):
         return s[_XCMD], None  # HOLD, STOPPED, DONE
 
     def _calc_force(self, context, output):
-        s = context.get_discrete_state(self._main).value()
+        s = context.get_discrete_state(self._main).value().tolist()  # floats index cheaply
         f, _, seq = self._sample(context)
         output.SetAtIndex(0, self._classify(s, f, seq)[0])
 
     def _calc_command(self, context, output):
-        s = context.get_discrete_state(self._main).value()
+        s = context.get_discrete_state(self._main).value().tolist()
         output.SetAtIndex(0, self._emitted(s, float(self._cmd_port.Eval(context)[0]))[0])
 
     # -- the update ----------------------------------------------------------------------
