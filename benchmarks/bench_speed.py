@@ -290,9 +290,12 @@ def main(argv=None) -> int:
     line("  the same with this tree's interface", "ceiling_cf", ratio=False)
     for n in trees:
         f = fig[n]
-        print(f"{n}: cell at {f['ceiling'] / f['cell']:.2f} of the ceiling (target >= 0.5); "
+        print(f"{n}: cell at {f['ceiling'] / f['cell']:.2f} of its ceiling (target >= 0.5); "
               f"20 passes ({sim20:.0f} s simulated) take about "
               f"{f['job'] * sim20 / 1e3 / 60:.1f} min")
+    if "baseline" in trees:
+        print(f"this cell against the baseline's ceiling (the same plant, servos and QP "
+              f"interface as then): {fig['baseline']['ceiling'] / fig['this']['cell']:.2f}")
     if args.profile:
         prof = _run(HERE, "profile", args.quick)
         total = prof["us_per_ms"]

@@ -106,7 +106,8 @@ class ForceSensor(LeafSystem):
         if self._res > 0.0 and math.isfinite(raw):
             raw = self._res * round(raw / self._res)
         saturated = abs(raw) > rng
-        return (max(-rng, min(rng, raw)) if saturated else raw), float(saturated), True
+        # flagged with the code of its one channel, the normal force (SATURATED_CHANNELS)
+        return (max(-rng, min(rng, raw)) if saturated else raw), 7.0 * saturated, True
 
     def _update(self, context, discrete_state):
         value, sat, fresh = self._read(context)

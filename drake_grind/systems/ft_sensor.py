@@ -50,10 +50,12 @@ class FTSensor(LeafSystem):
         raw  = true + bias + std * noise         (noise: standard normal input)
         y    = y + alpha (raw - y)                (low-pass, alpha = 1 - exp(-2 pi f_c / rate))
         y_q  = resolution * round(y / resolution) (quantisation)
-        out  = clip(y_q, -range, +range)          (saturation; flag set while clipped)
+        out  = clip(y_q, -range, +range)          (saturation; flagged while clipped)
 
     State, one discrete group each: ``wrench`` (``out``, 6), ``filter`` (``y``, 6),
-    ``saturated`` (1), ``sample_counter`` (1) and, with the IMU, ``acceleration_S`` (3).
+    ``saturated`` (1: 0, or while clipped the first clipped channel of ``[F; tau]``, 1 to 6,
+    as :data:`~drake_grind.systems.safety_supervisor.SATURATED_CHANNELS` names them),
+    ``sample_counter`` (1) and, with the IMU, ``acceleration_S`` (3).
     ``wrench_measured``, ``saturated``, ``sample_counter`` and ``acceleration_S`` are
     those groups, published without a Python callback (``DeclareStateOutputPort``;
     held between samples); the counter advances with every new sample, as the
@@ -201,9 +203,11 @@ class FTSensor(LeafSystem):
         for i in range(6):  # clip to +-range, flag while clipped (NaN passes, unflagged)
             r = rng[i]
             if q[i] > r:
-                out[i], saturated = r, 1.0
+                out[i] = r
+                saturated = saturated or float(i + 1)
             elif q[i] < -r:
-                out[i], saturated = -r, 1.0
+                out[i] = -r
+                saturated = saturated or float(i + 1)
         write = discrete_state.get_mutable_value  # a group's values, as a numpy view
         write(self._wrench)[:] = out
         write(self._filter)[:] = y

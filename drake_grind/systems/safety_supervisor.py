@@ -11,7 +11,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from drake_grind.config import ApproachConfig, SafetyConfig
 
 __all__ = ["SafetySupervisor", "Mode", "Event", "EVENT_MESSAGES", "STOP_EVENTS",
-           "describe_event"]
+           "describe_event", "SATURATED_CHANNELS"]
 
 
 class Mode:
@@ -60,7 +60,7 @@ EVENT_MESSAGES = {
     Event.SENSOR_INVALID: "non-finite sensor reading: hold",
     Event.SENSOR_STALE: "stale sensor (no new sample for {v:.0f} periods): hold",
     Event.SENSOR_LOST: "sensor lost (not valid for {v:.3g} s)",
-    Event.SATURATED: "sensor saturated (reading {v:.4g} N)",
+    Event.SATURATED: "sensor saturated ({channel} out of range)",
     Event.COMMAND_NONFINITE: "non-finite position command",
     Event.COMMAND_STEP: "position command jumped {v:.3g} m in one period",
     Event.COMMAND_OFFSET: "position command {v:.3g} m away from the tool",
@@ -77,10 +77,18 @@ STOP_EVENTS = frozenset({Event.FORCE_LIMIT, Event.SENSOR_LOST, Event.SATURATED,
                          Event.NO_CONTACT})
 
 
+#: The channel a sensor's ``saturated`` output names while clipped: the 6-axis F/T sensor's
+#: ``[F; tau]`` (1 to 6) and the 1-D sensor's normal force (7).
+SATURATED_CHANNELS = {1: "F_x", 2: "F_y", 3: "F_z", 4: "tau_x", 5: "tau_y", 6: "tau_z",
+                      7: "the normal force"}
+
+
 def describe_event(code: int, value: float) -> str:
     """The message of an event code with its value."""
     try:
-        return EVENT_MESSAGES[int(code)].format(v=value)
+        channel = SATURATED_CHANNELS.get(int(value), "a channel") if math.isfinite(value) \
+            else "a channel"
+        return EVENT_MESSAGES[int(code)].format(v=value, channel=channel)
     except KeyError:
         return f"event {int(code)} ({value})"
 
@@ -241,7 +249,9 @@ class SafetySupervisor(LeafSystem):
 
     def _sample(self, context):
         f = float(self._force_port.Eval(context)[0])
-        sat = self._sat_port.HasValue(context) and self._sat_port.Eval(context)[0] > 0.5
+        # 0, or the code of the clipped channel (SATURATED_CHANNELS)
+        sat = float(self._sat_port.Eval(context)[0]) if self._sat_port.HasValue(context) \
+            else 0.0
         seq = float(self._seq_port.Eval(context)[0]) if self._seq_port.HasValue(context) \
             else None
         return f, sat, seq
@@ -356,7 +366,7 @@ class SafetySupervisor(LeafSystem):
 
         # Limits: every mode, on the raw reading (a clipped one says why it is wrong).
         if sat:
-            stop(Event.SATURATED, f)
+            stop(Event.SATURATED, sat)
         elif valid and f > sf.force_limit:
             stop(Event.FORCE_LIMIT, f)
         if bad is not None:

@@ -128,7 +128,9 @@ def test_sensor_saturation_is_flagged_not_silent():
     cfg = FTSensorConfig(force_bias_N=[0, 0, 0], torque_bias_Nm=[0, 0, 0], force_range_N=50.0)
     w, sat = _sensor_reading(cfg, [0.0, 0.0, 80.0, 0.0, 0.0, 0.0])
     np.testing.assert_allclose(w[2], -50.0)
-    assert sat == 1.0
+    assert sat == 3.0  # F_z, the third channel (SATURATED_CHANNELS)
+    w, sat = _sensor_reading(cfg, [0.0, 0.0, 10.0, 0.0, 12.0, 0.0])
+    assert sat == 5.0  # tau_y past its 10 N m
 
 
 def test_sensor_lowpass_step_response():

@@ -65,7 +65,8 @@ class _Reference:
             res = np.where(self.res > 0, self.res, 1.0)
             q = np.where(self.res > 0, np.round(y / res) * res, y)
         out = np.clip(q, -rng, rng)
-        saturated = float(np.any(np.abs(q) > rng))
+        clipped = np.flatnonzero(np.abs(q) > rng)  # the code of the first clipped channel
+        saturated = float(clipped[0] + 1) if clipped.size else 0.0
         if self.imu:
             R = X.rotation().matrix()
             w = V.rotational()
@@ -155,7 +156,7 @@ def test_sensor_samples_equal_the_numpy_update_bit_for_bit(case, imu):
             np.testing.assert_array_equal(s.get_acceleration_S_output_port().Eval(ctx),
                                           state[13:16], err_msg=f"acceleration_S at {k}")
     if case == "saturating":
-        assert state[12] == 1.0  # the case does saturate
+        assert state[12] >= 1.0  # the case does saturate (the code of a clipped channel)
 
 
 def test_sensor_true_wrench_is_minus_the_reaction():

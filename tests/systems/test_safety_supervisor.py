@@ -10,7 +10,7 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_grind.config import ApproachConfig, SafetyConfig
 from drake_grind.metrics import safety_events
-from drake_grind.systems.safety_supervisor import Event, Mode, SafetySupervisor
+from drake_grind.systems.safety_supervisor import Event, Mode, SafetySupervisor, describe_event
 
 T = 1e-3
 
@@ -180,8 +180,11 @@ def test_non_finite_reading_is_replaced_by_the_last_good_one():
 def test_saturation_flag_stops_and_says_why():
     d = Driver()
     _in_contact(d)
-    d.step(35.0, 0.010, 0.010, sat=1.0)  # a clipped reading: saturated, not a force limit
+    d.step(35.0, 0.010, 0.010, sat=5.0)  # tau_y clipped: saturated, not a force limit
     assert d.mode == Mode.STOPPING and d.status[4] == Event.SATURATED
+    # the event's value is the channel, named in the message
+    assert d.status[3] == 5.0
+    assert describe_event(Event.SATURATED, d.status[3]) == "sensor saturated (tau_y out of range)"
 
 
 def test_a_reading_that_changes_without_a_new_sample_is_a_dropout():

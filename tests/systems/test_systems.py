@@ -175,7 +175,8 @@ def test_force_sensor_saturates_after_quantising():
     s = ForceSensor(cfg, period=1e-3)
     ctx = s.CreateDefaultContext()
     s.get_noise_input_port().FixValue(ctx, [0.0])
-    for f, out, sat in [(19.8, 20.0, 0.0), (20.3, 20.0, 1.0), (-25.0, -20.0, 1.0)]:
+    # clipped: flagged with the code of its one channel, the normal force (7)
+    for f, out, sat in [(19.8, 20.0, 0.0), (20.3, 20.0, 7.0), (-25.0, -20.0, 7.0)]:
         s.get_force_true_input_port().FixValue(ctx, [f])
         np.testing.assert_allclose(s.get_force_measured_output_port().Eval(ctx), [out],
                                    rtol=0, atol=1e-12)
