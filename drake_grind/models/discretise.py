@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.linalg
 
 __all__ = ["second_order_zoh"]
 
@@ -35,5 +34,7 @@ def second_order_zoh(bandwidth_hz: float, damping_ratio: float, period: float):
     M = np.zeros((3, 3))
     M[:2, :2] = A
     M[:2, 2:] = B
+    import scipy.linalg  # only the 1-D second-order robot needs it (140 ms to import)
+
     E = scipy.linalg.expm(M * period)
     return E[:2, :2], E[:2, 2]
