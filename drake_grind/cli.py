@@ -621,6 +621,11 @@ def build_parser() -> argparse.ArgumentParser:
         epilog="exit status: 0 completed, 1 failed or interrupted (partial outputs written), "
                "2 bad input, 3 stopped by the safety supervisor (outputs written)")
     p.add_argument("--version", action="version", version=f"drake-grind {__version__}")
+    # -v/-q before the command too (drake-grind -q run); after it they add to these
+    p.add_argument("-v", "--verbose", dest="verbose_top", action="count", default=0,
+                   help="more messages (Drake's own too)")
+    p.add_argument("-q", "--quiet", dest="quiet_top", action="count", default=0,
+                   help="errors and results only: no progress")
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("-v", "--verbose", action="count", default=0,
                         help="more messages (Drake's own too)")
@@ -760,7 +765,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    args.verbosity = args.verbose - args.quiet  # < 0 quiet, > 0 verbose
+    # < 0 quiet, > 0 verbose; -v/-q count before and after the command
+    args.verbosity = args.verbose + args.verbose_top - args.quiet - args.quiet_top
     _setup_logging(args.verbosity)
     try:
         return args.func(args)

@@ -161,3 +161,12 @@ def test_progress_off_a_terminal_reports_elapsed_and_eta_less_often(caplog):
     lines = [r.getMessage() for r in caplog.records]
     assert len(lines) == 1 and lines[0].startswith("job: 100 % after 0:0")
     assert "to go" in lines[0]
+
+
+def test_quiet_counts_before_and_after_the_command(tmp_path, capsys):
+    assert main(["simulate", "position-step", "--out", str(tmp_path / "a")]) == 0
+    assert "settling" in capsys.readouterr().out  # the summary
+    for argv in (["-q", "simulate", "position-step"], ["simulate", "position-step", "-q"]):
+        assert main([*argv, "--out", str(tmp_path / argv[0])]) == 0
+        out = capsys.readouterr()
+        assert out.out == "" and out.err == ""
