@@ -231,13 +231,14 @@ def _check_html(path) -> Path | None:
 # Runs.
 # ----------------------------------------------------------------------------------
 
-def _simulate(scenario, out: Path, fmt: str, *, quiet: bool = False, meshcat_html=None):
+def _simulate(scenario, out: Path, fmt: str, *, quiet: bool = False, meshcat_html=None,
+              plots: bool = True):
     """Run one scenario of any kind into ``out`` (already checked) and write its outputs."""
     from drake_grind.config import ArmScenario, JobScenario
     from drake_grind.results import write_result
 
     if isinstance(scenario, JobScenario):
-        return _run_job(scenario, out, fmt, meshcat_html, quiet=quiet)
+        return _run_job(scenario, out, fmt, meshcat_html, quiet=quiet, plots=plots)
     _warnings(scenario)
     _wall_time_note(scenario, scenario.duration)
     written = []
@@ -266,7 +267,7 @@ def _simulate(scenario, out: Path, fmt: str, *, quiet: bool = False, meshcat_htm
         bar = Progress(f"{scenario.name}: simulating", enabled=not quiet)
         result = simulate_line(scenario, progress=bar)
         bar.close()
-    written = write_result(result, out, fmt=fmt) + written
+    written = write_result(result, out, fmt=fmt, plots=plots) + written
     if meshcat_html:
         written.append(Path(meshcat_html))
     if not quiet:
@@ -276,7 +277,8 @@ def _simulate(scenario, out: Path, fmt: str, *, quiet: bool = False, meshcat_htm
     return result
 
 
-def _run_job(scenario, out: Path, fmt: str, meshcat_html, quiet: bool = False):
+def _run_job(scenario, out: Path, fmt: str, meshcat_html, quiet: bool = False,
+             plots: bool = True):
     from drake_grind.job.run import run_job
     from drake_grind.results import write_result
 
@@ -288,7 +290,7 @@ def _run_job(scenario, out: Path, fmt: str, meshcat_html, quiet: bool = False):
                      identification_progress=ident)
     ident.close()
     bar.close()
-    written = write_result(result, out, fmt=fmt)
+    written = write_result(result, out, fmt=fmt, plots=plots)
     if meshcat_html:
         written.append(Path(meshcat_html))
     if not quiet:
@@ -318,7 +320,8 @@ def cmd_run(args) -> int:
                          "`drake-grind simulate` for it")
     out = prepare_output_dir(Path(args.out) / scenario.name, overwrite=args.overwrite)
     html = None if args.no_meshcat else _check_html(out / "replay.html")
-    result = _run_job(scenario, out, args.format, html, quiet=args.verbosity < 0)
+    result = _run_job(scenario, out, args.format, html, quiet=args.verbosity < 0,
+                      plots=not args.no_plots)
     return _exit_code(result.metrics)
 
 
@@ -330,7 +333,8 @@ def cmd_simulate(args) -> int:
     out = prepare_output_dir(Path(args.out) if args.out else Path("grind_out") / scenario.name,
                              overwrite=args.overwrite)
     html = _check_html(args.meshcat_html)
-    result = _simulate(scenario, out, args.format, meshcat_html=html, quiet=args.verbosity < 0)
+    result = _simulate(scenario, out, args.format, meshcat_html=html, quiet=args.verbosity < 0,
+                       plots=not args.no_plots)
     return _exit_code(result.metrics)
 
 
@@ -413,7 +417,8 @@ def cmd_paper(args) -> int:
     for name in PAPER_SCENARIOS:
         scenario = load_scenario(name, args.set)
         sub = prepare_output_dir(out / name, overwrite=args.overwrite)
-        result = _simulate(scenario, sub, args.format, quiet=args.verbosity < 0)
+        result = _simulate(scenario, sub, args.format, quiet=args.verbosity < 0,
+                           plots=not args.no_plots)
         rows.append((name, result.metrics))
     head = (f"{'scenario':16s} {'peak [N]':>9s} {'settle contact [s]':>19s} "
             f"{'settle step [s]':>16s} {'e_ss [N]':>10s} {'req 0.5 s':>9s}")
@@ -656,6 +661,8 @@ def build_parser() -> argparse.ArgumentParser:
     def add_format(sp):
         sp.add_argument("--format", choices=("npz", "csv"), default="npz",
                         help="signals as compressed binary NumPy (default) or CSV")
+        sp.add_argument("--no-plots", action="store_true",
+                        help="write the data (signals, metrics, maps) but no figures")
 
     r = parser("run", "main job: the blade-patch grinding job through the arm")
     r.add_argument("scenario", nargs="?", default="blade-patch",

@@ -170,3 +170,10 @@ def test_quiet_counts_before_and_after_the_command(tmp_path, capsys):
         assert main([*argv, "--out", str(tmp_path / argv[0])]) == 0
         out = capsys.readouterr()
         assert out.out == "" and out.err == ""
+
+
+def test_no_plots_writes_the_data_and_no_figure(tmp_path):
+    assert main(["simulate", "position-step", "--no-plots", "-q", "--out", str(tmp_path)]) == 0
+    names = {p.name for p in tmp_path.iterdir()}
+    assert {"signals.npz", "metrics.json", "scenario.yaml"} <= names
+    assert not any(n.endswith(".png") for n in names)
