@@ -181,7 +181,7 @@ def plot_job_force(result, *, title: str | None = None) -> Figure:
     ax_f.set_ylabel("normal force [N]")
     ax_f.legend(loc="upper right", fontsize=8)
     ax_f.grid(True, alpha=0.3)
-    if not sc.controller.adaptation.enabled and sc.path.compensate_next:
+    if not sc.controller.estimates_environment and sc.path.compensate_next:
         ax_c.plot(s[moving], 1e3 * result.compensation[moving, 1],
                   label="learnt offset of the next point (feeds the fixed reference)")
     else:

@@ -217,7 +217,8 @@ def plain_impedance_at_rest(scenario: LineScenario, discretisation: str,
     """
     s = copy.deepcopy(scenario)
     s.controller.discretisation = discretisation
-    s.controller.adaptation.enabled = False
+    s.controller.kind = "fixed"
+    s.controller.adaptation.enabled = None
     s.environment.k_e = k_e
     s.environment.k_e_steps = []
     s.environment.x_e_steps = []

@@ -36,7 +36,8 @@ def experiment_scenario(scenario: JobScenario, f_d: float, adaptive: bool) -> Jo
     """The job of one experiment run: ``f_d`` with the adaptive or the fixed impedance."""
     sc = copy.deepcopy(scenario)
     sc.controller.f_d = float(f_d)
-    sc.controller.adaptation.enabled = adaptive
+    sc.controller.kind = "paper-adaptive" if adaptive else "fixed"
+    sc.controller.adaptation.enabled = None  # the kind selects the law
     sc.controller.x_d = float(f_d) / sc.path.k_nominal
     if not adaptive:
         # Until the first taught point is passed the fixed reference is ~1 mm too deep on

@@ -124,7 +124,11 @@ def simulate_line_reference(scenario: LineScenario) -> dict[str, np.ndarray]:
         c = printed_eq38_coefficients(imp.m_d, imp.b_d, imp.k_d)
     a1, a2, b0 = float(c.a1), float(c.a2), float(c.b0)
     ad = cfg.adaptation
-    adaptive = bool(ad.enabled)
+    if cfg.resolved_kind not in ("fixed", "paper-adaptive"):
+        raise ValueError(f"the plain-Python reference models the paper's two laws only "
+                         f"(controller.kind 'fixed' or 'paper-adaptive'), got "
+                         f"{cfg.resolved_kind!r}")
+    adaptive = cfg.resolved_kind == "paper-adaptive"
     f_d = float(cfg.f_d)
     x_d_fixed = float(cfg.x_d)
     r1, r2 = float(ad.r1), float(ad.r2)

@@ -122,8 +122,10 @@ def _check_node(value, tp, path: str) -> None:
     if origin in (typing.Union, types.UnionType):
         errors = []
         for alt in typing.get_args(tp):
-            if alt is type(None) and value is None:
-                return
+            if alt is type(None):
+                if value is None:
+                    return
+                continue  # only null matches None (not any value)
             try:
                 _check_node(value, alt, path)
                 return

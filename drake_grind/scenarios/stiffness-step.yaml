@@ -10,8 +10,8 @@ controller:
   discretisation: corrected
   initialisation: at_rest
   impedance: {m_d: 3.0, b_d: 500.0, k_d: 20000.0}
+  # controller.kind: the default, auto, runs the paper's adaptive law (paper-adaptive)
   adaptation:
-    enabled: true
     k_e_hat0: 20000.0    # N/m
     x_e_hat0: 0.013      # m
     r1: 10.0
