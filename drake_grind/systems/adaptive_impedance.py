@@ -97,8 +97,14 @@ def AdaptiveImpedanceController_(T):
                 c = printed_eq38_coefficients(imp.m_d, imp.b_d, imp.k_d)
             self._a1, self._a2, self._b0 = c.a1, c.a2, c.b0
             ad = config.adaptation
+            kind = config.resolved_kind
+            if kind not in ("fixed", "paper-adaptive"):
+                raise ValueError(f"AdaptiveImpedanceController runs controller.kind 'fixed' or "
+                                 f"'paper-adaptive', got {kind!r} (see "
+                                 "drake_grind.systems.force_controller.MakeForceController)")
+            self._adaptive = kind == "paper-adaptive"
             x_d0 = (reference_from_estimates(config.f_d, ad.k_e_hat0, ad.x_e_hat0)
-                    if ad.enabled else config.x_d)
+                    if self._adaptive else config.x_d)
             if config.initialisation == "at_rest":
                 x_p0 = self._x0 - x_d0
             else:
@@ -157,7 +163,7 @@ def AdaptiveImpedanceController_(T):
             return ["x_p1", "x_p2", "k_e_hat", "x_e_hat"]
 
         def _reference(self, context, k_e_hat, x_e_hat):
-            if self._config.adaptation.enabled:
+            if self._adaptive:
                 return reference_from_estimates(self._config.f_d, k_e_hat, x_e_hat)
             if self._offset_port.HasValue(context):
                 return self._config.x_d + self._offset_port.Eval(context)[0]
@@ -179,7 +185,7 @@ def AdaptiveImpedanceController_(T):
                 # Tracking the tool while the supervisor moves it (bumpless transfer):
                 # the surface is where the measured force says it is, and the command is
                 # where the tool is.
-                if self._config.adaptation.enabled:
+                if self._adaptive:
                     x_e_hat = x - f / k_e_hat
                 x_p = x - self._reference(context, k_e_hat, x_e_hat)
                 discrete_state.get_mutable_vector(self._state).SetFromVector(
@@ -187,7 +193,7 @@ def AdaptiveImpedanceController_(T):
                 return
             cfg = self._config
             ad = cfg.adaptation
-            if ad.enabled:
+            if self._adaptive:
                 k_e_hat, x_e_hat = estimator_step(
                     k_e_hat, x_e_hat, x, f, r1=ad.r1, r2=ad.r2, T=cfg.period,
                     k_e_min=ad.k_e_min, contact_force_threshold=ad.contact_force_threshold,
