@@ -16,7 +16,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "drake_grind"
 RANK = {
     "validation": 0, "config": 0, "scenarios": 1,
     "models": 1,
-    "running": 2, "signal_spool": 2, "parallel": 2, "metrics": 2, "plotting": 2, "results": 2, "tables": 2, "systems": 2,
+    "running": 2, "signal_spool": 2, "parallel": 2, "metrics": 2, "plotting": 2, "results": 2,
+    "tables": 2, "systems": 2,
     "line": 3, "cell": 3,
     "analysis": 4, "job": 4,
     "faults": 5,

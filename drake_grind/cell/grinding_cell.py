@@ -30,7 +30,7 @@ from pydrake.multibody.inverse_kinematics import InverseKinematics
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.solvers import Solve
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput, RandomSource
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput, RandomSource
 
 from drake_grind.cell.identification import identify_tool_in_cell
 from drake_grind.cell.robot_models import (
@@ -41,11 +41,15 @@ from drake_grind.cell.robot_models import (
     static_sag,
 )
 from drake_grind.config import ArmScenario, RobotArmConfig
-from drake_grind.models.faults import apply_estimator_faults
 from drake_grind.models.gravity import ToolGravityModel
 from drake_grind.models.penetration import SurfaceGeometry, wheel_points_T
-from drake_grind.systems.adaptive_impedance import AdaptiveImpedanceController
 from drake_grind.systems.environment_spring_3d import EnvironmentSpring3D
+from drake_grind.systems.force_controller import (
+    OPEN_PREFIX,
+    MakeForceController,
+    check_force_controller,
+    optional_controller_output,
+)
 from drake_grind.systems.ft_sensor import FTSensor
 from drake_grind.systems.gravity_compensator import GravityCompensator
 from drake_grind.systems.robot_interface import RobotInterface
@@ -189,8 +193,8 @@ def _true_gravity_model(arm_model, scenario: ArmScenario) -> ToolGravityModel:
                             torque_bias_S=tuple(scenario.sensor.torque_bias_Nm))
 
 
-def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
-                     logging: bool = True, identification=None,
+def MakeGrindingCell(scenario: ArmScenario, controller=None, meshcat: Meshcat | None = None,
+                     *, open_loop: bool = False, logging: bool = True, identification=None,
                      identification_progress=None) -> GrindingCell:
     """Build the grinding cell of an arm scenario.
 
@@ -198,6 +202,18 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
     ----------
     scenario : ArmScenario
         Validated here.
+    controller : System, optional
+        The force controller: any System that honours the contract of
+        :mod:`drake_grind.systems.force_controller` (checked here; its first command must
+        be 0, the tool where it starts). Default: the scenario's own,
+        ``controller.kind``.
+    open_loop : bool
+        Build the cell without a controller and export its place (as Drake's
+        ``MakeHardwareStation``): the input ``controller.position_command`` and the outputs
+        ``controller.force_measured`` (what the controller would read: the supervisor's
+        filtered force), ``controller.position_measured`` and ``controller.engaged``; wire
+        a controller of your own in a diagram around ``cell.diagram``
+        (:func:`~drake_grind.systems.force_controller.ConnectController`).
     meshcat : Meshcat, optional
         If given, a ``MeshcatVisualizer`` is added (for live view or recording).
     logging : bool
@@ -216,7 +232,7 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
         ``compensator``, ``controller``, ``target``, ``robot_interface``,
         ``environment``; exported outputs ``normal_force``, ``force_measured``,
         ``wrench_measured``, ``wrench_compensated``, ``position_command``,
-        ``estimates``, ``normal_position``.
+        ``estimates``, ``normal_position`` (an open cell: see ``open_loop``).
     """
     scenario.validate()
     builder = DiagramBuilder()
@@ -256,7 +272,8 @@ def MakeGrindingCell(scenario: ArmScenario, meshcat: Meshcat | None = None, *,
     return WireCell(builder, plant, scene_graph, arm_model, scenario, q0=q0, X_WT0=X_WT0,
                     environment=env, target=target, initial_position=0.0, meshcat=meshcat,
                     logging=logging, identification=identification,
-                    identification_progress=identification_progress)
+                    identification_progress=identification_progress,
+                    controller=controller, open_loop=open_loop)
 
 
 def _wheel_points_W(X_WT: RigidTransform) -> np.ndarray:
@@ -285,7 +302,8 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
              identification=None, extra_logs: dict | None = None,
              log_signals: dict | None = None, replay_period: float = 0.02,
              before_build=None, program_end: float | None = None,
-             identification_progress=None) -> GrindingCell:
+             identification_progress=None, controller=None,
+             open_loop: bool = False) -> GrindingCell:
     """Add the sensor, compensation, controller and robot interface, and wire the cell.
 
     Shared by :func:`MakeGrindingCell` and the grinding job. ``environment`` is an
@@ -307,6 +325,14 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     ``program_end`` (s; default the scenario's ``duration``) if ``approach.retract``.
     ``initial_position`` (m along the tool axis from ``X_WT0``) is where the tool is at
     t = 0: the controller's first command and the robot interface's initial correction.
+
+    ``controller`` (a System honouring :mod:`drake_grind.systems.force_controller`'s
+    contract; default the scenario's ``controller.kind``) is added as ``controller``;
+    with ``open_loop`` there is none, and its place is exported: the input
+    ``controller.position_command`` and the outputs ``controller.force_measured``,
+    ``controller.position_measured``, ``controller.engaged`` and, when the target has it,
+    ``controller.reference_offset``. The log signals of the system ``controller`` are
+    then not logged.
     """
     q0_static = static_sag(plant, q0, scenario.arm.joint_kp)
     true_model = _true_gravity_model(arm_model, scenario)
@@ -340,9 +366,19 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
                         sensor.get_body_spatial_accelerations_input_port())
         builder.Connect(sensor.get_acceleration_S_output_port(),
                         compensator.get_tool_acceleration_S_input_port())
-    controller = builder.AddNamedSystem(
-        "controller", AdaptiveImpedanceController(
-            apply_estimator_faults(scenario.controller, scenario.faults), initial_position))
+    if open_loop and controller is not None:
+        raise ValueError("give a controller or open_loop=True, not both")
+    if open_loop:
+        pass
+    elif controller is None:
+        from drake_grind.models.faults import apply_estimator_faults
+
+        controller = MakeForceController(
+            apply_estimator_faults(scenario.controller, scenario.faults), initial_position)
+    else:
+        check_force_controller(controller)
+    if controller is not None:
+        controller = builder.AddNamedSystem("controller", controller)
     target = builder.AddNamedSystem("target", target)
     robot = builder.AddNamedSystem("robot_interface", make_robot_interface(
         plant, arm_model, q0, scenario.arm, initial_correction=(0.0, 0.0, initial_position)))
@@ -371,7 +407,8 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     builder.Connect(plant.get_body_poses_output_port(), target.get_body_poses_input_port())
     builder.Connect(target.get_sensor_abc_output_port(), compensator.get_sensor_abc_input_port())
     force = compensator.get_normal_force_output_port()
-    command = controller.get_position_command_output_port()
+    command_in = target.get_position_command_input_port()
+    engaged = None
     if supervisor is not None:
         builder.Connect(force, supervisor.get_force_measured_input_port())
         builder.Connect(sensor.get_saturated_output_port(), supervisor.get_saturated_input_port())
@@ -379,21 +416,35 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
                         supervisor.get_sample_counter_input_port())
         builder.Connect(target.get_normal_position_output_port(),
                         supervisor.get_position_measured_input_port())
-        builder.Connect(command, supervisor.get_position_command_input_port())
-        builder.Connect(supervisor.get_engaged_output_port(),
-                        controller.get_engaged_input_port())
+        builder.Connect(supervisor.get_position_command_output_port(), command_in)
+        engaged = supervisor.get_engaged_output_port()
         builder.ExportOutput(supervisor.get_status_output_port(), "status")
         force = supervisor.get_force_filtered_output_port()
-        command = supervisor.get_position_command_output_port()
-    builder.Connect(force, controller.get_force_measured_input_port())
-    if target.HasOutputPort("reference_offset"):
-        builder.Connect(target.GetOutputPort("reference_offset"),
-                        controller.get_reference_offset_input_port())
+        command_in = supervisor.get_position_command_input_port()
     if target.HasInputPort("force_measured"):
         builder.Connect(force, target.GetInputPort("force_measured"))
-    builder.Connect(target.get_normal_position_output_port(),
-                    controller.get_position_measured_input_port())
-    builder.Connect(command, target.get_position_command_input_port())
+    offset = (target.GetOutputPort("reference_offset")
+              if target.HasOutputPort("reference_offset") else None)
+    if controller is None:  # open: the controller's place is exported
+        builder.ExportInput(command_in, OPEN_PREFIX + "position_command")
+        builder.ExportOutput(force, OPEN_PREFIX + "force_measured")
+        builder.ExportOutput(target.get_normal_position_output_port(),
+                             OPEN_PREFIX + "position_measured")
+        if engaged is None:
+            engaged = builder.AddNamedSystem(
+                "engaged_source", ConstantVectorSource([1.0])).get_output_port()
+        builder.ExportOutput(engaged, OPEN_PREFIX + "engaged")
+        if offset is not None:
+            builder.ExportOutput(offset, OPEN_PREFIX + "reference_offset")
+    else:
+        builder.Connect(force, controller.GetInputPort("force_measured"))
+        builder.Connect(target.get_normal_position_output_port(),
+                        controller.GetInputPort("position_measured"))
+        builder.Connect(controller.GetOutputPort("position_command"), command_in)
+        if engaged is not None and controller.HasInputPort("engaged"):
+            builder.Connect(engaged, controller.GetInputPort("engaged"))
+        if offset is not None and controller.HasInputPort("reference_offset"):
+            builder.Connect(offset, controller.GetInputPort("reference_offset"))
     builder.Connect(target.get_X_WT_nominal_output_port(), robot.get_X_WT_nominal_input_port())
     builder.Connect(target.get_correction_T_output_port(), robot.get_correction_T_input_port())
     builder.Connect(robot.get_desired_state_output_port(),
@@ -405,8 +456,14 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     builder.ExportOutput(compensator.get_normal_force_output_port(), "force_measured")
     builder.ExportOutput(sensor.get_wrench_measured_output_port(), "wrench_measured")
     builder.ExportOutput(compensator.get_wrench_compensated_output_port(), "wrench_compensated")
-    builder.ExportOutput(controller.get_position_command_output_port(), "position_command")
-    builder.ExportOutput(controller.get_estimates_output_port(), "estimates")
+    controller_ports = {}
+    if controller is not None:
+        controller_ports = {
+            "position_command": controller.GetOutputPort("position_command"),
+            "estimates": optional_controller_output(builder, controller, "estimates", 2),
+            "reference": optional_controller_output(builder, controller, "reference", 1)}
+        builder.ExportOutput(controller_ports["position_command"], "position_command")
+        builder.ExportOutput(controller_ports["estimates"], "estimates")
     builder.ExportOutput(target.get_normal_position_output_port(), "normal_position")
 
     visualizer = None
@@ -423,8 +480,14 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
             logs.update(extra_logs or {})
             log_signals = {n: (system, port, period) for n, (system, port) in logs.items()}
         for signal, (system, port, period) in log_signals.items():
-            sys = builder.GetSubsystemByName(system)
-            LogVectorOutput(sys.GetOutputPort(port), builder, period).set_name(f"log_{signal}")
+            if system == "controller":
+                if controller is None:
+                    continue
+                source = controller_ports[port] if port in controller_ports else \
+                    controller.GetOutputPort(port)
+            else:
+                source = builder.GetSubsystemByName(system).GetOutputPort(port)
+            LogVectorOutput(source, builder, period).set_name(f"log_{signal}")
     if before_build is not None:
         before_build(builder)
     diagram = builder.Build()

@@ -92,10 +92,17 @@ def _add_part_visual(plant, plan: JobPlan, tiles: int = 12) -> None:
                 f"patch_{i}_{j}", np.array([0.55, 0.57, 0.6, 1.0]))
 
 
-def MakeGrindingJob(scenario: JobScenario, meshcat=None, *, plan: JobPlan | None = None,
+def MakeGrindingJob(scenario: JobScenario, controller=None, meshcat=None, *,
+                    open_loop: bool = False, plan: JobPlan | None = None,
                     identification=None, logging: bool = True,
                     identification_progress=None):
     """Build the cell for a grinding job; returns ``(GrindingCell, JobPlan)``.
+
+    ``controller`` (a System honouring the contract of
+    :mod:`drake_grind.systems.force_controller`; its first command must be
+    ``-path.approach_mm``, the stand-off) replaces the scenario's own
+    (``controller.kind``); ``open_loop`` builds the job without one and exports its place,
+    ``controller.reference_offset`` included (see :func:`WireCell`).
 
     The TCP starts at rest ``path.approach_mm`` above the first taught point (the
     stand-off, along the tool axis); the safety supervisor's guarded approach brings it
@@ -147,7 +154,8 @@ def MakeGrindingJob(scenario: JobScenario, meshcat=None, *, plan: JobPlan | None
                     log_signals={**main, **detail}, replay_period=scenario.log.replay_period,
                     before_build=_connect_removal(removal),
                     program_end=target.timing.end_time,
-                    identification_progress=identification_progress)
+                    identification_progress=identification_progress,
+                    controller=controller, open_loop=open_loop)
     return cell, plan
 
 

@@ -113,20 +113,22 @@ def _removal_of(cell, context):
 def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None = None,
             meshcat_html: str | Path | None = None, chunk_s: float = 0.5,
             identification=None, identification_progress=None,
-            signals_dir: str | Path | None = None) -> JobResult:
+            signals_dir: str | Path | None = None, controller=None) -> JobResult:
     """Run a grinding job (all passes) and collect its logs, removal map and metrics.
 
     Interrupting it (KeyboardInterrupt) or a failure keeps what was computed:
     the result has ``completed=False`` and ``error`` says where it stopped. Every
     ``chunk_s`` of simulated time the loggers are emptied into files (in ``signals_dir``,
-    default a temporary folder): the run's memory stays flat in its length.
+    default a temporary folder): the run's memory stays flat in its length. ``controller``
+    replaces the scenario's own (:func:`MakeGrindingJob`).
     """
     meshcat = None
     if meshcat_html is not None:
         from pydrake.geometry import Meshcat
 
         meshcat = Meshcat()
-    cell, plan = MakeGrindingJob(scenario, meshcat=meshcat, identification=identification,
+    cell, plan = MakeGrindingJob(scenario, controller, meshcat=meshcat,
+                                 identification=identification,
                                  identification_progress=identification_progress)
     target = cell.subsystem("target")
     t_end = target.timing.end_time + 0.2

@@ -73,7 +73,7 @@ class LineResult:
 
 
 def simulate_line(scenario: LineScenario, *, progress: Callable[[float], None] | None = None,
-                  chunk_s: float = 0.25) -> LineResult:
+                  chunk_s: float = 0.25, controller=None) -> LineResult:
     """Simulate a 1-D scenario with Drake's ``Simulator``.
 
     Parameters
@@ -84,6 +84,9 @@ def simulate_line(scenario: LineScenario, *, progress: Callable[[float], None] |
         Called with the fraction done (0 to 1) after each chunk.
     chunk_s : float
         Simulated time between progress reports, s.
+    controller : System, optional
+        A force controller of the user's in place of the scenario's own (the contract of
+        :mod:`drake_grind.systems.force_controller`; see :func:`MakeLineLoop`).
 
     Returns
     -------
@@ -91,7 +94,7 @@ def simulate_line(scenario: LineScenario, *, progress: Callable[[float], None] |
         If the run is interrupted (KeyboardInterrupt) or fails, the result
         holds the samples computed so far with ``completed=False``.
     """
-    diagram = MakeLineLoop(scenario)
+    diagram = MakeLineLoop(scenario, controller)
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
     if diagram.HasSubsystemNamed("sensor_noise"):
