@@ -88,7 +88,11 @@ class RlsConfig:
     the contact gate are ``controller.adaptation``'s.
     """
 
-    forgetting: float = 0.995  # forgetting factor per update (memory ~ T / (1 - lambda) = 0.2 s)
+    # Exponential forgetting factor of both parameters per update (1: none). 0.995 forgets
+    # in 0.2 s, but along a path, where the surface moves and the force does not, it drives
+    # k^_e to 0: the default forgets by covariance addition on k_x instead (k_x_walk).
+    forgetting: float = 1.0
+    k_x_walk: float = 0.1  # random walk of k_x = k_e x_e (the surface moving), N/sqrt(s)
     k_e_std: float = 1.0e4  # prior standard deviation of k_e, N/m
     k_x_std: float = 100.0  # prior standard deviation of k_x = k_e x_e, N
     force_std: float = 0.1  # measurement noise of the force, N (scales the covariance)
@@ -97,30 +101,34 @@ class RlsConfig:
     # informative: the variance of the predicted force, over the noise's, above
     # excitation_min. A tool at rest on a part that the estimate predicts is neither.
     dead_zone: float = 0.05  # N
-    excitation_min: float = 0.05  # phi' P phi (dimensionless); > 1/lambda - lambda
+    excitation_min: float = 0.05  # phi' P phi (dimensionless); above its value at rest
     # A prediction error above reset_error and reset_sigmas standard deviations of the
     # innovation is a change of the environment: the covariance is reset to P0
     reset_error: float = 1.0  # N; 0: never
     reset_sigmas: float = 5.0
-    covariance_limit: float = 1.0  # forgetting stops while a diagonal of P exceeds this x P0
+    covariance_limit: float = 1.0  # forgetting stops while it would take P past this x P0
     # the reference uses the estimate once both standard deviations are below this fraction
     # of the prior's (the excitation guard); until then it holds the last trusted estimate
     trust_std_ratio: float = 0.1
 
-    def validate(self, prefix: str = "rls") -> None:
+    def validate(self, prefix: str = "rls", period: float | None = None) -> None:
         check_range(f"{prefix}.forgetting", self.forgetting, 0.9, 1.0, low_inclusive=True)
+        check_nonnegative(f"{prefix}.k_x_walk", self.k_x_walk, "N/sqrt(s)")
         check_positive(f"{prefix}.k_e_std", self.k_e_std, "N/m")
         check_positive(f"{prefix}.k_x_std", self.k_x_std, "N")
         check_positive(f"{prefix}.force_std", self.force_std, "N")
         check_nonnegative(f"{prefix}.dead_zone", self.dead_zone, "N")
-        # At rest the repeated regressor's phi' P phi tends to 1/lambda - lambda: below that
-        # threshold the updates would never stop.
-        floor = 1.0 / self.forgetting - self.forgetting
         check_positive(f"{prefix}.excitation_min", self.excitation_min)
+        # phi' P phi of a tool at rest settles near 1/lambda - lambda + sqrt(q) (+ q): below
+        # that the updates would never stop. (q needs the period; with T <= 1 s it is
+        # at most this.)
+        q = self.k_x_walk ** 2 / self.force_std ** 2 * (period if period is not None else 1.0)
+        floor = 1.0 / self.forgetting - self.forgetting + q ** 0.5 + q
         if not self.excitation_min > floor:
-            raise ValueError(f"{prefix}.excitation_min must be > 1/forgetting - forgetting "
-                             f"= {floor:.4g} (where phi' P phi settles for a tool at rest), "
-                             f"got {self.excitation_min!r}")
+            raise ValueError(f"{prefix}.excitation_min must be above where phi' P phi settles "
+                             f"for a tool at rest, 1/forgetting - forgetting + sqrt(q) + q = "
+                             f"{floor:.4g} (q = k_x_walk^2 T / force_std^2), got "
+                             f"{self.excitation_min!r}")
         check_nonnegative(f"{prefix}.reset_error", self.reset_error, "N")
         if 0.0 < self.reset_error <= self.dead_zone:
             raise ValueError(f"{prefix}.reset_error must be 0 (off) or > {prefix}.dead_zone "
@@ -138,10 +146,15 @@ class VariableImpedanceConfig:
     stiffness, and the damping term adapted from the force error at rate ``sigma``."""
 
     sigma: float = 0.01  # update rate of the adaptive damping term per sample (dimensionless)
+    # Anti-windup: the command is kept within this of the measured position (and Phi
+    # frozen while it is held there): a robot that limits its speed (the arm's 12.5 mm/s)
+    # would otherwise let the law run ahead and overshoot, m
+    max_lead: float = 2.0e-4
 
     def validate(self, prefix: str = "variable_impedance", m_d: float | None = None,
                  b_d: float | None = None, period: float | None = None) -> None:
         check_positive(f"{prefix}.sigma", self.sigma)
+        check_range(f"{prefix}.max_lead", self.max_lead, 0.0, 0.02, "m", low_inclusive=False)
         if m_d is not None and b_d is not None and period is not None:
             # Routh on m s^3 + b s^2 + k_e s + (sigma / T) k_e: sigma < b T / m, for every k_e
             bound = b_d * period / m_d
@@ -163,11 +176,15 @@ class PiForceConfig:
     k_p: float = 2.441e-5  # proportional gain, m/N
     k_i: float = 2.849e-3  # integral gain, m/(N s) (the free-space approach speed per N)
     lowpass_hz: float = 5.0  # first-order low-pass of the force error, Hz (0: off)
+    # Anti-windup: the command is kept within this of the measured position (the integral
+    # clamped), m (see variable_impedance.max_lead)
+    max_lead: float = 2.0e-4
 
     def validate(self, prefix: str = "pi_force", period: float | None = None) -> None:
         check_nonnegative(f"{prefix}.k_p", self.k_p, "m/N")
         check_positive(f"{prefix}.k_i", self.k_i, "m/(N s)")
         check_nonnegative(f"{prefix}.lowpass_hz", self.lowpass_hz, "Hz")
+        check_range(f"{prefix}.max_lead", self.max_lead, 0.0, 0.02, "m", low_inclusive=False)
         if period is not None and self.lowpass_hz >= 0.5 / period:
             raise ValueError(f"{prefix}.lowpass_hz must be below the Nyquist frequency "
                              f"{0.5 / period:g} Hz of controller.period, got {self.lowpass_hz} Hz")
@@ -227,7 +244,7 @@ class ControllerConfig:
         check_finite(f"{prefix}.x_d", self.x_d)
         self.impedance.validate(f"{prefix}.impedance")
         self.adaptation.validate(f"{prefix}.adaptation")
-        self.rls.validate(f"{prefix}.rls")
+        self.rls.validate(f"{prefix}.rls", period=self.period)
         self.variable_impedance.validate(f"{prefix}.variable_impedance",
                                          m_d=self.impedance.m_d, b_d=self.impedance.b_d,
                                          period=self.period)

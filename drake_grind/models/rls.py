@@ -1,15 +1,23 @@
 """Recursive least squares on the contact model ``f = k_e x - k_x`` (``k_x = k_e x_e``).
 
 The regressor is ``phi = [x, -1]`` and the parameters ``theta = [k_e, k_x]``; one sample
-of the measured position ``x`` (m) and force ``f`` (N) updates them as (exponential
-forgetting, factor ``lambda``; Ljung and Soederstroem, *Theory and Practice of Recursive
-Identification*, MIT Press 1983; Aastroem and Wittenmark, *Adaptive Control*, 2nd ed.,
-1995, Sections 2.2 and 11.2)::
+of the measured position ``x`` (m) and force ``f`` (N) updates them as (Ljung and
+Soederstroem, *Theory and Practice of Recursive Identification*, MIT Press 1983; Ljung,
+*System Identification*, 2nd ed., 1999, Section 11.2; Aastroem and Wittenmark, *Adaptive
+Control*, 2nd ed., 1995, Sections 2.2 and 11.2)::
 
     eps   = f - phi . theta                     prediction error, N
     K     = P phi / (lambda + phi' P phi)
     theta = theta + K eps
-    P     = (P - K phi' P) / lambda
+    P     = (P - K phi' P) / lambda + diag(0, q)
+
+with two kinds of forgetting: the exponential factor ``lambda`` (both parameters) and
+the covariance addition ``q`` on ``k_x`` alone (Ljung 1999: the Kalman-filter form, a
+random walk of ``k_x``). Along a grinding path the surface moves (``x_e``, hence ``k_x``,
+drifts) while its stiffness does not, and the tool follows it at a nearly constant force:
+data in which ``x`` changes and ``f`` does not. Forgetting ``k_e`` as well would drive
+``k^_e`` to zero on them; the random walk of ``k_x`` explains them as the surface moving.
+A change of ``k_e`` itself is caught by the covariance reset below.
 
 with the safeguards a contact estimator needs (Aastroem and Wittenmark, Section 11.2,
 "estimator windup"):
@@ -21,8 +29,8 @@ with the safeguards a contact estimator needs (Aastroem and Wittenmark, Section 
   excitation_min``: the variance of the predicted force over the noise's). A tool at rest
   on a surface the estimate predicts brings no new information, and forgetting without
   it would blow the covariance up in the direction the data do not excite (windup);
-* a covariance bound: the division by ``lambda`` is skipped when it would take a diagonal
-  entry of ``P`` above ``covariance_limit`` times its initial value;
+* a covariance bound: the forgetting (``lambda`` and ``q``) is skipped when it would take
+  ``P11`` or ``P22`` above ``covariance_limit`` times its initial value;
 * covariance resetting (Goodwin and Sin, *Adaptive Filtering, Prediction and Control*,
   1984): a prediction error larger than ``reset_error`` that is also significant,
   ``eps^2 > (reset_sigmas force_std)^2 (1 + phi' P phi)`` (the variance of the
@@ -71,7 +79,8 @@ def rls_initial_covariance(k_e_std: float, k_x_std: float, force_std: float):
             check_positive("k_x_std", k_x_std, "N") ** 2 / s)
 
 
-def rls_step(k_e, k_x, P11, P12, P22, x, f, *, forgetting: float, dead_zone: float,
+def rls_step(k_e, k_x, P11, P12, P22, x, f, *, forgetting: float, k_x_walk: float,
+             dead_zone: float,
              excitation_min: float, reset_error: float, reset_sigmas: float,
              force_std: float, P0, covariance_limit: float, k_e_min: float,
              contact_force_threshold: float = 0.0, gate_on_contact: bool = True):
@@ -86,7 +95,9 @@ def rls_step(k_e, k_x, P11, P12, P22, x, f, *, forgetting: float, dead_zone: flo
     x, f : scalar
         Measured position (m) and force (N).
     forgetting : float
-        ``lambda`` in (0, 1].
+        ``lambda`` in (0, 1] (1: no exponential forgetting).
+    k_x_walk : float
+        ``q``, the variance added to ``P22`` per update (normalised, as ``P``).
     dead_zone : float
         With ``excitation_min``: a sample updates only if ``|eps| > dead_zone`` (N) or
         ``phi' P phi > excitation_min`` (evaluated after a reset).
@@ -130,18 +141,18 @@ def rls_step(k_e, k_x, P11, P12, P22, x, f, *, forgetting: float, dead_zone: flo
     K1, K2 = g1 / denom, g2 / denom
     k_e_new = drake_max(k_e + K1 * eps, k_e_min)
     k_x_new = k_x + K2 * eps
-    # P - K (P phi)' (symmetric), then / lambda unless that passes the bound
+    # P - K (P phi)' (symmetric), then / lambda + diag(0, q) unless that passes the bound
     Q11 = P11r - K1 * g1
     Q12 = P12r - K1 * g2
     Q22 = P22r - K2 * g2
     lam = forgetting
     ok11 = Q11 <= lam * covariance_limit * P0[0]
-    ok22 = Q22 <= lam * covariance_limit * P0[2]
+    ok22 = Q22 + lam * k_x_walk <= lam * covariance_limit * P0[2]
 
-    def forget(q):
-        return if_then_else(ok11, if_then_else(ok22, q / lam, q), q)
+    def forget(q, add=0.0):
+        return if_then_else(ok11, if_then_else(ok22, q / lam + add, q), q)
 
-    Q11, Q12, Q22 = forget(Q11), forget(Q12), forget(Q22)
+    Q11, Q12, Q22 = forget(Q11), forget(Q12), forget(Q22, k_x_walk)
     mispredicted = abs_eps > dead_zone
     informative = r > excitation_min
     if gate_on_contact:

@@ -10,6 +10,8 @@ low-passed, drives a position correction through a proportional and an integral 
 from __future__ import annotations
 
 import numpy as np
+from pydrake.math import max as drake_max
+from pydrake.math import min as drake_min
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
@@ -44,6 +46,7 @@ def PiForceController_(T):
             e_f(k) = e_f(k-1) + alpha (e(k) - e_f(k-1)),   alpha = 1 - exp(-2 pi f_lp T)
             I(k)   = I(k-1) + k_i T e_f(k)
             x_c    = x_r + k_p e_f(k) + I(k),              x_r = x_d + reference_offset
+            I(k)  <- clamped so that |x_c - x(k)| <= max_lead      (anti-windup)
 
         The integral makes the steady-state error zero for any ``k_e`` and ``x_e`` (and,
         in free space, moves the tool towards the part at ``k_i f_d``). Its loop gain
@@ -76,6 +79,7 @@ def PiForceController_(T):
             self._alpha = lowpass_alpha(pi.lowpass_hz, config.period)
             self._k_p = pi.k_p
             self._k_i_T = pi.k_i * config.period
+            self._max_lead = pi.max_lead
             self._force_port = self.DeclareVectorInputPort("force_measured", 1)
             self._position_port = self.DeclareVectorInputPort("position_measured", 1)
             self._offset_port = self.DeclareVectorInputPort("reference_offset", 1)
@@ -136,7 +140,13 @@ def PiForceController_(T):
                 return
             e = self._config.f_d - f
             e_f = e_f + self._alpha * (e - e_f)
-            out.SetFromVector(vector([e_f, integral + self._k_i_T * e_f], e_f))
+            # Anti-windup: the integral is clamped so that the command stays within max_lead
+            # of the tool.
+            base = self._reference(context) + self._k_p * e_f
+            lead = self._max_lead
+            i_new = drake_min(drake_max(integral + self._k_i_T * e_f, x - lead - base),
+                              x + lead - base)
+            out.SetFromVector(vector([e_f, i_new], e_f))
 
         def _calc_command(self, context, output):
             e_f, integral = self._read(context, self._state)

@@ -55,7 +55,9 @@ def RlsImpedanceController_(T):
                        / (m + bT + k_d T^2)
 
         RLS (Ljung and Soederstroem 1983; Aastroem and Wittenmark, *Adaptive Control*,
-        1995) on ``f = k_e x - k_x``, regressor ``[x, -1]``, forgetting ``lambda``, gated
+        1995) on ``f = k_e x - k_x``, regressor ``[x, -1]``, with forgetting (exponential,
+        ``rls.forgetting``, off by default, and by covariance addition on ``k_x``,
+        ``rls.k_x_walk``: the surface moves along a path, its stiffness does not), gated
         by contact, with a dead zone (conditional updating: no update, and no forgetting,
         while the prediction error is within the noise), a bound on the covariance and a
         reset of it on a large prediction error (an environment change). The excitation
@@ -103,7 +105,9 @@ def RlsImpedanceController_(T):
             self._a1, self._a2, self._b0 = c.a1, c.a2, c.b0
             self._k_d = imp.k_d
             self._P0 = rls_initial_covariance(rls.k_e_std, rls.k_x_std, rls.force_std)
-            self._rls = dict(forgetting=rls.forgetting, dead_zone=rls.dead_zone,
+            self._rls = dict(forgetting=rls.forgetting,
+                             k_x_walk=rls.k_x_walk ** 2 * config.period / rls.force_std ** 2,
+                             dead_zone=rls.dead_zone,
                              excitation_min=rls.excitation_min,
                              reset_error=rls.reset_error, reset_sigmas=rls.reset_sigmas,
                              force_std=rls.force_std, P0=self._P0,

@@ -9,6 +9,8 @@ form of Duan et al., Robotics and Autonomous Systems 102, 2018 (see
 from __future__ import annotations
 
 import numpy as np
+from pydrake.math import max as drake_max
+from pydrake.math import min as drake_min
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
@@ -48,7 +50,11 @@ def VariableImpedanceController_(T):
             x_c    = x_r + x_p,    x_r = x_d + reference_offset
 
         i.e. ``m x_p'' + b (x_p' - Phi) = e`` with ``Phi(k) = Phi(k-1) + sigma e(k-1) / b``
-        (Jung et al. 2004, Eqs. 17-19; Duan et al. 2018, Eq. 15). ``Phi`` (m/s) is frozen
+        (Jung et al. 2004; Duan et al. 2018). Anti-windup (beyond the references, which
+        assume a robot that follows): ``x_c`` is clamped to within
+        ``variable_impedance.max_lead`` of the measured ``x`` and ``Phi`` is held while
+        it is; a speed-limited robot (the arm's interface) would otherwise let the law run
+        ahead into a limit cycle. ``Phi`` (m/s) is frozen
         out of contact: in free space the law approaches at ``f_d / b``, without it
         ``Phi`` would wind up to an impact. Zero steady-state error for any ``k_e`` and
         ``x_e``, and the error of a ramp surface adapted away, without estimating the
@@ -81,6 +87,7 @@ def VariableImpedanceController_(T):
             self._b = imp.b_d
             self._sigma_over_b = config.variable_impedance.sigma / imp.b_d
             self._threshold = config.adaptation.contact_force_threshold
+            self._max_lead = config.variable_impedance.max_lead
             x_p0 = self._x0 - config.x_d
             self._force_port = self.DeclareVectorInputPort("force_measured", 1)
             self._position_port = self.DeclareVectorInputPort("position_measured", 1)
@@ -142,8 +149,14 @@ def VariableImpedanceController_(T):
                 return
             e = self._config.f_d - f
             x_p = self._a1 * x_p1 + self._a2 * x_p2 + self._b0 * (e + self._b * phi)
-            phi_next = if_then_else(f > self._threshold, phi + self._sigma_over_b * e, phi)
-            out.SetFromVector(vector([x_p, x_p1, phi_next], x_p))
+            # Anti-windup: the command stays within max_lead of the tool, Phi held meanwhile.
+            x_r = self._reference(context)
+            lead = self._max_lead
+            x_p_held = drake_min(drake_max(x_p, x - lead - x_r), x + lead - x_r)
+            free = (x_p - x_p_held) * (x_p - x_p_held) <= 0.0
+            phi_next = if_then_else(f > self._threshold,
+                                    if_then_else(free, phi + self._sigma_over_b * e, phi), phi)
+            out.SetFromVector(vector([x_p_held, x_p1, phi_next], x_p))
 
         def _calc_command(self, context, output):
             s = self._read(context, self._state)
