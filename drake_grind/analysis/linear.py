@@ -33,6 +33,9 @@ __all__ = [
     "linearize_line_loop",
     "loop_poles",
     "plain_impedance_at_rest",
+    "at_rest_in_contact",
+    "stability_margin_sweep",
+    "stable_k_e_range",
     "printed_eq38_margin_sweep",
     "linear_step_settling_time",
 ]
@@ -130,23 +133,32 @@ def linearize_discrete(system, context, input_ports, output_ports, *,
     return grad[:, :n], grad[:, n:], grad_y[:, :n], grad_y[:, n:]
 
 
-def _state_names(diagram) -> list[str]:
+def _state_names(diagram, context) -> list[str]:
+    """``<system>.<state>`` for every discrete state, in Context order (a system without
+    ``discrete_state_names()``, e.g. a user's controller, gets ``<system>.x<i>``)."""
     names = []
-    for name in ("controller", "robot"):
-        system = diagram.GetSubsystemByName(name)
-        names += [f"{name}.{s}" for s in system.discrete_state_names()]
+    for system in diagram.GetSystems():
+        sub = system.GetMyContextFromRoot(context)
+        n = sum(sub.get_discrete_state(i).size() for i in range(sub.num_discrete_state_groups()))
+        if n == 0:
+            continue
+        own = system.discrete_state_names() if hasattr(system, "discrete_state_names") else \
+            [f"x{i}" for i in range(n)]
+        names += [f"{system.get_name()}.{s}" for s in own]
     return names
 
 
 def linearize_line_loop(scenario: LineScenario, *, t_lin: float | None = None,
                         equilibrium_tolerance: float = 1e-6,
-                        drop_constant_states: bool = True) -> LinearisedLoop:
+                        drop_constant_states: bool = True,
+                        controller=None) -> LinearisedLoop:
     """Linearise the closed 1-D loop around the steady state it reaches.
 
     Parameters
     ----------
     scenario : LineScenario
-        The loop to linearise. Its schedules are used up to ``t_lin``.
+        The loop to linearise (its ``controller.kind``). Its schedules are used up to
+        ``t_lin``.
     t_lin : float, optional
         When to linearise, s; default just before the first scheduled step
         (or at the end of the scenario), by when the loop must be at rest.
@@ -157,6 +169,9 @@ def linearize_line_loop(scenario: LineScenario, *, t_lin: float | None = None,
         estimates of a non-adaptive controller): their deviation stays 0, so
         removing them is exact for the forced response, and it removes
         meaningless poles at z = 1 (which would make the DC gain undefined).
+    controller : System, optional
+        A controller of the user's instead of the scenario's (it must convert to
+        AutoDiffXd, i.e. be a ``TemplateSystem``).
 
     Returns
     -------
@@ -170,7 +185,7 @@ def linearize_line_loop(scenario: LineScenario, *, t_lin: float | None = None,
         steps = scenario.environment.step_times()
         t_end = min(steps) if steps else scenario.duration
         t_lin = T * np.floor((t_end - T) / T + 1e-9)
-    diagram = MakeLineLoop(scenario, export_surface_offset=True, logging=False,
+    diagram = MakeLineLoop(scenario, controller, export_surface_offset=True, logging=False,
                            supervisor=False, sensor=False)
     simulator = Simulator(diagram)
     context = simulator.get_mutable_context()
@@ -179,7 +194,7 @@ def linearize_line_loop(scenario: LineScenario, *, t_lin: float | None = None,
     simulator.AdvanceTo(t_lin)
     A, B, C, D = linearize_discrete(diagram, context, ["surface_offset"], list(_OUTPUTS),
                                     equilibrium_tolerance=equilibrium_tolerance)
-    names = np.array(_state_names(diagram))
+    names = np.array(_state_names(diagram, context))
     x0 = np.concatenate(_discrete_state_values(context))
     if drop_constant_states:
         keep = ~_constant_states(A, B)
@@ -225,6 +240,104 @@ def plain_impedance_at_rest(scenario: LineScenario, discretisation: str,
     s.controller.x_d = zero_error_reference(s.controller.f_d, k_e, s.environment.x_e)
     s.robot.x0 = s.controller.x_d
     return s
+
+
+def at_rest_in_contact(scenario: LineScenario, k_e: float | None = None) -> LineScenario:
+    """A copy of ``scenario`` at rest in contact at its force equilibrium from t = 0, for
+    any ``controller.kind``: no schedules or faults, stiffness ``k_e`` (N/m; default the
+    scenario's), the tool at ``x* = x_e + f_d / k_e`` and each law's state at rest there.
+
+    ``fixed``: the reference ``x_d = x*`` (the zero-error one); ``paper-adaptive``: ``x^_e0
+    = x* - f_d / k^_e0`` (on its line of equilibria, EQUATIONS.md 3.3); ``rls``: the same,
+    taken as identified (trusted) with a covariance below the excitation threshold, so
+    that it is frozen: its small-signal loop is then the fixed impedance's around ``x*``;
+    ``variable-impedance`` and ``pi-force``: ``x_d = x*`` with their integrators at 0.
+    """
+    s = copy.deepcopy(scenario)
+    k_e = s.environment.k_e if k_e is None else float(k_e)
+    s.environment.k_e = k_e
+    s.environment.k_e_steps = []
+    s.environment.x_e_steps = []
+    s.faults = []
+    c = s.controller
+    x_star = zero_error_reference(c.f_d, k_e, s.environment.x_e)
+    c.x_d = x_star
+    s.robot.x0 = x_star
+    c.initialisation = "at_rest"
+    c.adaptation.x_e_hat0 = x_star - c.f_d / c.adaptation.k_e_hat0
+    if c.resolved_kind == "rls":
+        # P0 = diag(1e-2, 1e-4) / force_std^2 * force_std^2: phi' P phi ~ 1e-2 x^2 + 1e-4,
+        # below excitation_min: no update; trust ratio 1: the prior is the estimate.
+        c.rls.k_e_std = 0.1 * c.rls.force_std
+        c.rls.k_x_std = 0.01 * c.rls.force_std
+        c.rls.trust_std_ratio = 1.0
+    return s
+
+
+def stability_margin_sweep(scenario: LineScenario, k_e_values) -> dict:
+    """Stability margin ``1 - max|z|`` of the loop of ``scenario``'s controller at rest in
+    contact (:func:`at_rest_in_contact`), as ``k_e`` varies.
+
+    The printed-Eq. 38 sweep (:func:`printed_eq38_margin_sweep`) generalised to every
+    ``controller.kind``. Poles at exactly ``z = 1`` (the paper's estimator's line of
+    equilibria, EQUATIONS.md 3.3) are marginal, not unstable: ``margin`` is then 0, and
+    ``max_abs_pole_excluding_one`` gives the others.
+
+    Returns
+    -------
+    dict
+        ``k_e`` (N/m), ``max_abs_pole``, ``max_abs_pole_excluding_one``, ``margin``
+        (``1 - max|z|``; negative means unstable) as arrays.
+    """
+    k_e_values = np.asarray(k_e_values, dtype=float)
+    max_abs, others = [], []
+    for k_e in k_e_values:
+        lin = linearize_line_loop(at_rest_in_contact(scenario, float(k_e)), t_lin=0.0)
+        z = loop_poles(lin)
+        a = np.abs(z)
+        max_abs.append(a.max())
+        rest = a[np.abs(z - 1.0) > 1e-9]
+        others.append(rest.max() if rest.size else 0.0)
+    max_abs = np.asarray(max_abs)
+    return {"k_e": k_e_values, "max_abs_pole": max_abs,
+            "max_abs_pole_excluding_one": np.asarray(others), "margin": 1.0 - max_abs}
+
+
+def stable_k_e_range(scenario: LineScenario, *, k_e_low: float = 1.0e2,
+                     k_e_high: float = 1.0e9, points: int = 29, rtol: float = 1e-3
+                     ) -> tuple[float | None, float | None]:
+    """The range of environment stiffness over which the linearised loop at rest in contact
+    is stable (no pole outside the unit circle; a pole at exactly 1 is marginal).
+
+    A log-spaced scan of ``[k_e_low, k_e_high]`` (``points``), then bisection to ``rtol``
+    at the first change on each side of the scenario's own ``k_e``. Returns ``(k_min,
+    k_max)`` in N/m: ``None`` where the loop is stable to the end of the scan (the bound
+    is beyond it). Raises ``ValueError`` if the loop is unstable at the scenario's own
+    stiffness.
+    """
+    k_0 = scenario.environment.k_e
+
+    def stable(k):
+        z = loop_poles(linearize_line_loop(at_rest_in_contact(scenario, k), t_lin=0.0))
+        return bool(np.all(np.abs(z) <= 1.0 + 1e-9))
+
+    if not stable(k_0):
+        raise ValueError(f"the loop is unstable at its own k_e = {k_0:g} N/m")
+    grid = np.geomspace(k_e_low, k_e_high, points)
+
+    def edge(ks):
+        last = k_0
+        for k in ks:
+            if not stable(k):
+                lo, hi = last, k  # stable at lo, not at hi
+                while abs(hi - lo) > rtol * min(lo, hi):
+                    mid = np.sqrt(lo * hi)
+                    lo, hi = (mid, hi) if stable(mid) else (lo, mid)
+                return float(lo)
+            last = k
+        return None
+
+    return edge(grid[grid < k_0][::-1]), edge(grid[grid > k_0])
 
 
 def printed_eq38_margin_sweep(scenario: LineScenario, k_e_values, *,
