@@ -8,6 +8,7 @@
     drake-grind pressure [--out DIR]          # Fig. 7b: hydroelastic pressure vs the sector
     drake-grind simulate SCENARIO [--out DIR] [--set key=value ...] [--meshcat-html FILE]
     drake-grind faults [SCENARIO] [--out DIR] # each fault class, supervisor on and off
+    drake-grind compare [--controllers ...] [--scenarios ...]   # every force law, one benchmark
     drake-grind show SCENARIO [--set ...]     # the fully resolved YAML: every key you can --set
     drake-grind list                          # shipped scenarios
 
@@ -472,6 +473,66 @@ def cmd_faults(args) -> int:
     return EXIT_COMPLETED
 
 
+def cmd_compare(args) -> int:
+    """Every force controller on the same scenarios: compare.json, compare.md and plots."""
+    from drake_grind.controller_comparison import (
+        comparison_table,
+        plot_comparison_bode,
+        plot_comparison_force,
+        run_comparison,
+    )
+    from drake_grind.parallel import resolve_jobs
+    from drake_grind.results import prepare_output_dir, provenance, write_json
+    from drake_grind.scenarios import load_scenario
+
+    controllers, scenarios = list(args.controllers), list(args.scenarios)
+    out = prepare_output_dir(args.out, overwrite=args.overwrite)
+    n_tasks = len(controllers) * (len(scenarios) + 1)
+    n_proc = min(resolve_jobs(args.jobs), n_tasks)
+    log.info("compare: %d controllers x %d scenarios (and each loop's analysis), "
+             "%d process(es)", len(controllers), len(scenarios), n_proc)
+    progress = _SetProgress("compare", n_tasks, max(n_proc, 2), args.verbosity >= 0)
+    res = run_comparison(controllers, scenarios, jobs=n_proc, progress=progress)
+    progress.close()
+    rows = res["rows"]
+    analysis = [a.row() for a in res["analysis"].values()]
+    table = comparison_table(rows)
+    print(table)
+    head = "| controller | offset to force at DC (N/m) | at the marks (N/m) | crossover (Hz) | " \
+           "phase margin (deg) |"
+    lines = [head, "|---|---|---|---|---|"]
+    for a in analysis:
+        def f(k, spec, a=a):
+            v = a.get(k)
+            return "-" if v is None else format(v, spec)
+
+        lines.append(f"| {a['controller']} | {f('offset_to_force_dc_N_per_m', '.3g')} | "
+                     f"{f('offset_to_force_at_mark_N_per_m', '.4g')} | "
+                     f"{f('crossover_hz', '.3g')} | {f('phase_margin_deg', '.3g')} |")
+    w_m = analysis[0]["mark_frequency_rad_per_s"] if analysis else None
+    bode = "\n".join(lines)
+    if w_m is not None:
+        bode += f"\n\nmilling marks at {w_m:.0f} rad/s (feed speed / mark pitch of blade-patch)"
+    print()
+    print(bode)
+    write_json(out / "compare.json", {
+        "rows": rows, "analysis": analysis,
+        "provenance": provenance(load_scenario("position-step"))})
+    (out / "compare.md").write_text(table + "\n\n" + bode + "\n")
+    written = [out / "compare.json", out / "compare.md"]
+    if res["traces"]:
+        plot_comparison_force(res["traces"], scenarios).savefig(out / "compare_force.png",
+                                                                dpi=110)
+        written.append(out / "compare_force.png")
+    if res["analysis"]:
+        plot_comparison_bode(res["analysis"]).savefig(out / "compare_bode.png", dpi=110)
+        written.append(out / "compare_bode.png")
+    print("wrote " + ", ".join(str(p) for p in written))
+    if res["interrupted"] or len(rows) < len(controllers) * len(scenarios):
+        return EXIT_INCOMPLETE
+    return _set_exit([r["status"] for r in rows])
+
+
 def cmd_show(args) -> int:
     from drake_grind.scenarios import load_scenario, scenario_to_yaml
 
@@ -511,6 +572,10 @@ _EXAMPLES = {
     "faults": """examples:
   drake-grind faults                                # arm-position-step, every fault class
   drake-grind faults position-step --classes spike contact_loss stiffness_step""",
+    "compare": """examples:
+  drake-grind compare                               # 5 controllers x 6 scenarios (minutes)
+  drake-grind compare --controllers paper-adaptive rls --scenarios position-step stiffness-step
+  drake-grind compare --scenarios blade-patch --jobs 2 --out grind_out/compare_job""",
     "show": """examples:
   drake-grind show blade-patch                      # every key and its value
   drake-grind show position-step --set controller.f_d=8""",
@@ -659,6 +724,21 @@ def build_parser() -> argparse.ArgumentParser:
     add_jobs(fa)
     add_set(fa)
     fa.set_defaults(func=cmd_faults)
+
+    from drake_grind.config import CONTROLLER_KINDS
+    from drake_grind.controller_comparison import COMPARE_SCENARIOS
+
+    co = parser("compare", "every force controller on the same scenarios and disturbances: "
+                           "compare.json, compare.md, force and Bode plots")
+    co.add_argument("--controllers", nargs="+", metavar="KIND", default=list(CONTROLLER_KINDS),
+                    choices=CONTROLLER_KINDS,
+                    help=f"controller.kind values (default: all: {' '.join(CONTROLLER_KINDS)})")
+    co.add_argument("--scenarios", nargs="+", metavar="NAME", default=list(COMPARE_SCENARIOS),
+                    choices=COMPARE_SCENARIOS,
+                    help=f"benchmark scenarios (default: all: {' '.join(COMPARE_SCENARIOS)})")
+    add_out(co, "grind_out/compare")
+    add_jobs(co)
+    co.set_defaults(func=cmd_compare)
 
     sh = parser("show", "print the fully resolved scenario YAML")
     sh.add_argument("scenario", help="shipped scenario name or YAML path")

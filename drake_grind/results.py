@@ -35,8 +35,8 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["SIGNAL_UNITS", "VECTOR_LABELS", "OUTPUT_NAMES", "signal_columns", "detail_columns",
-           "write_signals", "provenance", "write_result", "load_result", "LoadedResult",
-           "prepare_output_dir", "OutputDirError"]
+           "write_signals", "provenance", "write_result", "write_json", "load_result",
+           "LoadedResult", "prepare_output_dir", "OutputDirError"]
 
 #: Unit suffix of each scalar signal (``""``: dimensionless).
 SIGNAL_UNITS = {
@@ -63,7 +63,8 @@ OUTPUT_NAMES = ("signals.npz", "signals.csv", "signals_detail.csv", "metrics.jso
                 "taught_points.csv", "removal_map.npz", "replay.html", "diagram.dot",
                 "diagram.svg", "diagram_ports.txt", "faults.json", "faults.md", "faults.png",
                 "experiment.json", "experiment.txt", "summary.json", "pressure_table.md",
-                "pressure_table.json")
+                "pressure_table.json", "compare.json", "compare.md", "compare_force.png",
+                "compare_bode.png")
 
 
 class OutputDirError(ValueError):
@@ -192,6 +193,13 @@ def _json_ready(x):
     if isinstance(x, float) and not math.isfinite(x):
         return None
     return x
+
+
+def write_json(path, data) -> Path:
+    """``data`` as strict JSON (a non-finite float is ``null``) into ``path``."""
+    path = Path(path)
+    path.write_text(json.dumps(_json_ready(data), indent=2, allow_nan=False) + "\n")
+    return path
 
 
 def _kind(result) -> str:

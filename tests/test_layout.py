@@ -20,7 +20,7 @@ RANK = {
     "tables": 2, "systems": 2,
     "line": 3, "cell": 3,
     "analysis": 4, "job": 4,
-    "faults": 5,
+    "faults": 5, "controller_comparison": 5,
     "cli": 6, "__main__": 7,
 }
 
