@@ -23,9 +23,9 @@ from drake_grind.line.loop import MakeLineLoop
 from drake_grind.models.force_control import pi_gains_for_crossover
 from drake_grind.systems.force_controller import OPEN_PREFIX, MakeForceController
 
-__all__ = ["mark_frequency", "band_amplitude", "offset_to_force", "offset_to_force_response",
-           "plant_response", "controller_frequency_response", "loop_gain_response",
-           "loop_margins", "tune_pi_force"]
+__all__ = ["mark_frequency", "mark_fundamental", "band_amplitude", "offset_to_force",
+           "offset_to_force_response", "plant_response", "controller_frequency_response",
+           "loop_gain_response", "loop_margins", "tune_pi_force"]
 
 
 def mark_frequency(feed_speed: float, mark_pitch: float) -> float:
@@ -49,6 +49,26 @@ def mark_frequency(feed_speed: float, mark_pitch: float) -> float:
     return 2.0 * math.pi * feed_speed / mark_pitch
 
 
+def mark_fundamental(height: float, pitch: float, samples: int = 4096) -> float:
+    """Amplitude of the fundamental (the first Fourier harmonic) of the milling marks'
+    profile (:class:`~drake_grind.models.removal_map.MillingMarks`: circular grooves of
+    cusp height ``height`` and pitch ``pitch``, m), m: what a contact that follows the
+    profile sees at the mark frequency. About ``4 H / pi^2`` (the arcs are nearly
+    parabolic), 0.405 of the cusp height.
+
+    Examples
+    --------
+    >>> round(mark_fundamental(50e-6, 2e-3) * 1e6, 2)   # um, for the job's 50 um marks
+    20.25
+    """
+    from drake_grind.models.removal_map import MillingMarks
+
+    marks = MillingMarks(H=height, W=pitch)
+    u = np.arange(samples) * pitch / samples
+    h = np.asarray(marks.profile(u), dtype=float)
+    return float(2.0 * np.abs(np.fft.rfft(h)[1]) / samples)
+
+
 def band_amplitude(t, signal, omega_low: float, omega_high: float) -> float:
     """Amplitude (``sqrt(2)`` times the RMS) of the part of ``signal`` between
     ``omega_low`` and ``omega_high`` (rad/s), by FFT of the uniformly sampled ``signal``
@@ -57,8 +77,9 @@ def band_amplitude(t, signal, omega_low: float, omega_high: float) -> float:
     Examples
     --------
     >>> t = np.arange(0.0, 2.0, 1e-3)
-    >>> f = 16.0 + 0.3 * np.sin(283.0 * t) + 0.5 * np.sin(5.0 * t)
-    >>> round(band_amplitude(t, f, 250.0, 320.0), 3)
+    >>> w = 2 * np.pi * 45.0   # 90 whole periods in the 2 s
+    >>> f = 16.0 + 0.3 * np.sin(w * t) + 0.5 * np.sin(2 * np.pi * 2.0 * t)
+    >>> round(band_amplitude(t, f, 250.0, 320.0), 6)
     0.3
     """
     t = np.asarray(t, dtype=float)
@@ -89,16 +110,9 @@ def offset_to_force_response(lin: LinearisedLoop, omega) -> tuple[np.ndarray, np
     return np.abs(h), np.degrees(np.angle(h))
 
 
-def plant_response(scenario: LineScenario, omega, *, k_e: float | None = None) -> np.ndarray:
-    """Response of the 1-D plant from the controller's position command to the force it
-    measures (N/m), at ``omega`` (rad/s), including the one sample a sampled controller
-    adds (its command is its state).
-
-    The open loop (``MakeLineLoop(open_loop=True)``, the ideal sensor, no supervisor) is
-    linearised with Drake at rest in contact at ``x* = x_e + f_d / k_e`` (``k_e`` default
-    the scenario's; :func:`~drake_grind.analysis.linear.at_rest_in_contact`): the robot's
-    position loop and the environment spring.
-    """
+def _plant_system(scenario: LineScenario, k_e: float | None):
+    """The linearised plant, command -> measured force, as a discrete python-control
+    system (without the controller's sample of delay)."""
     import control
 
     s = at_rest_in_contact(scenario, k_e)
@@ -108,20 +122,12 @@ def plant_response(scenario: LineScenario, omega, *, k_e: float | None = None) -
     diagram.GetInputPort(u).FixValue(context, [s.robot.x0])
     A, B, C, D = linearize_discrete(diagram, context, [u], [OPEN_PREFIX + "force_measured"])
     T = s.controller.period
-    plant = control.ss(A, B, C, D, T) if A.size else control.ss([], [], [], D, T)
-    omega = np.atleast_1d(np.asarray(omega, dtype=float))
-    h = np.asarray(control.frequency_response(plant, omega).complex).reshape(-1)
-    return h * np.exp(-1j * omega * T)
+    return control.ss(A, B, C, D, T) if A.size else control.ss([], [], [], D, T)
 
 
-def controller_frequency_response(scenario: LineScenario, omega, *, k_e: float | None = None,
-                                  controller=None) -> np.ndarray:
-    """Response of the controller from its measured force to its command (m/N), without
-    its sample of delay (see :func:`plant_response`), linearised at rest in contact.
-
-    ``controller`` defaults to the scenario's own (``controller.kind``); a user's must
-    convert to AutoDiffXd.
-    """
+def _controller_system(scenario: LineScenario, k_e: float | None, controller):
+    """The linearised controller, measured force -> command, as a discrete python-control
+    system (its sample of delay included: its command is its state)."""
     import control
 
     s = at_rest_in_contact(scenario, k_e)
@@ -134,11 +140,43 @@ def controller_frequency_response(scenario: LineScenario, omega, *, k_e: float |
     # column is the response.
     A, B, C, D = linearize_discrete(ctrl, context, ["force_measured", "position_measured"],
                                     ["position_command"])
-    B, D = B[:, :1], D[:, :1]
-    T = s.controller.period
+    return control.ss(A, B[:, :1], C, D[:, :1], s.controller.period)
+
+
+def _response(system, omega) -> np.ndarray:
+    import control
+
     omega = np.atleast_1d(np.asarray(omega, dtype=float))
-    h = np.asarray(control.frequency_response(control.ss(A, B, C, D, T), omega).complex)
-    return h.reshape(-1) * np.exp(1j * omega * T)
+    return np.asarray(control.frequency_response(system, omega).complex).reshape(-1)
+
+
+def plant_response(scenario: LineScenario, omega, *, k_e: float | None = None) -> np.ndarray:
+    """Response of the 1-D plant from the controller's position command to the force it
+    measures (N/m), at ``omega`` (rad/s), including the one sample a sampled controller
+    adds (its command is its state).
+
+    The open loop (``MakeLineLoop(open_loop=True)``, the ideal sensor, no supervisor) is
+    linearised with Drake at rest in contact at ``x* = x_e + f_d / k_e`` (``k_e`` default
+    the scenario's; :func:`~drake_grind.analysis.linear.at_rest_in_contact`): the robot's
+    position loop and the environment spring.
+    """
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    T = scenario.controller.period
+    return _response(_plant_system(scenario, k_e), omega) * np.exp(-1j * omega * T)
+
+
+def controller_frequency_response(scenario: LineScenario, omega, *, k_e: float | None = None,
+                                  controller=None) -> np.ndarray:
+    """Response of the controller from its measured force to its command (m/N), without
+    its sample of delay (see :func:`plant_response`), linearised at rest in contact.
+
+    ``controller`` defaults to the scenario's own (``controller.kind``); a user's must
+    convert to AutoDiffXd.
+    """
+    omega = np.atleast_1d(np.asarray(omega, dtype=float))
+    T = scenario.controller.period
+    return _response(_controller_system(scenario, k_e, controller), omega) * \
+        np.exp(1j * omega * T)
 
 
 def loop_gain_response(scenario: LineScenario, omega, *, k_e: float | None = None,
@@ -146,35 +184,40 @@ def loop_gain_response(scenario: LineScenario, omega, *, k_e: float | None = Non
     """The loop gain ``L = -C P`` (controller times plant, the sign of the negative
     feedback taken out) at ``omega`` (rad/s): the loop is stable with margin where
     ``1 + L`` stays away from 0."""
-    return -controller_frequency_response(scenario, omega, k_e=k_e, controller=controller) \
-        * plant_response(scenario, omega, k_e=k_e)
+    C = _controller_system(scenario, k_e, controller)
+    P = _plant_system(scenario, k_e)
+    return -_response(C, omega) * _response(P, omega)
 
 
 def loop_margins(scenario: LineScenario, *, k_e: float | None = None, controller=None,
-                 points: int = 20000) -> dict:
+                 points: int = 4000) -> dict:
     """Gain crossover and phase margin of the loop gain (:func:`loop_gain_response`),
     found on a log grid from 0.1 rad/s to the Nyquist frequency and refined by bisection.
 
     Returns ``{"crossover_rad_per_s", "crossover_hz", "phase_margin_deg"}`` (None when
     ``|L|`` never crosses 1).
     """
+    C = _controller_system(scenario, k_e, controller)
+    P = _plant_system(scenario, k_e)
+
+    def L(w):
+        return -_response(C, w) * _response(P, w)
+
     T = scenario.controller.period
     omega = np.geomspace(0.1, 0.999 * math.pi / T, points)
-    L = loop_gain_response(scenario, omega, k_e=k_e, controller=controller)
-    above = np.abs(L) >= 1.0
+    above = np.abs(L(omega)) >= 1.0
     cross = np.flatnonzero(above[:-1] & ~above[1:])
     if not cross.size:
         return {"crossover_rad_per_s": None, "crossover_hz": None, "phase_margin_deg": None}
     lo, hi = omega[cross[0]], omega[cross[0] + 1]
     for _ in range(60):
         mid = math.sqrt(lo * hi)
-        if abs(loop_gain_response(scenario, [mid], k_e=k_e, controller=controller)[0]) >= 1.0:
+        if abs(L([mid])[0]) >= 1.0:
             lo = mid
         else:
             hi = mid
     w = math.sqrt(lo * hi)
-    Lc = loop_gain_response(scenario, [w], k_e=k_e, controller=controller)[0]
-    pm = 180.0 + math.degrees(np.angle(Lc))
+    pm = 180.0 + math.degrees(np.angle(L([w])[0]))
     pm = (pm + 180.0) % 360.0 - 180.0
     return {"crossover_rad_per_s": w, "crossover_hz": w / (2 * math.pi),
             "phase_margin_deg": pm}

@@ -180,6 +180,11 @@ def linearize_line_loop(scenario: LineScenario, *, t_lin: float | None = None,
     import control
 
     scenario.validate()
+    if scenario.approach.mode == "guarded":
+        # without the supervisor (a pass-through while no limit acts) the controller makes
+        # its own approach; the loop is at rest in contact by t_lin all the same
+        scenario = copy.deepcopy(scenario)
+        scenario.approach.mode = "controller"
     T = scenario.controller.period
     if t_lin is None:
         steps = scenario.environment.step_times()
@@ -259,6 +264,7 @@ def at_rest_in_contact(scenario: LineScenario, k_e: float | None = None) -> Line
     s.environment.k_e_steps = []
     s.environment.x_e_steps = []
     s.faults = []
+    s.approach.mode = "controller"  # in contact from the start: no approach
     c = s.controller
     x_star = zero_error_reference(c.f_d, k_e, s.environment.x_e)
     c.x_d = x_star
