@@ -476,6 +476,7 @@ def cmd_faults(args) -> int:
 def cmd_compare(args) -> int:
     """Every force controller on the same scenarios: compare.json, compare.md and plots."""
     from drake_grind.controller_comparison import (
+        analysis_table,
         comparison_table,
         plot_comparison_bode,
         plot_comparison_force,
@@ -498,21 +499,7 @@ def cmd_compare(args) -> int:
     analysis = [a.row() for a in res["analysis"].values()]
     table = comparison_table(rows)
     print(table)
-    head = "| controller | offset to force at DC (N/m) | at the marks (N/m) | crossover (Hz) | " \
-           "phase margin (deg) |"
-    lines = [head, "|---|---|---|---|---|"]
-    for a in analysis:
-        def f(k, spec, a=a):
-            v = a.get(k)
-            return "-" if v is None else format(v, spec)
-
-        lines.append(f"| {a['controller']} | {f('offset_to_force_dc_N_per_m', '.3g')} | "
-                     f"{f('offset_to_force_at_mark_N_per_m', '.4g')} | "
-                     f"{f('crossover_hz', '.3g')} | {f('phase_margin_deg', '.3g')} |")
-    w_m = analysis[0]["mark_frequency_rad_per_s"] if analysis else None
-    bode = "\n".join(lines)
-    if w_m is not None:
-        bode += f"\n\nmilling marks at {w_m:.0f} rad/s (feed speed / mark pitch of blade-patch)"
+    bode = analysis_table(analysis)
     print()
     print(bode)
     write_json(out / "compare.json", {

@@ -35,7 +35,7 @@ from drake_grind.config import CONTROLLER_KINDS, ArmScenario, JobScenario, Step
 
 __all__ = ["COMPARE_SCENARIOS", "comparison_scenario", "comparison_row", "ComparisonTrace",
            "ControllerAnalysis", "controller_analysis", "run_comparison", "comparison_table",
-           "plot_comparison_force", "plot_comparison_bode"]
+           "analysis_table", "plot_comparison_force", "plot_comparison_bode"]
 
 #: The benchmark scenarios, in table order.
 COMPARE_SCENARIOS = ("position-step", "stiffness-step", "k_e-x10", "k_e-div10",
@@ -102,7 +102,8 @@ def comparison_row(kind: str, name: str, sc, result, stable_range=None) -> dict:
 
     Keys: ``controller``, ``scenario``, ``status``; ``peak_force_N`` (the largest true
     force of the run); ``impact_peak_N``; ``settling_time_step_s``, ``steady_state_error_N``
-    (1-D and arm); ``force_error_rms_N`` (1-D and arm: over the 0.5 s before the step and
+    (1-D and arm); ``force_min_after_step_N`` (1-D and arm: the undershoot; near 0 the
+    contact is nearly lost); ``force_error_rms_N`` (1-D and arm: over the 0.5 s before the step and
     before the end; job: along the path); ``force_fluctuation_max_N`` (job: largest
     ``|f - F_d|`` while moving) and ``force_ripple_at_marks_N`` (job: amplitude of the
     force between 0.85 and 1.1 times the mark frequency, while moving;
@@ -120,6 +121,7 @@ def comparison_row(kind: str, name: str, sc, result, stable_range=None) -> dict:
            "peak_force_N": float(force.max()) if force.size else None,
            "impact_peak_N": m.get("impact_peak_N"),
            "settling_time_step_s": m.get("settling_time_step_s"),
+           "force_min_after_step_N": None,
            "steady_state_error_N": m.get("steady_state_error_N"),
            "force_error_rms_N": m.get("force_error_rms_N"),
            "force_fluctuation_max_N": m.get("force_fluctuation_max_N"),
@@ -136,10 +138,18 @@ def comparison_row(kind: str, name: str, sc, result, stable_range=None) -> dict:
         if np.count_nonzero(moving) > 100:
             row["force_ripple_at_marks_N"] = band_amplitude(
                 result.t[moving], force[moving], 0.85 * w_m, 1.1 * w_m)
-        if estimates and result.k_e_hat.size:
-            row["k_e_hat_final_N_per_m"] = float(result.k_e_hat[-1])
-            row["x_e_hat_final_m"] = float(result.x_e_hat[-1])
+        if estimates and np.any(moving):
+            # at the end of the path, before the retract (where x^_e follows the tool); x^_e
+            # is along the tool axis from the last taught point
+            last = int(np.flatnonzero(moving)[-1])
+            row["k_e_hat_final_N_per_m"] = float(result.k_e_hat[last])
+            row["x_e_hat_final_m"] = float(result.x_e_hat[last])
     else:
+        env = sc.environment if kind_sc == "line" else sc.surface
+        steps = env.step_times()
+        after = np.asarray(result.t) >= min(steps) if steps else None
+        if after is not None and np.any(after):
+            row["force_min_after_step_N"] = float(force[after].min())
         row["k_e_true_N_per_m"] = float(result.k_e[-1]) if result.k_e.size else None
         row["x_e_true_m"] = float(result.x_e[-1]) if result.x_e.size else None
         if estimates:
@@ -167,7 +177,7 @@ def _identification(name: str):
 
 def _run_one(task):
     """One run (in a worker process or here): its row and its trace."""
-    kind, name, identification = task
+    kind, name, identification, stability = task
     sc = comparison_scenario(name, kind)
     k = _kind_of(sc)
     stable = None
@@ -176,7 +186,7 @@ def _run_one(task):
         from drake_grind.line.simulation import simulate_line
 
         result = simulate_line(sc)
-        stable = stable_k_e_range(sc)
+        stable = stable_k_e_range(sc) if stability else None
         steps = sc.environment.step_times()
     elif k == "arm":
         from drake_grind.cell.grinding_cell import MakeGrindingCell
@@ -201,7 +211,8 @@ class ControllerAnalysis:
     """A controller's linearised 1-D loop (``position-step`` at rest before its step):
     ``poles`` (z), the offset-to-force response ``magnitude_N_per_m`` and ``phase_deg`` at
     ``omega`` (rad/s), its value at the mark frequency, the loop's crossover and phase
-    margin (None: the loop gain stays below 1)."""
+    margin (None: the loop gain stays below 1), and the marks' fundamental depth (m): the
+    ripple the Bode predicts at the marks is their product."""
 
     kind: str
     poles: np.ndarray
@@ -212,6 +223,7 @@ class ControllerAnalysis:
     at_mark_N_per_m: float
     crossover_hz: float | None
     phase_margin_deg: float | None
+    mark_fundamental_m: float = float("nan")
 
     def row(self) -> dict:
         return {"controller": self.kind,
@@ -219,6 +231,8 @@ class ControllerAnalysis:
                 "offset_to_force_dc_N_per_m": float(self.magnitude_N_per_m[0]),
                 "offset_to_force_at_mark_N_per_m": self.at_mark_N_per_m,
                 "mark_frequency_rad_per_s": self.mark_frequency_rad_per_s,
+                "mark_fundamental_m": self.mark_fundamental_m,
+                "predicted_ripple_at_marks_N": self.at_mark_N_per_m * self.mark_fundamental_m,
                 "crossover_hz": self.crossover_hz, "phase_margin_deg": self.phase_margin_deg}
 
 
@@ -229,36 +243,46 @@ def controller_analysis(kind: str, omega=BODE_OMEGA) -> ControllerAnalysis:
     from drake_grind.analysis.frequency import (
         loop_margins,
         mark_frequency,
+        mark_fundamental,
         offset_to_force_response,
     )
     from drake_grind.analysis.linear import linearize_line_loop, loop_poles
 
     sc = comparison_scenario("position-step", kind)
     job = comparison_scenario("blade-patch", kind)
-    w_m = mark_frequency(job.path.feed_speed, 1e-3 * job.disturbances.mark_width_mm)
+    d = job.disturbances
+    w_m = mark_frequency(job.path.feed_speed, 1e-3 * d.mark_width_mm)
+    depth = mark_fundamental(1e-6 * d.mark_height_um, 1e-3 * d.mark_width_mm)
     lin = linearize_line_loop(sc)
     omega = np.asarray(omega, dtype=float)
     mag, phase = offset_to_force_response(lin, omega)
     at_mark = float(offset_to_force_response(lin, [w_m])[0][0])
     margins = loop_margins(sc)
     return ControllerAnalysis(kind, loop_poles(lin), omega, mag, phase, w_m, at_mark,
-                              margins["crossover_hz"], margins["phase_margin_deg"])
+                              margins["crossover_hz"], margins["phase_margin_deg"], depth)
 
 
 def _task(task):
+    """A task of :func:`run_comparison`; a run that raises becomes a row that says so (the
+    other runs go on)."""
     if task[0] == "analysis":
         return controller_analysis(task[1])
-    return _run_one(task[1:])
+    try:
+        return _run_one(task[1:])
+    except (ValueError, RuntimeError) as e:
+        msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        return {"controller": task[1], "scenario": task[2], "status": f"failed: {msg}"}, None
 
 
 def run_comparison(controllers=CONTROLLER_KINDS, scenarios=COMPARE_SCENARIOS, *,
-                   jobs: int | None = None,
+                   jobs: int | None = None, stability: bool = True,
                    progress: Callable[[str, float], None] | None = None) -> dict:
     """Run every controller on every scenario, and analyse each controller's loop.
 
     ``jobs`` processes (:func:`drake_grind.parallel.run_tasks`; None or 0: every core); the
     rows equal a serial run's. The tool is identified once per arm or job scenario and
-    shared. ``progress(label, fraction)`` is called as each run ends.
+    shared. ``stability``: the 1-D rows' stable k_e range (a scan of linearisations, about
+    a second a row). ``progress(label, fraction)`` is called as each run ends.
 
     Returns
     -------
@@ -280,7 +304,7 @@ def run_comparison(controllers=CONTROLLER_KINDS, scenarios=COMPARE_SCENARIOS, *,
                              f"{', '.join(COMPARE_SCENARIOS)}")
     ident = {s: _identification(s) for s in scenarios}
     tasks = [("analysis", k) for k in controllers]
-    tasks += [("run", k, s, ident[s]) for k in controllers for s in scenarios]
+    tasks += [("run", k, s, ident[s], stability) for k in controllers for s in scenarios]
     labels = [f"analysis {t[1]}" if t[0] == "analysis" else f"{t[1]} on {t[2]}" for t in tasks]
 
     def done(i, _):
@@ -301,7 +325,8 @@ def run_comparison(controllers=CONTROLLER_KINDS, scenarios=COMPARE_SCENARIOS, *,
         else:
             row, trace = res
             out["rows"].append(row)
-            out["traces"][(t[1], t[2])] = trace
+            if trace is not None:
+                out["traces"][(t[1], t[2])] = trace
     return out
 
 
@@ -312,25 +337,53 @@ def _fmt(v, spec):
 
 def comparison_table(rows: list[dict]) -> str:
     """The rows as a Markdown table (x_e in mm; ``-``: not applicable or not settled)."""
-    head = ("| controller | scenario | status | peak (N) | settling after step (s) | "
-            "e_ss (N) | RMS error (N) | max fluctuation (N) | k^_e (N/m) | x^_e (mm) | "
-            "true k_e (N/m), x_e (mm) | stable k_e up to (N/m) |")
-    lines = [head, "|" + "---|" * 12]
+    head = ("| controller | scenario | status | impact (N) | peak (N) | min after step (N) | "
+            "settling after step (s) | e_ss (N) | RMS error (N) | max fluctuation (N) | "
+            "ripple at the marks (N) | k^_e (N/m) | x^_e (mm) | true k_e (N/m), x_e (mm) | "
+            "stable k_e up to (N/m) |")
+    lines = [head, "|" + "---|" * 15]
     for r in rows:
         x_true = r.get("x_e_true_m")
         true = (f"{_fmt(r.get('k_e_true_N_per_m'), '.4g')}, "
                 f"{_fmt(None if x_true is None else 1e3 * x_true, '.4g')}")
         x_hat = r.get("x_e_hat_final_m")
-        status = str(r.get("status"))
+        status = ": ".join(str(r.get("status")).split(": ")[:2])  # without the reading
         lines.append(
-            f"| {r['controller']} | {r['scenario']} | {status[:40]} | "
-            f"{_fmt(r.get('peak_force_N'), '.3g')} | {_fmt(r.get('settling_time_step_s'), '.3f')}"
+            f"| {r['controller']} | {r['scenario']} | {status} | "
+            f"{_fmt(r.get('impact_peak_N'), '.3g')} | "
+            f"{_fmt(r.get('peak_force_N'), '.3g')} | "
+            f"{_fmt(r.get('force_min_after_step_N'), '.3g')} | "
+            f"{_fmt(r.get('settling_time_step_s'), '.3f')}"
             f" | {_fmt(r.get('steady_state_error_N'), '.2g')} | "
             f"{_fmt(r.get('force_error_rms_N'), '.2g')} | "
             f"{_fmt(r.get('force_fluctuation_max_N'), '.3g')} | "
+            f"{_fmt(r.get('force_ripple_at_marks_N'), '.2g')} | "
             f"{_fmt(r.get('k_e_hat_final_N_per_m'), '.5g')} | "
             f"{_fmt(None if x_hat is None else 1e3 * x_hat, '.5g')} | {true} | "
             f"{_fmt(r.get('k_e_stable_max_N_per_m'), '.3g')} |")
+    return "\n".join(lines)
+
+
+def analysis_table(analysis_rows: list[dict]) -> str:
+    """Each controller's linearised loop (:meth:`ControllerAnalysis.row`) as a Markdown
+    table, with the mark frequency and the ripple the Bode predicts there."""
+    head = ("| controller | max abs pole | offset to force at DC (N/m) | at the marks (N/m) | "
+            "predicted ripple at the marks (N) | crossover (Hz) | phase margin (deg) |")
+    lines = [head, "|" + "---|" * 7]
+    for a in analysis_rows:
+        lines.append(f"| {a['controller']} | {_fmt(a.get('max_abs_pole'), '.6f')} | "
+                     f"{_fmt(a.get('offset_to_force_dc_N_per_m'), '.3g')} | "
+                     f"{_fmt(a.get('offset_to_force_at_mark_N_per_m'), '.4g')} | "
+                     f"{_fmt(a.get('predicted_ripple_at_marks_N'), '.3g')} | "
+                     f"{_fmt(a.get('crossover_hz'), '.3g')} | "
+                     f"{_fmt(a.get('phase_margin_deg'), '.3g')} |")
+    if analysis_rows:
+        a = analysis_rows[0]
+        lines.append("")
+        lines.append(f"milling marks at {a['mark_frequency_rad_per_s']:.0f} rad/s (2 pi feed "
+                     f"speed / mark pitch of blade-patch); their profile's fundamental is "
+                     f"{1e6 * a['mark_fundamental_m']:.1f} um: predicted ripple = |F/D| at the "
+                     "marks x that (the 1-D loop; through the arm it is slower still)")
     return "\n".join(lines)
 
 
