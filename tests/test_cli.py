@@ -161,3 +161,32 @@ def test_progress_off_a_terminal_reports_elapsed_and_eta_less_often(caplog):
     lines = [r.getMessage() for r in caplog.records]
     assert len(lines) == 1 and lines[0].startswith("job: 100 % after 0:0")
     assert "to go" in lines[0]
+
+
+def test_compare_writes_the_table_the_analysis_and_the_plots(tmp_path, capsys):
+    from drake_grind.controller_comparison import comparison_scenario
+    from drake_grind.line.simulation import simulate_line
+
+    out = tmp_path / "compare"
+    rc = main(["compare", "--controllers", "pi-force", "fixed", "--scenarios",
+               "stiffness-step", "--jobs", "1", "--out", str(out)])
+    assert rc == 0
+    data = json.loads((out / "compare.json").read_text())  # strict JSON: no NaN
+    rows = data["rows"]
+    assert [(r["controller"], r["scenario"]) for r in rows] == [
+        ("pi-force", "stiffness-step"), ("fixed", "stiffness-step")]
+    # each row is the run's own metrics
+    direct = simulate_line(comparison_scenario("stiffness-step", "pi-force")).metrics
+    for key in ("settling_time_step_s", "steady_state_error_N", "force_error_rms_N"):
+        assert rows[0][key] == direct[key], key
+    assert rows[0]["k_e_hat_final_N_per_m"] is None  # pi-force estimates nothing
+    assert rows[1]["k_e_stable_max_N_per_m"] == pytest.approx(1.3e7, rel=0.01)
+    assert {a["controller"] for a in data["analysis"]} == {"pi-force", "fixed"}
+    for name in ("compare_force.png", "compare_bode.png"):
+        assert (out / name).stat().st_size > 10_000, name
+    printed = capsys.readouterr().out
+    assert "| pi-force | stiffness-step | completed |" in printed
+    assert "milling marks at 283 rad/s" in printed
+    with pytest.raises(SystemExit) as bad:  # argparse: an invalid choice, exit status 2
+        main(["compare", "--controllers", "pid"])
+    assert bad.value.code == 2

@@ -15,7 +15,8 @@ def test_there_are_notebooks():
     assert {"01_contact_and_removal.ipynb", "02_adaptive_impedance.ipynb",
             "03_gravity_compensation.ipynb", "04_grinding_cell.ipynb",
             "05_dynamic_trajectory.ipynb", "06_blade_grinding.ipynb",
-            "07_faults.ipynb", "10_contact_pressure.ipynb"} <= names
+            "07_faults.ipynb", "08_controller_comparison.ipynb",
+            "10_contact_pressure.ipynb"} <= names
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
