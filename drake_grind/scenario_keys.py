@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import dataclasses as dc
 import re
+import types
 import typing
 
-__all__ = ["parse_key", "key_type", "get_value", "set_value", "set_in_dict", "coerce_value"]
+__all__ = ["parse_key", "key_type", "key_allows_none", "get_value", "set_value", "set_in_dict",
+           "coerce_value"]
 
 _PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)$")
 
@@ -32,6 +34,23 @@ def parse_key(key: str) -> list[str | int]:
 
 def _hints(cls) -> dict:
     return typing.get_type_hints(cls)
+
+
+def _unwrap_optional(tp):
+    """``X | None`` -> ``X`` (a field that may be null takes X's values when set)."""
+    args = typing.get_args(tp)
+    if type(None) in args and len(args) == 2 and typing.get_origin(tp) in (typing.Union,
+                                                                            types.UnionType):
+        return next(a for a in args if a is not type(None))
+    return tp
+
+
+def key_allows_none(schema, key: str) -> bool:
+    """Whether the field ``key`` names may be null (``X | None`` in the schema)."""
+    tp = schema
+    for part in parse_key(key):
+        tp = typing.get_args(tp)[0] if isinstance(part, int) else _hints(_unwrap_optional(tp))[part]
+    return type(None) in typing.get_args(tp)
 
 
 def key_type(schema, key: str) -> type:
@@ -61,7 +80,7 @@ def key_type(schema, key: str) -> type:
             raise ValueError(f"unknown key '{key}'" + (f" ('{here}' has no '{part}')" if here
                                                        else "")
                              + f"; allowed keys here: {', '.join(sorted(fields))}")
-        tp = _hints(tp)[part]
+        tp = _unwrap_optional(_hints(tp)[part])
         where.append(part)
     if tp not in (float, int, bool, str):
         kind = "a list" if typing.get_origin(tp) is list else "a mapping"

@@ -10,7 +10,8 @@ vectorised, :func:`drake_grind.metrics.line_metrics_columns`).
 What is modelled, per set (every field may differ between sets):
 
 * the controller (:class:`AdaptiveImpedanceLaw`): the adaptive law or plain impedance
-  (``controller.adaptation.enabled``), both discretisations, both initialisations,
+  (``controller.kind`` ``paper-adaptive`` or ``fixed``, or ``auto`` by
+  ``controller.adaptation.enabled``), both discretisations, both initialisations,
   the contact gate and the projection floor, and its bumpless tracking while the
   supervisor drives the tool;
 * the robot loop: ``ideal``, ``delay`` (any ``delay_samples``) and ``second_order``;
@@ -46,11 +47,11 @@ from drake_grind.config import LineScenario
 from drake_grind.metrics import approach_speed_max_columns, line_metrics_columns
 from drake_grind.models.discretise import second_order_zoh
 from drake_grind.running import END_TIME_SLACK
-from drake_grind.scenario_keys import coerce_value, get_value, key_type, set_value
+from drake_grind.scenario_keys import coerce_value, get_value, key_allows_none, key_type, set_value
 from drake_grind.systems.safety_supervisor import STOP_EVENTS, Event, Mode, describe_event
 
 __all__ = ["LineBatch", "LineBatchResult", "simulate_line_batch", "AdaptiveImpedanceLaw",
-           "CONTROLLER_LAWS", "controller_kind", "TRACE_SIGNALS"]
+           "CONTROLLER_LAWS", "controller_kind", "resolved_kinds", "TRACE_SIGNALS"]
 
 #: Signals kept per set and sample with ``traces=True`` (as in ``LineResult``).
 TRACE_SIGNALS = ("force", "position", "command", "reference", "k_e_hat", "x_e_hat", "k_e",
@@ -67,10 +68,19 @@ _CHUNK_SETS = 2048
 # The parameter sets: a base scenario and arrays of the values that vary.
 # ------------------------------------------------------------------------------------
 
-def _as_column(key: str, tp: type, values) -> np.ndarray:
-    """The varied values of ``key`` as a 1-D array of the field's type; the error names
-    the key and the first set whose value does not fit."""
+def _as_column(key: str, tp: type, values, nullable: bool = False) -> np.ndarray:
+    """The varied values of ``key`` as a 1-D array of the field's type (object, with None
+    where a field that may be null is); the error names the key and the first set whose
+    value does not fit."""
     arr = np.asarray(values)
+    if nullable and arr.ndim == 1 and any(v is None for v in arr.tolist()):
+        out = np.empty(arr.size, dtype=object)
+        for i, v in enumerate(arr.tolist()):
+            try:
+                out[i] = None if v is None else coerce_value(key, tp, v)
+            except ValueError as e:
+                raise ValueError(f"set {i}: {e}") from None
+        return out
     if arr.ndim != 1:
         raise ValueError(f"{key}: the varied values must be a 1-D sequence, got shape "
                          f"{arr.shape}")
@@ -127,7 +137,7 @@ class LineBatch:
         for key, vals in self.values.items():
             tp = key_type(LineScenario, key)
             get_value(self.base, key)  # list items must exist in the base
-            col = _as_column(key, tp, vals)
+            col = _as_column(key, tp, vals, key_allows_none(LineScenario, key))
             if size is not None and col.size != size:
                 raise ValueError(f"{key}: {col.size} values, but the other keys have {size}")
             size = col.size
@@ -201,8 +211,20 @@ class LineBatch:
 
 
 def controller_kind(controller) -> str:
-    """The controller's kind (``controller.kind`` when the schema has it)."""
-    return getattr(controller, "kind", "adaptive_impedance")
+    """The law a controller config runs (:attr:`ControllerConfig.resolved_kind`)."""
+    return controller.resolved_kind
+
+
+def resolved_kinds(batch: LineBatch) -> np.ndarray:
+    """The law of every set: ``controller.kind``, ``auto`` resolved by
+    ``controller.adaptation.enabled`` (false: ``fixed``; true or null: ``paper-adaptive``),
+    as :attr:`ControllerConfig.resolved_kind` does for one scenario."""
+    kind = batch.column("controller.kind").tolist()
+    enabled = batch.column("controller.adaptation.enabled").tolist()
+    out = np.empty(batch.size, dtype=object)
+    for i, (k, e) in enumerate(zip(kind, enabled, strict=True)):
+        out[i] = ("fixed" if e is False else "paper-adaptive") if k == "auto" else k
+    return out
 
 
 def _unsupported(batch: LineBatch) -> str | None:
@@ -217,9 +239,7 @@ def _unsupported(batch: LineBatch) -> str | None:
         if bad.size:
             return (f"{key} = {col[bad[0]]:g} in set {bad[0]}: the batch engine models an "
                     "ideal force sensor only (bias, noise and resolution 0)" + hint)
-    kinds = batch.column("controller.kind") if "controller.kind" in batch.values else None
-    kind = controller_kind(batch.base.controller)
-    for i, k in enumerate(kinds if kinds is not None else [kind]):
+    for i, k in enumerate(resolved_kinds(batch)):
         if k not in CONTROLLER_LAWS:
             return (f"controller.kind = {k!r} in set {i}: not modelled by the batch engine "
                     f"(it has {', '.join(CONTROLLER_LAWS)})" + hint)
@@ -282,7 +302,7 @@ class AdaptiveImpedanceLaw:
         self.T = T
         self.f_d = p.f("controller.f_d")
         self.x_d = p.f("controller.x_d")
-        self.adaptive = p.b("controller.adaptation.enabled")
+        self.adaptive = resolved_kinds(p.batch)[p.idx] == "paper-adaptive"
         self.r1 = p.f("controller.adaptation.r1")
         self.neg_r1 = -self.r1
         self.r2 = p.f("controller.adaptation.r2")
@@ -341,7 +361,10 @@ class AdaptiveImpedanceLaw:
 
 
 #: Controller kind -> its vectorised law (see :class:`AdaptiveImpedanceLaw`).
-CONTROLLER_LAWS = {"adaptive_impedance": AdaptiveImpedanceLaw}
+#: The laws the batch engine models, by ``controller.kind`` (resolved); one class may
+#: serve several kinds (the fixed impedance is the adaptive law with adaptation off).
+CONTROLLER_LAWS = {"fixed": AdaptiveImpedanceLaw, "paper-adaptive": AdaptiveImpedanceLaw}
+_LAW_CLASSES = {cls.__name__: cls for cls in CONTROLLER_LAWS.values()}
 
 
 class _IdealRobot:
@@ -718,7 +741,7 @@ def _count_at_most(t_final: np.ndarray, T: np.ndarray, strict: bool) -> np.ndarr
 
 @dc.dataclass
 class _Group:
-    """Sets of one structure (controller kind, robot model and delay, supervisor)."""
+    """Sets of one structure (controller law class, robot model and delay, supervisor)."""
 
     kind: str
     model: str
@@ -728,8 +751,8 @@ class _Group:
 
 
 def _groups(batch: LineBatch) -> list[_Group]:
-    kind = (batch.column("controller.kind") if "controller.kind" in batch.values
-            else np.full(batch.size, controller_kind(batch.base.controller), dtype=object))
+    # sets whose kinds share a law class run together (fixed and paper-adaptive do)
+    kind = np.array([CONTROLLER_LAWS[k].__name__ for k in resolved_kinds(batch)], dtype=object)
     model = batch.column("robot.model")
     delay = np.where(model == "delay", batch.column("robot.delay_samples").astype(int), 0)
     sup = batch.column("safety.enabled").astype(bool)
@@ -924,7 +947,7 @@ def _run_chunk(batch, group: _Group, idx, n_log, n_upd, n_prog, t_final, traces)
     n_steps = int(n_log.max())
     x0 = p.f("robot.x0")
     T = p.f("controller.period")
-    law = CONTROLLER_LAWS[group.kind](p, x0)
+    law = _LAW_CLASSES[group.kind](p, x0)
     robot = _robot(group.model, group.delay, p, x0)
     env = _Environment(p)
     sup = _Supervisor(p, x0) if group.supervised else None

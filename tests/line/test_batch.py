@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import pytest
 
-from drake_grind.line.batch import LineBatch, simulate_line_batch
+from drake_grind.line.batch import LineBatch, resolved_kinds, simulate_line_batch
 from drake_grind.line.reference import simulate_line_reference
 from drake_grind.line.simulation import simulate_line
 from drake_grind.scenarios import load_scenario, scenario_to_yaml
@@ -224,11 +224,31 @@ def test_bad_keys_and_values_are_one_clear_error(values, match):
     ([], {"sensor.force_bias_N": [0.0, 0.2]}, r"sensor.force_bias_N = 0.2 in set 1"),
     (["faults=[{kind: spike, start: 0.1}]"], {}, r"faults: injected faults are not "
                                                  r"modelled.*--engine drake"),
+    ([], {"controller.kind": ["fixed", "rls"]}, r"controller.kind = 'rls' in set 1: not "
+                                                r"modelled by the batch engine"),
+    (["controller.kind=pi-force"], {}, r"controller.kind = 'pi-force' in set 0"),
 ])
 def test_what_the_batch_does_not_model_is_refused(overrides, values, match):
     batch = LineBatch(load_scenario("position-step", overrides), values)
     with pytest.raises(ValueError, match=match):
         simulate_line_batch(batch)
+
+
+def test_the_law_of_each_set_is_its_resolved_kind():
+    # auto resolves by adaptation.enabled (null: the paper's law), as ControllerConfig does
+    values = {"controller.kind": ["auto", "auto", "auto", "fixed", "paper-adaptive"],
+              "controller.adaptation.enabled": [None, True, False, None, None]}
+    batch = LineBatch(load_scenario("position-step", ["duration=0.6"]), values)
+    assert resolved_kinds(batch).tolist() == [batch.scenario(i).controller.resolved_kind
+                                              for i in range(batch.size)] == [
+        "paper-adaptive", "paper-adaptive", "fixed", "fixed", "paper-adaptive"]
+    res = simulate_line_batch(batch)
+    # the fixed sets keep x^_e at its initial 13 mm; the adaptive ones move it (to the
+    # line x* - f_d / k^_e, below 11 mm here), all three alike
+    x_hat = res.columns["x_e_hat_final_m"]
+    assert np.all(x_hat[[2, 3]] == 0.013)
+    assert np.all(x_hat[[0, 1, 4]] < 0.011)
+    assert x_hat[0] == x_hat[1] == x_hat[4]
 
 
 def test_metrics_of_a_set_that_never_touches():
