@@ -33,7 +33,8 @@ from drake_grind.models.discretise import second_order_zoh
 from drake_grind.models.impedance import discrete_coefficients, printed_eq38_coefficients
 from drake_grind.running import END_TIME_SLACK
 
-__all__ = ["simulate_line_reference", "sample_count"]
+__all__ = ["simulate_line_reference", "sample_count", "reference_state", "linearise_reference",
+           "STATE_NAMES"]
 
 
 def sample_count(duration: float, period: float) -> int:
@@ -253,3 +254,128 @@ def simulate_line_reference(scenario: LineScenario) -> dict[str, np.ndarray]:
         "k_e": np.array(ke_true),
         "x_e": np.array(xe_true),
     }
+
+
+#: State of the loop in the order of the Drake diagram's discrete state (controller,
+#: then the ideal robot), as :func:`drake_grind.analysis.linear.linearize_line_loop`
+#: names it.
+STATE_NAMES = ("controller.x_p1", "controller.x_p2", "controller.k_e_hat",
+               "controller.x_e_hat", "robot.x_c_prev")
+
+
+def reference_state(out: dict[str, np.ndarray], k: int) -> np.ndarray:
+    """The loop's state at sample ``k`` of a :func:`simulate_line_reference` run.
+
+    ``[x_p(k-1), x_p(k-2), k^_e, x^_e, x(k-1)]`` (m, m, N/m, m, m), read back from the
+    logged signals: the command at ``k`` is ``x^_d + x_p(k-1)`` and the ideal robot's
+    position at ``k - 1`` is the command it held then. Needs ``k >= 1``.
+    """
+    if not 1 <= k < out["t"].size:
+        raise ValueError(f"sample {k} is not in 1 .. {out['t'].size - 1}")
+    x_p1 = out["command"][k] - out["reference"][k]
+    x_p2 = out["command"][k - 1] - out["reference"][k - 1]
+    return np.array([x_p1, x_p2, out["k_e_hat"][k], out["x_e_hat"][k],
+                     out["position"][k - 1]])
+
+
+def linearise_reference(scenario: LineScenario, state, *, t: float = 0.0):
+    """The loop's update linearised around ``state``, in plain Python (no Drake).
+
+    The same law as :func:`simulate_line_reference` (ideal robot: the position is the
+    controller's command, ``robot.x_c_prev`` the previous one, used for the contact
+    damping), differentiated by complex steps (exact to rounding: the update is only
+    sums, products and quotients; the branches, contact, gate and projection floor,
+    are taken at ``state``). Input: the surface offset (m, added to ``x_e``); outputs:
+    the contact force (N) and the position (m), as
+    :func:`drake_grind.analysis.linear.linearize_line_loop` returns them through Drake.
+
+    Parameters
+    ----------
+    scenario : LineScenario
+        Controller and environment (its schedules evaluated at ``t``); the robot model
+        must be ``ideal``.
+    state : array_like (5,)
+        :data:`STATE_NAMES`, SI (e.g. :func:`reference_state`).
+    t : float
+        Time at which the environment's schedules are read, s.
+
+    Returns
+    -------
+    A, B, C, D : ndarray
+        ``x[n+1] = A x[n] + B u[n]``, ``y[n] = C x[n] + D u[n]`` in deviations. Without
+        adaptation the constant estimates are left out (as ``linearize_line_loop``
+        does), so the state is ``x_p1, x_p2, x_c_prev``.
+    names : list of str
+        The states kept.
+
+    Examples
+    --------
+    >>> from drake_grind.scenarios import load_scenario
+    >>> s = load_scenario("position-step")
+    >>> out = simulate_line_reference(s)
+    >>> A, B, C, D, names = linearise_reference(s, reference_state(out, 2499), t=2.499)
+    >>> z = np.linalg.eigvals(A)
+    >>> [round(float(v), 4) for v in sorted(np.abs(z))]
+    [0.0, 0.9245, 0.9245, 0.9822, 1.0]
+    """
+    if scenario.robot.model != "ideal":
+        raise ValueError(f"linearise_reference models the ideal robot loop, not robot.model "
+                         f"'{scenario.robot.model}' (drake_grind.analysis.linear does any)")
+    cfg, env = scenario.controller, scenario.environment
+    imp = cfg.impedance
+    T = float(cfg.period)
+    if cfg.discretisation == "corrected":
+        c = discrete_coefficients(imp.m_d, imp.b_d, imp.k_d, T)
+    else:
+        c = printed_eq38_coefficients(imp.m_d, imp.b_d, imp.k_d)
+    a1, a2, b0 = float(c.a1), float(c.a2), float(c.b0)
+    ad = cfg.adaptation
+    adaptive = bool(ad.enabled)
+    f_d, x_d = float(cfg.f_d), float(cfg.x_d)
+    r1, r2, k_e_min = float(ad.r1), float(ad.r2), float(ad.k_e_min)
+    threshold, gate = float(ad.contact_force_threshold), bool(ad.gate_on_contact)
+    k_e, x_e = float(env.k_e), float(env.x_e)
+    for ts, val in _schedule(env.k_e_steps):
+        if t >= ts:
+            k_e = val
+    for ts, val in _schedule(env.x_e_steps):
+        if t >= ts:
+            x_e = val
+    b_e = float(env.b_e)
+
+    def update(s, u):
+        p1, p2, k_hat, x_hat, x_prev = s
+        x = (x_hat + f_d / k_hat if adaptive else x_d) + p1
+        d = x - (x_e + u)
+        f = k_e * d + (b_e * (x - x_prev) / T if b_e > 0.0 else 0.0)
+        if not (d.real > 0.0 and f.real >= 0.0):
+            f = 0.0 * d
+        y = [f, x]
+        if adaptive:
+            err = k_hat * (x - x_hat) - f
+            k_new = k_hat + T * (-r1 * x * err)
+            if not k_new.real >= k_e_min:
+                k_new = k_e_min + 0.0 * k_new
+            x_new = x_hat + T * err * (r1 * x * x_hat + r2) / k_hat
+            if not gate or f.real > threshold:
+                k_hat, x_hat = k_new, x_new
+        p = a1 * p1 + a2 * p2 + b0 * (f_d - f)
+        return [p, p1, k_hat, x_hat, x], y
+
+    s0 = np.asarray(state, dtype=float)
+    if s0.shape != (5,):
+        raise ValueError(f"state must hold the 5 values {STATE_NAMES}, got shape {s0.shape}")
+    h = 1e-30  # a complex step: no cancellation, so it can be far below rounding
+    jac_x, jac_y = np.zeros((5, 6)), np.zeros((2, 6))
+    for j in range(6):
+        z = [complex(v) for v in s0] + [0j]
+        z[j] += 1j * h
+        nxt, y = update(z[:5], z[5])
+        jac_x[:, j] = [complex(v).imag / h for v in nxt]
+        jac_y[:, j] = [complex(v).imag / h for v in y]
+    keep = [0, 1, 2, 3, 4] if adaptive else [0, 1, 4]
+    A = jac_x[np.ix_(keep, keep)]
+    B = jac_x[keep, 5:6]
+    C = jac_y[:, keep]
+    D = jac_y[:, 5:6]
+    return A, B, C, D, [STATE_NAMES[i] for i in keep]

@@ -123,3 +123,52 @@ def test_converges_to_desired_force():
     scenario = load_scenario("stiffness-step")
     ref = simulate_line_reference(scenario)
     assert abs(ref["force"][-1] - scenario.controller.f_d) < 1e-6
+
+
+LINEARISE_CASES = {
+    "position-step": ("position-step", []),
+    "stiffness-step": ("stiffness-step", []),
+    # Other gains, a softer part with contact damping (the x_c_prev column), and the
+    # plain law (its constant estimates left out, as analysis.linear does).
+    "changed-damped": ("position-step", ["controller.impedance.b_d=800",
+                                         "controller.adaptation.r2=40",
+                                         "environment.k_e=12000", "environment.b_e=30"]),
+    "plain": ("position-step", ["controller.adaptation.enabled=false",
+                                "environment.x_e_steps=[]", "duration=1.0"]),
+}
+
+
+@pytest.mark.parametrize("case", list(LINEARISE_CASES))
+def test_linearise_reference_matches_drake_autodiff(case):
+    """The plain-Python linearisation (complex steps through the reference's law) against
+    Drake's (AutoDiffXd through the diagram): the same A, B, C, D and state. Both are exact
+    derivatives of the same floating-point law, so they agree to rounding (measured
+    4.4e-16 on entries up to 4.4); 1e-12 relative to the largest entry is far tighter than
+    any error a wrong term would make (the smallest entries that matter are ~1e-10)."""
+    from drake_grind.analysis.linear import linearize_line_loop
+    from drake_grind.line.reference import linearise_reference, reference_state
+
+    name, overrides = LINEARISE_CASES[case]
+    scenario = load_scenario(name, overrides)
+    lin = linearize_line_loop(scenario)
+    k = int(round(lin.t_lin / scenario.controller.period))
+    ref = simulate_line_reference(scenario)
+    state = reference_state(ref, k)
+    A, B, C, D, names = linearise_reference(scenario, state, t=lin.t_lin)
+    assert names == lin.state_names
+    keep = [i for i, n in enumerate(("controller.x_p1", "controller.x_p2",
+                                     "controller.k_e_hat", "controller.x_e_hat",
+                                     "robot.x_c_prev")) if n in names]
+    np.testing.assert_allclose(state[keep], lin.x0, rtol=0, atol=1e-15)
+    for mine, theirs in ((A, lin.sys.A), (B, lin.sys.B), (C, lin.sys.C), (D, lin.sys.D)):
+        theirs = np.asarray(theirs)
+        np.testing.assert_allclose(mine, theirs, rtol=0,
+                                   atol=1e-12 * np.abs(theirs).max())
+
+
+def test_linearise_reference_refuses_other_robots():
+    from drake_grind.line.reference import linearise_reference
+
+    scenario = load_scenario("position-step", ["robot.model=delay"])
+    with pytest.raises(ValueError, match="ideal robot"):
+        linearise_reference(scenario, np.zeros(5))
