@@ -97,9 +97,16 @@ def advance_keeping_partial(simulator, stops: Iterable[float], *,
                       time.perf_counter() - wall0, status, float(context.get_time()))
 
 
-def save_meshcat_recording(visualizer, meshcat, path) -> None:
-    """Stop a MeshcatVisualizer recording, publish it, and save one standalone HTML file."""
+def save_meshcat_recording(visualizer, meshcat, path, *,
+                           before_publish: Callable | None = None) -> None:
+    """Stop a MeshcatVisualizer recording, publish it, and save one standalone HTML file.
+
+    ``before_publish(meshcat)``, if given, is called between the two: what it adds to the
+    scene or to ``meshcat.get_mutable_recording()`` is in the file.
+    """
     visualizer.StopRecording()
+    if before_publish is not None:
+        before_publish(meshcat)
     visualizer.PublishRecording()
     Path(path).write_text(meshcat.StaticHtml())
 

@@ -6,5 +6,7 @@
   sensor, gravity compensation, the controller, the tool-axis target and the robot
   interface in one DiagramBuilder;
 - :mod:`drake_grind.cell.simulation`: ``simulate_cell`` runs an arm scenario and returns
-  its logs and metrics.
+  its logs and metrics;
+- :mod:`drake_grind.cell.replay`: the Meshcat replay with the path and the contact force
+  drawn in, as one offline HTML file, and ``inline_replay`` to show it in a notebook.
 """

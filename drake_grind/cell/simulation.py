@@ -16,6 +16,7 @@ from drake_grind.cell.grinding_cell import (
     MakeGrindingCell,
 )
 from drake_grind.cell.identification import identification_report
+from drake_grind.cell.replay import draw_replay_overlay, save_replay
 from drake_grind.config import ArmScenario
 from drake_grind.metrics import first_contact_index, line_metrics, safety_metrics
 from drake_grind.running import (
@@ -23,7 +24,6 @@ from drake_grind.running import (
     advance_keeping_partial,
     chunk_stops,
     final_supervisor_status,
-    save_meshcat_recording,
 )
 
 __all__ = ["CellResult", "simulate_cell", "cell_metrics"]
@@ -169,8 +169,6 @@ def simulate_cell(scenario: ArmScenario, *, progress: Callable[[float], None] | 
         simulator, chunk_stops(t_final, chunk_s),
         on_stop=None if progress is None else (lambda t: progress(min(t / t_final, 1.0))))
     completed, error, wall = outcome.completed, outcome.error, outcome.wall_time_s
-    if cell.visualizer is not None and meshcat_html is not None:
-        save_meshcat_recording(cell.visualizer, cell.meshcat, meshcat_html)
 
     names = list(CELL_LOGGED_SIGNALS) + [n for n in CELL_SUPERVISOR_LOGGED_SIGNALS
                                          if n not in CELL_LOGGED_SIGNALS]
@@ -196,4 +194,9 @@ def simulate_cell(scenario: ArmScenario, *, progress: Callable[[float], None] | 
     result.metrics["completed"] = completed
     if cell.identification is not None:
         result.metrics.update(identification_report(cell))
+    if cell.visualizer is not None and meshcat_html is not None:
+        target = cell.subsystem("target")
+        save_replay(cell.visualizer, cell.meshcat, meshcat_html, overlay=lambda mc: (
+            draw_replay_overlay(mc, t=result.t, force=result.force, position=result.position,
+                                pose_at=target.nominal_pose, f_d=scenario.controller.f_d)))
     return result

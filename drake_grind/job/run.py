@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.systems.analysis import Simulator
 
+from drake_grind.cell.replay import draw_replay_overlay, save_replay
 from drake_grind.config import JobScenario
 from drake_grind.job.grinding_job import MakeGrindingJob, job_log_signals
 from drake_grind.job.metrics import job_metrics
@@ -18,7 +19,6 @@ from drake_grind.running import (
     advance_keeping_partial,
     chunk_stops,
     final_supervisor_status,
-    save_meshcat_recording,
 )
 from drake_grind.signal_spool import SignalSpool
 
@@ -172,8 +172,6 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
     outcome = advance_keeping_partial(sim, chunk_stops(t_end, chunk_s, pass_ends),
                                       on_start=start, on_stop=stop)
     completed, error, wall = outcome.completed, outcome.error, outcome.wall_time_s
-    if cell.visualizer is not None:
-        save_meshcat_recording(cell.visualizer, meshcat, meshcat_html)
 
     spool.drain(ctx)  # what the last (perhaps interrupted) chunk logged
     a = spool.arrays()
@@ -197,4 +195,9 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
 
         result.metrics.update(identification_report(cell))
     result.identification = cell.identification
+    if cell.visualizer is not None:
+        save_replay(cell.visualizer, meshcat, meshcat_html, overlay=lambda mc: (
+            draw_replay_overlay(mc, t=result.t, force=result.force, position=result.position,
+                                pose_at=timing.pose, f_d=scenario.controller.f_d,
+                                path_poses=plan.X_WT_all)))
     return result

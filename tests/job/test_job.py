@@ -66,9 +66,39 @@ SMALL = ["workpiece.patch_mm=[800, 300, 60, 40]", "compensation.mode=model"]
 
 
 @pytest.fixture(scope="module")
-def small_job():
-    """One zigzag pass over a 60 x 40 mm blade patch at 16 N, with marks and noise."""
-    return run_job(load_scenario("blade-patch", SMALL))
+def small_job_replay(tmp_path_factory):
+    """One zigzag pass over a 60 x 40 mm blade patch at 16 N, with marks and noise, and its
+    Meshcat replay (the page's text)."""
+    path = tmp_path_factory.mktemp("job") / "replay.html"
+    result = run_job(load_scenario("blade-patch", SMALL), meshcat_html=path)
+    return result, path.read_text()
+
+
+@pytest.fixture(scope="module")
+def small_job(small_job_replay):
+    return small_job_replay[0]
+
+
+def test_job_replay_draws_the_taught_path_and_animates_the_force(small_job_replay,
+                                                                  replay_commands):
+    """The taught points as a line 1 mm above the surface, and the force arrow over the
+    whole run (one frame per replay period, 0.1 s), read back from the page."""
+    from drake_grind.cell.replay import FORCE_SCALE_M_PER_N, OVERLAY_PREFIX
+
+    r, html = small_job_replay
+    cmds = replay_commands(html)
+    line = next(c for c in cmds if c.get("path") == f"{OVERLAY_PREFIX}/path")
+    vertices = np.frombuffer(line["object"]["geometries"][0]["data"]["attributes"]
+                             ["position"]["array"].data, dtype=np.float32).reshape(-1, 3)
+    taught = np.array([X.translation() - 1e-3 * X.rotation().col(2) for X in r.plan.X_WT_all])
+    np.testing.assert_allclose(vertices, taught, rtol=0, atol=1e-6)  # float32 in the page
+    anim = next(c for c in cmds if c["type"] == "set_animation")["animations"]
+    scale = next(tr["keys"] for a in anim if a["path"] == f"{OVERLAY_PREFIX}/force/shaft"
+                 for tr in a["clip"]["tracks"])
+    assert len(scale) == int(np.floor(r.t[-1] / r.scenario.log.replay_period + 1e-9)) + 1
+    moving = [k["value"][2] / FORCE_SCALE_M_PER_N for k in scale
+              if r.motion_start_s <= k["time"] * r.scenario.log.replay_period <= r.t[-1] - 1]
+    np.testing.assert_allclose(np.median(moving), F_D, atol=0.5)
 
 
 def test_adaptive_job_on_the_blade_holds_the_force_and_removes_material(small_job):
