@@ -363,21 +363,23 @@ def cmd_experiment(args) -> int:
 
 
 class _SetProgress:
-    """Progress of a set of runs: in one process a bar per run; in several, one bar of
-    the runs done (a worker's run reports only its end)."""
+    """Progress of a set of runs: in one process a bar per run; in several, one bar of the
+    whole set (each run's fraction as its worker reports it; the fault campaign's runs
+    report only their end)."""
 
     def __init__(self, label: str, n_runs: int, n_proc: int, enabled: bool):
         self.label, self.n_runs, self.n_proc, self.enabled = label, n_runs, n_proc, enabled
         self._bars = {}
-        self._done = 0
+        self._fractions: dict = {}
         self._total = (Progress(f"{label} in {n_proc} processes", enabled=enabled)
                        if n_proc > 1 else None)
 
     def __call__(self, label: str, fraction: float = 1.0) -> None:
         if self._total is not None:
-            self._done += 1
-            log.debug("  %s: done", label)
-            self._total(self._done / self.n_runs)
+            if fraction >= 1.0:
+                log.debug("  %s: done", label)
+            self._fractions[label] = min(max(float(fraction), 0.0), 1.0)
+            self._total(sum(self._fractions.values()) / self.n_runs)
             return
         if label not in self._bars:
             for b in self._bars.values():

@@ -18,7 +18,9 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing
 import os
+import threading
 from collections.abc import Callable, Sequence
+from functools import partial
 
 __all__ = ["available_cores", "resolve_jobs", "run_tasks"]
 
@@ -40,9 +42,25 @@ def resolve_jobs(jobs: int | None) -> int:
     return jobs
 
 
+class _Report:
+    """``report(fraction)`` of task ``i``, sent to the calling process (picklable)."""
+
+    def __init__(self, channel, i: int):
+        self.channel, self.i = channel, i
+
+    def __call__(self, fraction: float) -> None:
+        self.channel.put((self.i, float(fraction)))
+
+
+def _call_reporting(fn, channel, item):
+    i, task = item
+    return fn(task, progress=_Report(channel, i))
+
+
 def run_tasks(fn: Callable, tasks: Sequence, *, jobs: int | None = None,
               on_done: Callable[[int, object], None] | None = None,
-              interrupted_by: Callable[[object], bool] | None = None) -> tuple[list, bool]:
+              interrupted_by: Callable[[object], bool] | None = None,
+              on_progress: Callable[[int, float], None] | None = None) -> tuple[list, bool]:
     """``[fn(task) for task in tasks]``, in up to ``jobs`` processes.
 
     Parameters
@@ -61,6 +79,11 @@ def run_tasks(fn: Callable, tasks: Sequence, *, jobs: int | None = None,
     interrupted_by : callable, optional
         ``interrupted_by(result)`` is True for the result of a run that a Ctrl-C cut short
         (and returned partial): no further run starts.
+    on_progress : callable, optional
+        Follow the runs while they go: ``fn`` is then called as ``fn(task,
+        progress=report)``, and each ``report(fraction)`` it makes reaches this process as
+        ``on_progress(i, fraction)`` (from a worker through a queue, read by a thread here;
+        in one process, directly).
 
     Returns
     -------
@@ -70,11 +93,14 @@ def run_tasks(fn: Callable, tasks: Sequence, *, jobs: int | None = None,
     """
     tasks = list(tasks)
     n_proc = min(resolve_jobs(jobs), len(tasks))
+    if on_progress is not None and n_proc > 1:
+        return _run_reporting(fn, tasks, n_proc, on_done, interrupted_by, on_progress)
     results: list = [None] * len(tasks)
     if n_proc <= 1:
         for i, task in enumerate(tasks):
             try:
-                results[i] = fn(task)
+                results[i] = (fn(task) if on_progress is None
+                              else fn(task, progress=partial(on_progress, i)))
             except KeyboardInterrupt:
                 return results, True
             if on_done is not None:
@@ -82,6 +108,37 @@ def run_tasks(fn: Callable, tasks: Sequence, *, jobs: int | None = None,
             if interrupted_by is not None and interrupted_by(results[i]):
                 return results, True
         return results, False
+    return _run_pool(fn, tasks, n_proc, on_done, interrupted_by)
+
+
+def _run_reporting(fn, tasks, n_proc, on_done, interrupted_by, on_progress):
+    """:func:`run_tasks` in processes with the workers' reports relayed to ``on_progress``."""
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Manager() as manager:
+        channel = manager.Queue()
+
+        def relay():  # until the sentinel: every report a worker made before it returned
+            while True:
+                try:
+                    item = channel.get()
+                except (EOFError, OSError):  # the manager is gone
+                    return
+                if item is None:
+                    return
+                on_progress(*item)
+
+        reader = threading.Thread(target=relay, name="run_tasks-progress", daemon=True)
+        reader.start()
+        try:
+            return _run_pool(partial(_call_reporting, fn, channel), list(enumerate(tasks)),
+                             n_proc, on_done, interrupted_by)
+        finally:
+            channel.put(None)
+            reader.join(timeout=10.0)
+
+
+def _run_pool(fn, tasks, n_proc, on_done, interrupted_by):
+    results: list = [None] * len(tasks)
     ctx = multiprocessing.get_context("spawn")
     interrupted = False
     with cf.ProcessPoolExecutor(max_workers=n_proc, mp_context=ctx) as pool:

@@ -7,6 +7,7 @@ or fails stops where it is, and the caller still reads its loggers.
 from __future__ import annotations
 
 import dataclasses as dc
+import threading
 import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -14,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["END_TIME_SLACK", "RunOutcome", "chunk_stops", "advance_keeping_partial",
-           "save_meshcat_recording", "final_supervisor_status"]
+           "save_meshcat_recording", "final_supervisor_status", "ProgressBar"]
 
 #: Fraction of a period added to a run's end time, so that the periodic event at
 #: ``N * T`` is reached although ``N * T`` may round to just above the duration
@@ -119,3 +120,64 @@ def final_supervisor_status(diagram, context):
     sup = diagram.GetSubsystemByName("supervisor")
     row = sup.get_status_output_port().Eval(sup.GetMyContextFromRoot(context)).copy()
     return float(context.get_time()), row
+
+
+class ProgressBar:
+    """A progress bar with elapsed time and ETA for long runs in a notebook or a script
+    (``tqdm.auto``: a widget in Jupyter, text elsewhere), fed the way the runs report.
+
+    - ``bar(fraction)``: one run's fraction done (``progress=`` of ``simulate_line``,
+      ``simulate_cell``, ``run_job``);
+    - ``bar.part(key, fraction)``: the fraction of one of ``parts`` runs (``progress=`` of
+      ``run_experiment``, which reports ``(label, fraction)``);
+    - ``bar.step(label)``: one of ``parts`` runs finished (``progress=`` of
+      ``run_fault_campaign`` in parallel).
+
+    Use it as a context manager (or call ``close()``) so that it ends at its last value.
+
+    Examples
+    --------
+    >>> with ProgressBar("demo", disable=True) as bar:
+    ...     bar(0.5)
+    >>> bar.fraction
+    0.5
+    """
+
+    def __init__(self, label: str, *, parts: int = 1, disable: bool = False):
+        from tqdm.auto import tqdm
+
+        self.label, self.parts = label, max(int(parts), 1)
+        self._lock = threading.Lock()  # parallel runs report from a relay thread
+        self._done: dict = {}
+        self.fraction = 0.0
+        self._bar = tqdm(total=100, desc=label, disable=disable, leave=True,
+                         bar_format="{desc} {bar} {percentage:3.0f}% [{elapsed}<{remaining}]")
+
+    def _show(self, fraction: float) -> None:
+        self.fraction = min(max(float(fraction), 0.0), 1.0)
+        self._bar.n = round(100 * self.fraction, 1)
+        self._bar.refresh()
+
+    def __call__(self, fraction: float) -> None:
+        with self._lock:
+            self._show(fraction)
+
+    def part(self, key, fraction: float) -> None:
+        with self._lock:
+            self._done[key] = min(max(float(fraction), 0.0), 1.0)
+            self._show(sum(self._done.values()) / self.parts)
+
+    def step(self, label=None) -> None:
+        self.part(len(self._done) if label is None else label, 1.0)
+        if label is not None:
+            self._bar.set_postfix_str(str(label), refresh=True)
+
+    def close(self) -> None:
+        self._bar.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False

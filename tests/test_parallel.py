@@ -22,6 +22,25 @@ def _pow(ab):
     return ab[0] ** ab[1]
 
 
+def _reporting_pow(ab, progress):
+    progress(0.5)
+    progress(1.0)
+    return ab[0] ** ab[1]
+
+
+@pytest.mark.parametrize("jobs", [1, 2])
+def test_workers_report_their_progress_here(jobs):
+    """``on_progress``: each task's reports reach this process, tagged with its index
+    (relayed through a queue from the workers), and the results are as without it."""
+    seen = []
+    results, interrupted = run_tasks(_reporting_pow, [(3, 4), (10, 2), (2, 5)], jobs=jobs,
+                                     on_progress=lambda i, f: seen.append((i, f)))
+    assert results == [81, 100, 32] and not interrupted
+    assert sorted(seen) == [(0, 0.5), (0, 1.0), (1, 0.5), (1, 1.0), (2, 0.5), (2, 1.0)]
+    for i in range(3):  # in order within a task
+        assert [f for j, f in seen if j == i] == [0.5, 1.0]
+
+
 def test_a_run_cut_short_starts_no_other():
     ran = []
 

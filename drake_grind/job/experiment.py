@@ -47,10 +47,10 @@ def experiment_scenario(scenario: JobScenario, f_d: float, adaptive: bool) -> Jo
     return sc
 
 
-def _experiment_run(task) -> dict:
+def _experiment_run(task, progress=None) -> dict:
     """One run of the experiment (in a worker process or here): its row's metrics."""
-    sc, identification, progress = task
-    r = run_job(sc, progress=progress, identification=identification)
+    sc, identification, callback = task
+    r = run_job(sc, progress=progress or callback, identification=identification)
     m = {key: r.metrics.get(key) for key in _ROW_KEYS}
     m["peak_force_N"] = float(np.max(r.force)) if r.t.size else None
     return m
@@ -89,8 +89,9 @@ def run_experiment(scenario: JobScenario, forces=(4.0, 8.0, 12.0, 16.0), *,
 
     ``jobs`` runs that many in parallel processes (:func:`drake_grind.parallel.run_tasks`;
     None or 0: every core); the rows are the same as a serial run's. ``progress(label,
-    fraction)`` follows each run (in parallel, only its end). A Ctrl-C keeps the rows of the
-    runs that finished (a run cut short is in its row with its status).
+    fraction)`` follows each run (in parallel, relayed from its worker, from a thread of
+    this process). A Ctrl-C keeps the rows of the runs that finished (a run cut short is in
+    its row with its status).
 
     Returns
     -------
@@ -118,8 +119,10 @@ def run_experiment(scenario: JobScenario, forces=(4.0, 8.0, 12.0, 16.0), *,
         if not serial and progress is not None:
             progress(labels[i], 1.0)
 
+    relay = (None if serial or progress is None
+             else (lambda i, fraction: progress(labels[i], fraction)))
     results, _ = run_tasks(_experiment_run, tasks, jobs=1 if serial else jobs, on_done=done,
-                           interrupted_by=_was_interrupted)
+                           interrupted_by=_was_interrupted, on_progress=relay)
     rows = []
     for f_d in forces:
         row = {"f_d_N": float(f_d)}
