@@ -22,7 +22,7 @@ from drake_grind.running import (
 )
 from drake_grind.signal_spool import SignalSpool
 
-__all__ = ["JobResult", "run_job"]
+__all__ = ["JobResult", "run_job", "run_jobs"]
 
 
 @dc.dataclass
@@ -201,3 +201,59 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
                                 pose_at=timing.pose, f_d=scenario.controller.f_d,
                                 path_poses=plan.X_WT_all)))
     return result
+
+
+def _in_memory(result: JobResult) -> JobResult:
+    """The result with its signals copied out of the spool's files (to send it to another
+    process, or to keep it after the files are gone)."""
+    def load(v):
+        return np.array(v) if isinstance(v, np.ndarray) else v
+
+    fields = {f.name: load(getattr(result, f.name)) for f in dc.fields(result)
+              if f.name not in ("detail", "spool")}
+    return JobResult(**fields, detail={k: load(v) for k, v in result.detail.items()},
+                     spool=None)
+
+
+def _run_job_task(task, progress=None) -> JobResult:
+    scenario, identification = task
+    return _in_memory(run_job(scenario, identification=identification, progress=progress))
+
+
+def run_jobs(scenarios, *, jobs: int | None = None, identification=None,
+             progress: Callable[[int, float], None] | None = None) -> list[JobResult]:
+    """Run independent jobs, in up to ``jobs`` processes (:func:`drake_grind.parallel.run_tasks`).
+
+    Parameters
+    ----------
+    scenarios : sequence of JobScenario
+        One job each; each is seeded by its own scenario, so the results equal a serial
+        run's.
+    jobs : int, optional
+        Processes (None or 0: every core; 1: one after the other, here).
+    identification : IdentificationResult, optional
+        The tool identification every run uses; by default, when a scenario identifies
+        its tool (``compensation.mode: identified``), it is identified once, from the
+        first such scenario, and shared.
+    progress : callable, optional
+        ``progress(i, fraction)`` as job ``i`` goes (relayed from its worker; e.g.
+        ``ProgressBar.part``).
+
+    Returns
+    -------
+    list of JobResult
+        In the order of ``scenarios``, signals in memory (no spool files); None for a job
+        a Ctrl-C kept from finishing.
+    """
+    from drake_grind.job.experiment import identify_once
+    from drake_grind.parallel import run_tasks
+
+    scenarios = list(scenarios)
+    if identification is None:
+        first = next((s for s in scenarios if s.compensation.mode == "identified"), None)
+        identification = identify_once(first) if first is not None else None
+    results, _ = run_tasks(_run_job_task, [(s, identification) for s in scenarios],
+                           jobs=jobs, on_progress=progress,
+                           interrupted_by=lambda r: not r.completed and
+                           str(r.run_status).startswith("interrupted"))
+    return results

@@ -101,6 +101,26 @@ def test_job_replay_draws_the_taught_path_and_animates_the_force(small_job_repla
     np.testing.assert_allclose(np.median(moving), F_D, atol=0.5)
 
 
+def test_jobs_run_in_parallel_as_they_run_here(small_job):
+    """run_jobs in two worker processes: the same samples as run_job here (each job is
+    seeded by its scenario), the signals in memory, each job's progress relayed."""
+    from drake_grind.job.run import run_jobs
+
+    seen = {}
+    results = run_jobs([load_scenario("blade-patch", SMALL),
+                        load_scenario("blade-patch", SMALL + ["controller.f_d=8"])], jobs=2,
+                       progress=lambda i, f: seen.setdefault(i, []).append(f))
+    np.testing.assert_array_equal(results[0].force, small_job.force)
+    np.testing.assert_array_equal(results[0].tcp_position, small_job.tcp_position)
+    assert results[0].metrics["force_fluctuation_max_N"] == \
+        small_job.metrics["force_fluctuation_max_N"]
+    assert results[1].completed and abs(results[1].metrics["force_mean_N"] - 8.0) < 0.5
+    assert all(r.spool is None and type(r.force) is np.ndarray for r in results)
+    assert sorted(seen) == [0, 1]
+    for fractions in seen.values():
+        assert fractions == sorted(fractions) and len(fractions) > 5 and fractions[-1] > 0.9
+
+
 def test_adaptive_job_on_the_blade_holds_the_force_and_removes_material(small_job):
     r = small_job
     m = r.metrics
