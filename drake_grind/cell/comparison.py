@@ -10,8 +10,10 @@ from drake_grind.cell.simulation import CellResult, simulate_cell
 from drake_grind.config import ArmScenario, EnvironmentConfig, LineScenario, RobotLoopConfig
 from drake_grind.line.simulation import LineResult, simulate_line
 from drake_grind.metrics import approach_speed
+from drake_grind.tables import format_table
 
-__all__ = ["COMPARISON_METRICS", "ArmLineComparison", "line_counterpart", "compare_with_line"]
+__all__ = ["COMPARISON_METRICS", "ArmLineComparison", "line_counterpart", "compare_with_line",
+           "comparison_report"]
 
 #: The metrics shown side by side (keys of both runs' ``metrics``), then the approach speed.
 COMPARISON_METRICS = ("t_first_contact_s", "peak_force_N", "settling_time_contact_s",
@@ -71,3 +73,30 @@ def compare_with_line(arm: ArmScenario, *, cell=None, progress=None) -> ArmLineC
     line_run = simulate_line(line_counterpart(arm))
     return ArmLineComparison(arm=arm_run, line=line_run,
                              rows={"arm (true force)": _row(arm_run), "1-D model": _row(line_run)})
+
+
+def comparison_report(cmp: ArmLineComparison) -> str:
+    """The comparison as text: both runs' :data:`COMPARISON_METRICS` (two tables), then what
+    the arm adds: the command - TCP gap along the tool axis at the end (the arm's
+    compliance under the contact force, um), the compensated sensor's error, the gravity
+    residual in free space, the interface's rate-limited cycles and the real-time factors."""
+    arm_run, line_run = cmp.arm, cmp.line
+    sc = arm_run.scenario
+    steps = sc.surface.step_times()
+    cols = list(COMPARISON_METRICS)
+    out = [f"duration {sc.duration:g} s" + (f", step at {min(steps):g} s" if steps else "")]
+    if not arm_run.completed:
+        out.append(f"arm run stopped early: {arm_run.error}")
+    for part in (cols[:4], cols[4:]):
+        out += [format_table({k: {c: v[c] for c in part} for k, v in cmp.rows.items()}, part),
+                ""]
+    m = arm_run.metrics
+    lag = 1e6 * (arm_run.command[-1] - arm_run.position[-1])
+    out.append(f"arm at the end: command - TCP along the tool axis {lag:+.2f} um at "
+               f"{arm_run.force[-1]:.3f} N (the arm's compliance under the contact force)")
+    out.append(f"arm: compensated sensor - true force at the end "
+               f"{m['measured_force_error_N']:+.2e} N, gravity residual in free space "
+               f"{m['gravity_residual_max_N']:.2e} N, interface rate-limited cycles "
+               f"{m['interface_limited_cycles']}, real-time factor {m['real_time_factor']:.2f} "
+               f"(1-D: {line_run.metrics['real_time_factor']:.1f})")
+    return "\n".join(out)

@@ -2,7 +2,7 @@
 
 import pytest
 
-from drake_grind.cell.comparison import compare_with_line, line_counterpart
+from drake_grind.cell.comparison import compare_with_line, comparison_report, line_counterpart
 from drake_grind.scenarios import load_scenario
 
 
@@ -34,3 +34,9 @@ def test_arm_approaches_at_the_guarded_speed_and_the_line_much_faster():
     assert arm_row["approach_mm_per_s"] == pytest.approx(1e3 * arm.approach.speed, rel=0.02)
     assert line_row["approach_mm_per_s"] > 10 * arm_row["approach_mm_per_s"]
     assert arm_row["t_first_contact_s"] == pytest.approx(0.010 / arm.approach.speed, abs=0.01)
+
+    report = comparison_report(cmp)
+    assert report.splitlines()[0] == "duration 1.4 s"
+    assert f"{arm_row['t_first_contact_s']:.4g}" in report
+    lag = 1e6 * (cmp.arm.command[-1] - cmp.arm.position[-1])
+    assert f"command - TCP along the tool axis {lag:+.2f} um" in report
