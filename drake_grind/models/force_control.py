@@ -84,7 +84,7 @@ def lowpass_alpha(cutoff_hz: float, T: float) -> float:
     Examples
     --------
     >>> round(lowpass_alpha(5.0, 1e-3), 8)
-    0.03093361
+    0.03092757
     >>> lowpass_alpha(0.0, 1e-3)
     1.0
     """

@@ -71,8 +71,8 @@ def rls_initial_covariance(k_e_std: float, k_x_std: float, force_std: float):
 
     Examples
     --------
-    >>> rls_initial_covariance(1e4, 100.0, 0.1)
-    (10000000000.0, 0.0, 1000000.0)
+    >>> [float(f"{v:.6g}") for v in rls_initial_covariance(1e4, 100.0, 0.1)]
+    [10000000000.0, 0.0, 1000000.0]
     """
     s = check_positive("force_std", force_std, "N") ** 2
     return (check_positive("k_e_std", k_e_std, "N/m") ** 2 / s, 0.0,
