@@ -333,8 +333,12 @@ def linearise_reference(scenario: LineScenario, state, *, t: float = 0.0):
     else:
         c = printed_eq38_coefficients(imp.m_d, imp.b_d, imp.k_d)
     a1, a2, b0 = float(c.a1), float(c.a2), float(c.b0)
+    if cfg.resolved_kind not in ("fixed", "paper-adaptive"):
+        raise ValueError(f"linearise_reference models the impedance laws (controller.kind "
+                         f"'fixed' or 'paper-adaptive'), got {cfg.resolved_kind!r} "
+                         "(drake_grind.analysis.linear does any)")
     ad = cfg.adaptation
-    adaptive = bool(ad.enabled)
+    adaptive = cfg.resolved_kind == "paper-adaptive"
     f_d, x_d = float(cfg.f_d), float(cfg.x_d)
     r1, r2, k_e_min = float(ad.r1), float(ad.r2), float(ad.k_e_min)
     threshold, gate = float(ad.contact_force_threshold), bool(ad.gate_on_contact)
