@@ -78,3 +78,36 @@ def measure_tool(X_WS: RigidTransform, X_ST: RigidTransform, X_WTn: RigidTransfo
     (_, _, z0, n0), (_, _, z1, n1), (_, _, z2, n2) = X_WTn.GetAsMatrix34().tolist()
     x = (p[0] - n0) * z0 + (p[1] - n1) * z1 + (p[2] - n2) * z2
     return x, kuka_abc_of_rows(rows), np.array(p)
+
+
+class ForceControllerPorts:
+    """The force-controller contract's ports (:mod:`drake_grind.systems.force_controller`)
+    for the shipped laws: :meth:`declare_contract_inputs` declares the four inputs, and the
+    getters (Drake style: never reach a port by index) return the ports a law stores as
+    ``_command_port``, ``_reference_port`` and, where it estimates, ``_estimates_port``.
+    A mixin placed before ``LeafSystem_[T]``; it holds no state of its own."""
+
+    def declare_contract_inputs(self) -> None:
+        """``force_measured``, ``position_measured``, ``reference_offset``, ``engaged``."""
+        self._force_port = self.DeclareVectorInputPort("force_measured", 1)
+        self._position_port = self.DeclareVectorInputPort("position_measured", 1)
+        self._offset_port = self.DeclareVectorInputPort("reference_offset", 1)
+        self._engaged_port = self.DeclareVectorInputPort("engaged", 1)
+
+    def get_force_measured_input_port(self):
+        return self._force_port
+
+    def get_position_measured_input_port(self):
+        return self._position_port
+
+    def get_reference_offset_input_port(self):
+        return self._offset_port
+
+    def get_engaged_input_port(self):
+        return self._engaged_port
+
+    def get_position_command_output_port(self):
+        return self._command_port
+
+    def get_reference_output_port(self):
+        return self._reference_port

@@ -17,14 +17,19 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from drake_grind.config import ControllerConfig
 from drake_grind.models.adaptive import estimator_step, reference_from_estimates
 from drake_grind.models.impedance import discrete_coefficients, printed_eq38_coefficients
-from drake_grind.systems._common import check_measurement, state_reader, vector
+from drake_grind.systems._common import (
+    ForceControllerPorts,
+    check_measurement,
+    state_reader,
+    vector,
+)
 
 __all__ = ["AdaptiveImpedanceController", "AdaptiveImpedanceController_"]
 
 
 @TemplateSystem.define("AdaptiveImpedanceController_")
 def AdaptiveImpedanceController_(T):
-    class Impl(LeafSystem_[T]):
+    class Impl(ForceControllerPorts, LeafSystem_[T]):
         """Discrete position-based (adaptive) impedance controller along the normal.
 
         .. pydrake_system::
@@ -109,10 +114,7 @@ def AdaptiveImpedanceController_(T):
                 x_p0 = self._x0 - x_d0
             else:
                 x_p0 = config.f_d / imp.k_d
-            self._force_port = self.DeclareVectorInputPort("force_measured", 1)
-            self._position_port = self.DeclareVectorInputPort("position_measured", 1)
-            self._offset_port = self.DeclareVectorInputPort("reference_offset", 1)
-            self._engaged_port = self.DeclareVectorInputPort("engaged", 1)
+            self.declare_contract_inputs()
             # One state group, so that the controller alone is a difference-equation
             # system that Drake's Linearize accepts.
             self._state = self.DeclareDiscreteState(
@@ -132,27 +134,9 @@ def AdaptiveImpedanceController_(T):
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._config, other._x0, converter=converter)
 
-        # Port getters (Drake style: never reach a port by index).
-        def get_force_measured_input_port(self):
-            return self._force_port
-
-        def get_position_measured_input_port(self):
-            return self._position_port
-
-        def get_reference_offset_input_port(self):
-            return self._offset_port
-
-        def get_engaged_input_port(self):
-            return self._engaged_port
-
-        def get_position_command_output_port(self):
-            return self._command_port
-
+        # The contract's port getters come from ForceControllerPorts.
         def get_estimates_output_port(self):
             return self._estimates_port
-
-        def get_reference_output_port(self):
-            return self._reference_port
 
         @property
         def config(self) -> ControllerConfig:

@@ -17,14 +17,19 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_grind.config import ControllerConfig
 from drake_grind.models.force_control import lowpass_alpha
-from drake_grind.systems._common import check_measurement, state_reader, vector
+from drake_grind.systems._common import (
+    ForceControllerPorts,
+    check_measurement,
+    state_reader,
+    vector,
+)
 
 __all__ = ["PiForceController", "PiForceController_"]
 
 
 @TemplateSystem.define("PiForceController_")
 def PiForceController_(T):
-    class Impl(LeafSystem_[T]):
+    class Impl(ForceControllerPorts, LeafSystem_[T]):
         """PI force control: ``X / E = k_p + k_i / s`` on the low-passed force error.
 
         .. pydrake_system::
@@ -80,10 +85,7 @@ def PiForceController_(T):
             self._k_p = pi.k_p
             self._k_i_T = pi.k_i * config.period
             self._max_lead = pi.max_lead
-            self._force_port = self.DeclareVectorInputPort("force_measured", 1)
-            self._position_port = self.DeclareVectorInputPort("position_measured", 1)
-            self._offset_port = self.DeclareVectorInputPort("reference_offset", 1)
-            self._engaged_port = self.DeclareVectorInputPort("engaged", 1)
+            self.declare_contract_inputs()
             self._state = self.DeclareDiscreteState(np.array([0.0, self._x0 - config.x_d]))
             self.DeclarePeriodicDiscreteUpdateEvent(config.period, 0.0, self._update)
             deps = {self.xd_ticket(), self.input_port_ticket(self._offset_port.get_index())}
@@ -94,24 +96,6 @@ def PiForceController_(T):
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._config, other._x0, converter=converter)
-
-        def get_force_measured_input_port(self):
-            return self._force_port
-
-        def get_position_measured_input_port(self):
-            return self._position_port
-
-        def get_reference_offset_input_port(self):
-            return self._offset_port
-
-        def get_engaged_input_port(self):
-            return self._engaged_port
-
-        def get_position_command_output_port(self):
-            return self._command_port
-
-        def get_reference_output_port(self):
-            return self._reference_port
 
         @property
         def config(self) -> ControllerConfig:

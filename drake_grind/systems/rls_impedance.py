@@ -19,14 +19,19 @@ from drake_grind.models.adaptive import reference_from_estimates
 from drake_grind.models.impedance import discrete_coefficients, printed_eq38_coefficients
 from drake_grind.models.rls import rls_initial_covariance, rls_step, rls_trusted
 from drake_grind.models.scalar import if_then_else
-from drake_grind.systems._common import check_measurement, state_reader, vector
+from drake_grind.systems._common import (
+    ForceControllerPorts,
+    check_measurement,
+    state_reader,
+    vector,
+)
 
 __all__ = ["RlsImpedanceController", "RlsImpedanceController_"]
 
 
 @TemplateSystem.define("RlsImpedanceController_")
 def RlsImpedanceController_(T):
-    class Impl(LeafSystem_[T]):
+    class Impl(ForceControllerPorts, LeafSystem_[T]):
         """Impedance around ``x^_e + f_d / k^_e``, with ``k^_e``, ``x^_e`` from guarded RLS.
 
         .. pydrake_system::
@@ -118,10 +123,7 @@ def RlsImpedanceController_(T):
             x_c0 = self._x0 if config.initialisation == "at_rest" else \
                 x_d0 + config.f_d / imp.k_d
             k0, x_e0 = ad.k_e_hat0, ad.x_e_hat0
-            self._force_port = self.DeclareVectorInputPort("force_measured", 1)
-            self._position_port = self.DeclareVectorInputPort("position_measured", 1)
-            self._offset_port = self.DeclareVectorInputPort("reference_offset", 1)
-            self._engaged_port = self.DeclareVectorInputPort("engaged", 1)
+            self.declare_contract_inputs()
             self._state = self.DeclareDiscreteState(np.array(
                 [x_c0, x_c0, k0, k0 * x_e0, *self._P0, k0, x_e0]))
             self.DeclarePeriodicDiscreteUpdateEvent(config.period, 0.0, self._update)
@@ -136,26 +138,8 @@ def RlsImpedanceController_(T):
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._config, other._x0, converter=converter)
 
-        def get_force_measured_input_port(self):
-            return self._force_port
-
-        def get_position_measured_input_port(self):
-            return self._position_port
-
-        def get_reference_offset_input_port(self):
-            return self._offset_port
-
-        def get_engaged_input_port(self):
-            return self._engaged_port
-
-        def get_position_command_output_port(self):
-            return self._command_port
-
         def get_estimates_output_port(self):
             return self._estimates_port
-
-        def get_reference_output_port(self):
-            return self._reference_port
 
         @property
         def config(self) -> ControllerConfig:

@@ -17,14 +17,19 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from drake_grind.config import ControllerConfig
 from drake_grind.models.force_control import variable_impedance_coefficients
 from drake_grind.models.scalar import if_then_else
-from drake_grind.systems._common import check_measurement, state_reader, vector
+from drake_grind.systems._common import (
+    ForceControllerPorts,
+    check_measurement,
+    state_reader,
+    vector,
+)
 
 __all__ = ["VariableImpedanceController", "VariableImpedanceController_"]
 
 
 @TemplateSystem.define("VariableImpedanceController_")
 def VariableImpedanceController_(T):
-    class Impl(LeafSystem_[T]):
+    class Impl(ForceControllerPorts, LeafSystem_[T]):
         """Adaptive variable impedance: zero target stiffness, damping adapted from the error.
 
         .. pydrake_system::
@@ -89,10 +94,7 @@ def VariableImpedanceController_(T):
             self._threshold = config.adaptation.contact_force_threshold
             self._max_lead = config.variable_impedance.max_lead
             x_p0 = self._x0 - config.x_d
-            self._force_port = self.DeclareVectorInputPort("force_measured", 1)
-            self._position_port = self.DeclareVectorInputPort("position_measured", 1)
-            self._offset_port = self.DeclareVectorInputPort("reference_offset", 1)
-            self._engaged_port = self.DeclareVectorInputPort("engaged", 1)
+            self.declare_contract_inputs()
             self._state = self.DeclareDiscreteState(np.array([x_p0, x_p0, 0.0]))
             self.DeclarePeriodicDiscreteUpdateEvent(config.period, 0.0, self._update)
             deps = {self.xd_ticket(), self.input_port_ticket(self._offset_port.get_index())}
@@ -103,24 +105,6 @@ def VariableImpedanceController_(T):
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._config, other._x0, converter=converter)
-
-        def get_force_measured_input_port(self):
-            return self._force_port
-
-        def get_position_measured_input_port(self):
-            return self._position_port
-
-        def get_reference_offset_input_port(self):
-            return self._offset_port
-
-        def get_engaged_input_port(self):
-            return self._engaged_port
-
-        def get_position_command_output_port(self):
-            return self._command_port
-
-        def get_reference_output_port(self):
-            return self._reference_port
 
         @property
         def config(self) -> ControllerConfig:
