@@ -286,7 +286,12 @@ class RobotInterface(LeafSystem):
         """Next applied correction under the interface's speed and acceleration limits."""
         dt = self._period
         step = p_goal - p_prev
-        dist = math.sqrt(float(step @ step))
+        with np.errstate(over="ignore"):  # a corrupt goal (say 1e200 m): handled below
+            dist = math.sqrt(float(step @ step))
+        if math.isinf(dist) and np.isfinite(step).all():
+            # the square overflowed, the step did not: its norm without the overflow, so
+            # that the interface moves towards it at its speed limit (as for any far goal)
+            dist = math.hypot(*step.tolist())
         v_want = step / dt
         speed_cap = min(self._max_step / dt, math.sqrt(2.0 * self._a_max * dist))
         limited = 0.0

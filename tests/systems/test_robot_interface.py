@@ -2,6 +2,7 @@
 the QP near a joint limit and a singularity, the set-point ramp, and the error paths."""
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -251,6 +252,26 @@ def test_interface_state_outputs(arm):
               robot.get_actuation_feedforward_output_port()):
         for u in range(robot.num_input_ports()):
             assert not robot.HasDirectFeedthrough(u, y.get_index())
+
+
+def test_a_huge_finite_correction_is_approached_like_any_far_one(arm):
+    # 1e200 m squares to inf: the interface must still move towards it under its limits
+    # (the first cycle from rest: a_max dt^2 along the step), not stand still, and not warn
+    plant, model = arm
+    q0 = home_joint_positions()
+    robot = RobotInterface(plant, model.arm, model.tcp_frame, q0, period=DT,
+                           max_correction_m=5e-5, max_acceleration=1.0,
+                           tracking_error_limit_m=5e-3, initial_correction=(0.0, 0.0, 0.0))
+    ctx = robot.CreateDefaultContext()
+    X0, _ = _kinematics(plant, model, q0)
+    robot.get_X_WT_nominal_input_port().FixValue(ctx, X0)
+    robot.get_correction_T_input_port().FixValue(ctx, [0.0, 0.0, 1e200])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ctx.SetDiscreteState(robot.EvalUniquePeriodicDiscreteUpdate(ctx))
+    d = robot.get_correction_applied_output_port().Eval(ctx)
+    np.testing.assert_allclose(d, [0.0, 0.0, 1.0 * DT * DT], rtol=1e-12, atol=0)
+    assert robot.get_limited_cycles_output_port().Eval(ctx)[0] == 1.0
 
 
 def test_interface_errors_are_unchanged(arm):
