@@ -7,7 +7,7 @@ from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
 
 from drake_grind.models.removal_map import RemovalMap
-from drake_grind.validation import check_finite, check_finite_array
+from drake_grind.validation import check_empty_figure, check_finite, check_finite_array
 
 __all__ = ["plot_line_result", "plot_line_comparison", "plot_cell_result", "plot_job_force",
            "plot_arm_vs_line", "plot_removal", "plot_residual_marks"]
@@ -228,18 +228,6 @@ def plot_arm_vs_line(arm_result, line_result, *, t_step: float | None = None,
     return fig
 
 
-def _empty_figure(fig, figsize):
-    from matplotlib.figure import Figure
-
-    if fig is None:
-        return Figure(figsize=figsize, layout="constrained")
-    if not isinstance(fig, Figure):
-        raise ValueError(f"fig must be a matplotlib Figure or None, got {type(fig).__name__}")
-    if fig.axes:
-        raise ValueError(f"fig must be empty, it already has {len(fig.axes)} axes")
-    return fig
-
-
 def plot_removal(removal_map: RemovalMap, *, title: str | None = None, cmap: str = "viridis",
                  fig=None):
     """Removal depth map (µm) over the patch (mm).
@@ -261,7 +249,7 @@ def plot_removal(removal_map: RemovalMap, *, title: str | None = None, cmap: str
     """
     if not isinstance(removal_map, RemovalMap):
         raise ValueError(f"removal_map must be a RemovalMap, got {type(removal_map).__name__}")
-    fig = _empty_figure(fig, (6.0, 4.5))
+    fig = check_empty_figure(fig, (6.0, 4.5))
     ax = fig.subplots()
     x0, y0, w, h = removal_map.patch
     extent_mm = [x0 * 1e3, (x0 + w) * 1e3, y0 * 1e3, (y0 + h) * 1e3]
@@ -300,7 +288,7 @@ def plot_residual_marks(residual_heights_um, *, target_um: float | None = None,
     r = check_finite_array("residual_heights_um", residual_heights_um)
     if r.ndim != 1 or r.size == 0:
         raise ValueError(f"residual_heights_um must be a non-empty 1-D array, got shape {r.shape}")
-    fig = _empty_figure(fig, (6.0, 3.5))
+    fig = check_empty_figure(fig, (6.0, 3.5))
     ax = fig.subplots()
     ax.plot(np.arange(r.size), r, "o-", color="C0", ms=4)
     if target_um is not None:

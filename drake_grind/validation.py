@@ -101,3 +101,17 @@ def check_name(name: str, value) -> str:
         raise ValueError(f"{name} must be a plain name (letters, digits, '.', '_', '-'; it "
                          f"names the output folder), got {value!r}")
     return value
+
+
+def check_empty_figure(fig, figsize):
+    """``fig`` if it is an empty matplotlib Figure, a new constrained-layout Figure of
+    ``figsize`` (in) if it is None; raise otherwise (a plot never draws over another)."""
+    from matplotlib.figure import Figure
+
+    if fig is None:
+        return Figure(figsize=figsize, layout="constrained")
+    if not isinstance(fig, Figure):
+        raise ValueError(f"fig must be a matplotlib Figure or None, got {type(fig).__name__}")
+    if fig.axes:
+        raise ValueError(f"fig must be empty, it already has {len(fig.axes)} axes")
+    return fig

@@ -72,6 +72,7 @@ from drake_grind.models.removal_map import (
 from drake_grind.models.workpiece import GraphSurface, Plane
 from drake_grind.validation import (
     check_choice,
+    check_empty_figure,
     check_finite_array,
     check_int_range,
     check_nonnegative,
@@ -882,18 +883,6 @@ def comparison_table(rows) -> str:
 # Plot (paper Fig. 7b)
 # ---------------------------------------------------------------------------
 
-def _empty_figure(fig, figsize):
-    from matplotlib.figure import Figure
-
-    if fig is None:
-        return Figure(figsize=figsize, layout="constrained")
-    if not isinstance(fig, Figure):
-        raise ValueError(f"fig must be a matplotlib Figure or None, got {type(fig).__name__}")
-    if fig.axes:
-        raise ValueError(f"fig must be empty, it already has {len(fig.axes)} axes")
-    return fig
-
-
 def _wrap(a):
     return (np.asarray(a) + math.pi) % _TWO_PI - math.pi
 
@@ -934,7 +923,7 @@ def plot_pressure_annulus(field: PressureField, wheel: BowlWheel | None = None, 
     wheel = BowlWheel() if wheel is None else wheel
     if not isinstance(field, PressureField) or field.polygons is None:
         raise ValueError("field must be a PressureField with polygons")
-    fig = _empty_figure(fig, (11.0, 4.4))
+    fig = check_empty_figure(fig, (11.0, 4.4))
     ax_face, ax_unrolled = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1.0, 1.4]})
     r1, r2 = wheel.inner_radius, wheel.outer_radius
     on = np.flatnonzero(field.contact)
