@@ -65,6 +65,23 @@ def _schedule(steps) -> list[tuple[float, float]]:
     return [(float(s.time), float(s.value)) for s in steps]
 
 
+def _impedance_law(cfg, who: str) -> tuple[float, float, float, bool]:
+    """``(a1, a2, b0, adaptive)`` of the law ``cfg`` runs: the impedance coefficients of its
+    discretisation, and whether it adapts (``paper-adaptive``) or not (``fixed``); the
+    other kinds are refused, naming ``who`` (Drake's diagram models every kind)."""
+    if cfg.resolved_kind not in ("fixed", "paper-adaptive"):
+        raise ValueError(f"{who} models the paper's two laws only (controller.kind 'fixed' "
+                         f"or 'paper-adaptive'), got {cfg.resolved_kind!r}; "
+                         "drake_grind.line.simulation and drake_grind.analysis.linear model "
+                         "every kind")
+    imp = cfg.impedance
+    if cfg.discretisation == "corrected":
+        c = discrete_coefficients(imp.m_d, imp.b_d, imp.k_d, float(cfg.period))
+    else:
+        c = printed_eq38_coefficients(imp.m_d, imp.b_d, imp.k_d)
+    return float(c.a1), float(c.a2), float(c.b0), cfg.resolved_kind == "paper-adaptive"
+
+
 def simulate_line_reference(scenario: LineScenario) -> dict[str, np.ndarray]:
     """Run a 1-D scenario with a plain-Python loop identical to the Drake diagram.
 
@@ -118,18 +135,8 @@ def simulate_line_reference(scenario: LineScenario) -> dict[str, np.ndarray]:
     n = sample_count(scenario.duration, T)
 
     # Controller constants.
-    imp = cfg.impedance
-    if cfg.discretisation == "corrected":
-        c = discrete_coefficients(imp.m_d, imp.b_d, imp.k_d, T)
-    else:
-        c = printed_eq38_coefficients(imp.m_d, imp.b_d, imp.k_d)
-    a1, a2, b0 = float(c.a1), float(c.a2), float(c.b0)
+    a1, a2, b0, adaptive = _impedance_law(cfg, "the plain-Python reference")
     ad = cfg.adaptation
-    if cfg.resolved_kind not in ("fixed", "paper-adaptive"):
-        raise ValueError(f"the plain-Python reference models the paper's two laws only "
-                         f"(controller.kind 'fixed' or 'paper-adaptive'), got "
-                         f"{cfg.resolved_kind!r}")
-    adaptive = cfg.resolved_kind == "paper-adaptive"
     f_d = float(cfg.f_d)
     x_d_fixed = float(cfg.x_d)
     r1, r2 = float(ad.r1), float(ad.r2)
@@ -143,7 +150,7 @@ def simulate_line_reference(scenario: LineScenario) -> dict[str, np.ndarray]:
     x_hat = float(ad.x_e_hat0)
     x0 = float(robot.x0)
     x_ref = (x_hat + f_d / k_hat) if adaptive else x_d_fixed
-    x_p1 = (x0 - x_ref) if cfg.initialisation == "at_rest" else f_d / imp.k_d
+    x_p1 = (x0 - x_ref) if cfg.initialisation == "at_rest" else f_d / cfg.impedance.k_d
     x_p1 = float(x_p1)
     x_p2 = x_p1
     command = x_ref + x_p1  # the command output before the first update
@@ -326,19 +333,9 @@ def linearise_reference(scenario: LineScenario, state, *, t: float = 0.0):
         raise ValueError(f"linearise_reference models the ideal robot loop, not robot.model "
                          f"'{scenario.robot.model}' (drake_grind.analysis.linear does any)")
     cfg, env = scenario.controller, scenario.environment
-    imp = cfg.impedance
     T = float(cfg.period)
-    if cfg.discretisation == "corrected":
-        c = discrete_coefficients(imp.m_d, imp.b_d, imp.k_d, T)
-    else:
-        c = printed_eq38_coefficients(imp.m_d, imp.b_d, imp.k_d)
-    a1, a2, b0 = float(c.a1), float(c.a2), float(c.b0)
-    if cfg.resolved_kind not in ("fixed", "paper-adaptive"):
-        raise ValueError(f"linearise_reference models the impedance laws (controller.kind "
-                         f"'fixed' or 'paper-adaptive'), got {cfg.resolved_kind!r} "
-                         "(drake_grind.analysis.linear does any)")
+    a1, a2, b0, adaptive = _impedance_law(cfg, "linearise_reference")
     ad = cfg.adaptation
-    adaptive = cfg.resolved_kind == "paper-adaptive"
     f_d, x_d = float(cfg.f_d), float(cfg.x_d)
     r1, r2, k_e_min = float(ad.r1), float(ad.r2), float(ad.k_e_min)
     threshold, gate = float(ad.contact_force_threshold), bool(ad.gate_on_contact)
