@@ -51,7 +51,7 @@ from drake_grind.scenario_keys import coerce_value, get_value, key_allows_none, 
 from drake_grind.systems.safety_supervisor import STOP_EVENTS, Event, Mode, describe_event
 
 __all__ = ["LineBatch", "LineBatchResult", "simulate_line_batch", "AdaptiveImpedanceLaw",
-           "CONTROLLER_LAWS", "controller_kind", "resolved_kinds", "TRACE_SIGNALS"]
+           "CONTROLLER_LAWS", "resolved_kinds", "TRACE_SIGNALS"]
 
 #: Signals kept per set and sample with ``traces=True`` (as in ``LineResult``).
 TRACE_SIGNALS = ("force", "position", "command", "reference", "k_e_hat", "x_e_hat", "k_e",
@@ -143,6 +143,7 @@ class LineBatch:
             size = col.size
             columns[key] = col
         self.values = columns
+        self._resolved_kinds = None  # resolved_kinds(self), on first use
         self._size = 1 if size is None else int(size)
 
     @property
@@ -210,20 +211,21 @@ class LineBatch:
         return ", ".join(f"{k}={v!r}" for k, v in self.set_values(int(i)).items()) or "base"
 
 
-def controller_kind(controller) -> str:
-    """The law a controller config runs (:attr:`ControllerConfig.resolved_kind`)."""
-    return controller.resolved_kind
-
-
 def resolved_kinds(batch: LineBatch) -> np.ndarray:
     """The law of every set: ``controller.kind``, ``auto`` resolved by
     ``controller.adaptation.enabled`` (false: ``fixed``; true or null: ``paper-adaptive``),
-    as :attr:`ControllerConfig.resolved_kind` does for one scenario."""
+    as :attr:`ControllerConfig.resolved_kind` does for one scenario. Computed once per
+    batch (its values are fixed when it is made) and shared by the checks, the grouping
+    and every chunk."""
+    cached = getattr(batch, "_resolved_kinds", None)
+    if cached is not None:
+        return cached
     kind = batch.column("controller.kind").tolist()
     enabled = batch.column("controller.adaptation.enabled").tolist()
     out = np.empty(batch.size, dtype=object)
     for i, (k, e) in enumerate(zip(kind, enabled, strict=True)):
         out[i] = ("fixed" if e is False else "paper-adaptive") if k == "auto" else k
+    batch._resolved_kinds = out
     return out
 
 
