@@ -45,26 +45,13 @@ def _unwrap_optional(tp):
     return tp
 
 
-def key_allows_none(schema, key: str) -> bool:
-    """Whether the field ``key`` names may be null (``X | None`` in the schema)."""
-    tp = schema
-    for part in parse_key(key):
-        tp = typing.get_args(tp)[0] if isinstance(part, int) else _hints(_unwrap_optional(tp))[part]
-    return type(None) in typing.get_args(tp)
-
-
-def key_type(schema, key: str) -> type:
-    """The type (float, int, bool or str) of the value ``key`` names in the dataclass
-    ``schema``; list indices are not checked against a length here (see :func:`get_value`).
-
-    Raises
-    ------
-    ValueError
-        For an unknown key or one that does not name a single value.
-    """
+def _annotation(schema, key: str):
+    """The schema's annotation of the field ``key`` names (``X | None`` kept as it is);
+    raises ValueError for an unknown key, or an index or a field where there is none."""
     tp = schema
     where: list[str] = []
     for part in parse_key(key):
+        tp = _unwrap_optional(tp)
         if isinstance(part, int):
             if typing.get_origin(tp) is not list:
                 raise ValueError(f"key '{key}': '{'.'.join(where)}' is not a list")
@@ -80,8 +67,27 @@ def key_type(schema, key: str) -> type:
             raise ValueError(f"unknown key '{key}'" + (f" ('{here}' has no '{part}')" if here
                                                        else "")
                              + f"; allowed keys here: {', '.join(sorted(fields))}")
-        tp = _unwrap_optional(_hints(tp)[part])
+        tp = _hints(tp)[part]
         where.append(part)
+    return tp
+
+
+def key_allows_none(schema, key: str) -> bool:
+    """Whether the field ``key`` names may be null (``X | None`` in the schema)."""
+    return type(None) in typing.get_args(_annotation(schema, key))
+
+
+def key_type(schema, key: str) -> type:
+    """The type (float, int, bool or str) of the value ``key`` names in the dataclass
+    ``schema`` (``X`` of a field that may be null, ``X | None``); list indices are not
+    checked against a length here (see :func:`get_value`).
+
+    Raises
+    ------
+    ValueError
+        For an unknown key or one that does not name a single value.
+    """
+    tp = _unwrap_optional(_annotation(schema, key))
     if tp not in (float, int, bool, str):
         kind = "a list" if typing.get_origin(tp) is list else "a mapping"
         raise ValueError(f"key '{key}' names {kind}, not a single value; name one of its "
