@@ -639,7 +639,8 @@ def cmd_sweep(args) -> int:
         raise ValueError("--vary: give at least one key=start:stop:num or key=v1,v2,...")
     spec = SweepSpec(args.scenario, list(args.set), list(args.vary), samples=args.samples,
                      sampling=args.sampling, seed=args.seed, engine=args.engine)
-    plan = plan_sweep(spec)  # every set checked before anything runs
+    plan = plan_sweep(spec, yes=args.yes, workers=args.workers, scheduler=args.scheduler,
+                      executor=args.executor)  # sized, then every set checked, before anything runs
     out = Path(args.out) if args.out else Path("grind_out") / f"sweep-{plan.base.name}"
     out = prepare_sweep_dir(out, plan, resume=args.resume, overwrite=args.overwrite)
     name = plan.base.name
@@ -799,6 +800,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--scheduler", metavar="ADDRESS",
                     help="run the Drake sets on this Dask cluster (tcp://host:8786); "
                          "default: a local cluster of this machine's cores")
+    sw.add_argument("--yes", action="store_true",
+                    help="run a large sweep (over 1,000,000 sets, 4 h estimated or 2 GB of "
+                         "rows) without being asked; above 10,000,000 sets it is refused")
     sw.add_argument("--executor", choices=("auto", "dask", "processes"), default="auto",
                     help="local workers for --engine drake: Dask if installed (auto), or "
                          "plain local processes")

@@ -9,8 +9,14 @@ parent), so a script that calls them in parallel needs the usual
 ``if __name__ == "__main__":`` guard (the CLI and notebooks need nothing).
 
 A Ctrl-C reaches the workers too: each run stops where it is and returns what it computed
-(the runs keep partial results), so :func:`run_tasks` collects them and reports the
-interruption instead of losing the finished runs.
+(the runs keep partial results), so :func:`run_tasks` collects them for up to
+:data:`INTERRUPT_GRACE_S` and reports the interruption instead of losing the finished
+runs; a worker still busy then (in a long C++ call, or a task queued just before the
+Ctrl-C) is terminated, so the call returns within a few seconds. An idle worker ignores
+the Ctrl-C (it has nothing to stop). A worker never outlives this process: on Linux the
+kernel kills it when its parent dies (``prctl(PR_SET_PDEATHSIG)``), and a watchdog thread
+in each worker ends it when its parent changes (anywhere); with the workers gone the
+resource tracker, which exits when every process holding its pipe has, ends too.
 """
 
 from __future__ import annotations
@@ -18,11 +24,21 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing
 import os
+import signal
+import sys
 import threading
+import time
 from collections.abc import Callable, Sequence
 from functools import partial
 
-__all__ = ["available_cores", "resolve_jobs", "run_tasks"]
+__all__ = ["available_cores", "resolve_jobs", "run_tasks", "worker_pool", "INTERRUPT_GRACE_S"]
+
+#: After a Ctrl-C, how long the running tasks have to return their partial results (s)
+#: before their workers are terminated.
+INTERRUPT_GRACE_S = 5.0
+#: How often a worker's watchdog looks whether its parent is still there (s).
+_WATCHDOG_PERIOD_S = 0.5
+_PR_SET_PDEATHSIG = 1
 
 
 def available_cores() -> int:
@@ -42,19 +58,87 @@ def resolve_jobs(jobs: int | None) -> int:
     return jobs
 
 
+def _die_with_parent(parent_pid: int) -> None:
+    """In a worker: end this process when ``parent_pid`` is no longer its parent."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # no prctl: the watchdog alone
+            pass
+    if os.getppid() != parent_pid:  # the parent died before the line above
+        os._exit(1)
+
+    def watch():
+        while True:
+            time.sleep(_WATCHDOG_PERIOD_S)
+            if os.getppid() != parent_pid:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="drake_grind-parent-watchdog", daemon=True).start()
+
+
+_CHANNEL = None  # in a worker: the queue its progress reports go to
+
+
+def _worker_init(parent_pid: int, channel=None) -> None:
+    """A worker's start: die with the parent, ignore a Ctrl-C while idle, keep the
+    progress channel."""
+    global _CHANNEL
+    _die_with_parent(parent_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    _CHANNEL = channel
+
+
+def _call(fn, task):
+    """One task in a worker: a Ctrl-C interrupts it (and only it)."""
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        return fn(task)
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 class _Report:
     """``report(fraction)`` of task ``i``, sent to the calling process (picklable)."""
 
-    def __init__(self, channel, i: int):
-        self.channel, self.i = channel, i
+    def __init__(self, i: int):
+        self.i = i
 
     def __call__(self, fraction: float) -> None:
-        self.channel.put((self.i, float(fraction)))
+        if _CHANNEL is not None:
+            _CHANNEL.put((self.i, float(fraction)))
 
 
-def _call_reporting(fn, channel, item):
+def _call_reporting(fn, item):
     i, task = item
-    return fn(task, progress=_Report(channel, i))
+    return fn(task, progress=_Report(i))
+
+
+def worker_pool(n_proc: int, channel=None) -> cf.ProcessPoolExecutor:
+    """A ``spawn`` process pool whose workers die with this process and ignore a Ctrl-C
+    while idle (see the module's notes); ``channel`` (a queue of the same context) is
+    where :class:`_Report` sends progress."""
+    ctx = multiprocessing.get_context("spawn")
+    return cf.ProcessPoolExecutor(max_workers=n_proc, mp_context=ctx,
+                                  initializer=_worker_init,
+                                  initargs=(os.getpid(), channel))
+
+
+def _terminate_workers(pool: cf.ProcessPoolExecutor) -> None:
+    """Stop every worker of ``pool`` now (SIGTERM, then SIGKILL after 1 s)."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())  # no public handle
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    deadline = time.monotonic() + 1.0
+    for p in procs:
+        p.join(max(deadline - time.monotonic(), 0.0))
+        if p.is_alive():
+            p.kill()
+            p.join(1.0)
 
 
 def run_tasks(fn: Callable, tasks: Sequence, *, jobs: int | None = None,
@@ -89,7 +173,8 @@ def run_tasks(fn: Callable, tasks: Sequence, *, jobs: int | None = None,
     -------
     (results, interrupted)
         The results in the order of ``tasks`` (None for a task that never finished) and
-        whether a Ctrl-C cut the set short.
+        whether a Ctrl-C cut the set short. After a Ctrl-C the running tasks have
+        :data:`INTERRUPT_GRACE_S` to return, then their workers are terminated.
     """
     tasks = list(tasks)
     n_proc = min(resolve_jobs(jobs), len(tasks))
@@ -112,48 +197,59 @@ def run_tasks(fn: Callable, tasks: Sequence, *, jobs: int | None = None,
 
 
 def _run_reporting(fn, tasks, n_proc, on_done, interrupted_by, on_progress):
-    """:func:`run_tasks` in processes with the workers' reports relayed to ``on_progress``."""
-    ctx = multiprocessing.get_context("spawn")
-    with ctx.Manager() as manager:
-        channel = manager.Queue()
+    """:func:`run_tasks` in processes with the workers' reports relayed to ``on_progress``
+    (through a queue the workers get when they start: no manager process)."""
+    channel = multiprocessing.get_context("spawn").Queue()
 
-        def relay():  # until the sentinel: every report a worker made before it returned
-            while True:
-                try:
-                    item = channel.get()
-                except (EOFError, OSError):  # the manager is gone
-                    return
-                if item is None:
-                    return
-                on_progress(*item)
+    def relay():  # until the sentinel: every report a worker made before it returned
+        while True:
+            try:
+                item = channel.get()
+            except (EOFError, OSError, ValueError):  # the queue is closed
+                return
+            if item is None:
+                return
+            on_progress(*item)
 
-        reader = threading.Thread(target=relay, name="run_tasks-progress", daemon=True)
-        reader.start()
-        try:
-            return _run_pool(partial(_call_reporting, fn, channel), list(enumerate(tasks)),
-                             n_proc, on_done, interrupted_by)
-        finally:
-            channel.put(None)
-            reader.join(timeout=10.0)
+    reader = threading.Thread(target=relay, name="run_tasks-progress", daemon=True)
+    reader.start()
+    try:
+        return _run_pool(partial(_call_reporting, fn), list(enumerate(tasks)), n_proc,
+                         on_done, interrupted_by, channel=channel)
+    finally:
+        channel.put(None)
+        reader.join(timeout=10.0)
+        channel.close()
 
 
-def _run_pool(fn, tasks, n_proc, on_done, interrupted_by):
+def _run_pool(fn, tasks, n_proc, on_done, interrupted_by, channel=None):
     results: list = [None] * len(tasks)
-    ctx = multiprocessing.get_context("spawn")
     interrupted = False
-    with cf.ProcessPoolExecutor(max_workers=n_proc, mp_context=ctx) as pool:
-        futures = {pool.submit(fn, task): i for i, task in enumerate(tasks)}
+    pool = worker_pool(n_proc, channel)
+    deadline = None  # once interrupted: until when the running tasks may come back
+
+    def stop():
+        nonlocal interrupted, deadline
+        interrupted = True
+        if deadline is None:
+            deadline = time.monotonic() + INTERRUPT_GRACE_S
+        for g in pending:
+            g.cancel()
+
+    pending: set = set()
+    try:
+        futures = {pool.submit(_call, fn, task): i for i, task in enumerate(tasks)}
         pending = set(futures)
         while pending:
+            timeout = None if deadline is None else max(deadline - time.monotonic(), 0.0)
             try:
-                done, pending = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
+                done, pending = cf.wait(pending, timeout=timeout,
+                                        return_when=cf.FIRST_COMPLETED)
             except KeyboardInterrupt:
-                # The workers got the Ctrl-C too and are returning their partial runs:
-                # no new run starts, the running ones are collected.
-                interrupted = True
-                for f in pending:
-                    f.cancel()
-                done, pending = cf.wait(pending, timeout=60.0)
+                # The running workers got the Ctrl-C too and return their partial runs:
+                # no new run starts; what has not come back within the grace is stopped.
+                stop()
+                continue
             for f in done:
                 i = futures[f]
                 if f.cancelled():
@@ -161,18 +257,27 @@ def _run_pool(fn, tasks, n_proc, on_done, interrupted_by):
                 try:
                     results[i] = f.result()
                 except cf.process.BrokenProcessPool as e:
+                    if interrupted:
+                        continue
                     raise RuntimeError(
                         "a worker process ended abruptly (out of memory, killed, or it could "
                         "not start: a script that runs parallel jobs must call them under "
                         "`if __name__ == \"__main__\":`, as multiprocessing's spawn "
                         "re-imports the script)") from e
+                except KeyboardInterrupt:  # the task kept no partial result
+                    stop()
+                    continue
                 if on_done is not None:
                     on_done(i, results[i])
-                if (not interrupted and interrupted_by is not None
-                        and interrupted_by(results[i])):
-                    interrupted = True
-                    for g in pending:
-                        g.cancel()
-            if interrupted and not any(g.running() for g in pending):
+                if not interrupted and interrupted_by is not None and \
+                        interrupted_by(results[i]):
+                    stop()
+            if deadline is not None and time.monotonic() >= deadline:
                 break
+    except KeyboardInterrupt:  # a second Ctrl-C during the grace: stop now
+        interrupted = True
+    finally:
+        if interrupted:
+            _terminate_workers(pool)
+        pool.shutdown(wait=True, cancel_futures=True)
     return results, interrupted

@@ -5,19 +5,19 @@ from __future__ import annotations
 
 import copy
 import dataclasses as dc
-import itertools
 import math
 
 import numpy as np
 
 from drake_grind.scenario_keys import coerce_value, get_value, key_type, set_value
+from drake_grind.sweep.budget import SweepLimits, design_size
 
 __all__ = ["Vary", "make_design", "validate_sets", "set_scenario", "SAMPLING_METHODS",
            "MAX_SETS"]
 
 SAMPLING_METHODS = ("lhs", "random")
 #: Largest number of sets one sweep may have (a typo in a grid should not mean 10^9 runs).
-MAX_SETS = 10_000_000
+MAX_SETS = SweepLimits.max_sets
 
 
 def _scalar(text: str):
@@ -109,13 +109,20 @@ class Vary:
     def is_range(self) -> bool:
         return self.items is None
 
+    def count(self) -> int:
+        """The number of grid values, from the specification (nothing is built)."""
+        if not self.is_range:
+            return len(self.items)
+        if self.num is None:
+            raise ValueError(f"--vary {self.text!r}: a grid needs start:stop:num (the number "
+                             "of values), or give --samples N")
+        return self.num
+
     def values(self) -> list:
         """The grid values (a range needs its ``num``)."""
         if not self.is_range:
             return list(self.items)
-        if self.num is None:
-            raise ValueError(f"--vary {self.text!r}: a grid needs start:stop:num (the number "
-                             "of values), or give --samples N")
+        self.count()  # a range without its num
         if self.log:
             return np.geomspace(self.start, self.stop, self.num).tolist()
         return np.linspace(self.start, self.stop, self.num).tolist()
@@ -132,7 +139,8 @@ class Vary:
 
 
 def make_design(schema, varies: list[Vary], *, samples: int | None = None,
-                method: str = "lhs", seed: int = 0) -> dict[str, list]:
+                method: str = "lhs", seed: int = 0,
+                max_sets: int = MAX_SETS) -> dict[str, list]:
     """The sets of a sweep: key -> one value per set (of the field's type).
 
     Without ``samples``: the full grid (every combination, the last key fastest). With
@@ -143,7 +151,8 @@ def make_design(schema, varies: list[Vary], *, samples: int | None = None,
     ------
     ValueError
         For an unknown or repeated key, a value of the wrong type, or a design larger
-        than :data:`MAX_SETS`.
+        than ``max_sets`` (counted from the specification before any value is made:
+        :func:`~drake_grind.sweep.budget.design_size`).
     """
     if not varies:
         raise ValueError("a sweep needs at least one --vary key=...")
@@ -152,35 +161,44 @@ def make_design(schema, varies: list[Vary], *, samples: int | None = None,
     if dup:
         raise ValueError(f"--vary: key {dup[0]!r} is given more than once")
     types = {v.key: key_type(schema, v.key) for v in varies}
+    n = design_size(varies, samples)  # arithmetic: nothing is built above the limit
+    if n > max_sets:
+        raise ValueError(f"the design has {n:,} sets (more than {max_sets:,}); use fewer "
+                         "values or --samples")
     if samples is None:
-        grids = [v.values() for v in varies]
-        n = math.prod(len(g) for g in grids)
-        if n > MAX_SETS:
-            raise ValueError(f"the grid has {n} sets (more than {MAX_SETS}); use --samples")
-        combos = list(itertools.product(*grids))
-        columns = {v.key: [c[j] for c in combos] for j, v in enumerate(varies)}
-    else:
-        if method not in SAMPLING_METHODS:
-            raise ValueError(f"--sampling must be one of {SAMPLING_METHODS}, got {method!r}")
-        if not 1 <= samples <= MAX_SETS:
-            raise ValueError(f"--samples must be in [1, {MAX_SETS}], got {samples}")
-        if method == "lhs":
-            from scipy.stats import qmc
+        # Each key's values once (coerced to the field's type), then every combination by
+        # index, the last key fastest: key j's value of set i is grid_j[(i // stride_j) %
+        # len_j], stride_j the product of the later keys' lengths.
+        grids = [_coerced(v.key, types[v.key], v.values()) for v in varies]
+        lengths = [len(g) for g in grids]
+        index = np.arange(n, dtype=np.int64)
+        out, stride = {}, n
+        for v, g, m in zip(varies, grids, lengths):
+            stride //= m
+            cells = np.empty(m, dtype=object)
+            cells[:] = g
+            out[v.key] = cells[(index // stride) % m].tolist()
+        return out
+    if method not in SAMPLING_METHODS:
+        raise ValueError(f"--sampling must be one of {SAMPLING_METHODS}, got {method!r}")
+    if method == "lhs":
+        from scipy.stats import qmc
 
-            u = qmc.LatinHypercube(d=len(varies), seed=seed).random(samples)
-        else:
-            u = np.random.default_rng(seed).random((samples, len(varies)))
-        columns = {v.key: v.at(u[:, j]) for j, v in enumerate(varies)}
-    out = {}
-    for key, vals in columns.items():
-        tp = types[key]
-        if tp is int:  # a sampled or spaced range of an integer field: the nearest integer
-            vals = [round(v) if isinstance(v, float) else v for v in vals]
-        try:
-            out[key] = [coerce_value(key, tp, v) for v in vals]
-        except ValueError as e:
-            raise ValueError(f"--vary {key}: {e}") from None
-    return out
+        u = qmc.LatinHypercube(d=len(varies), seed=seed).random(samples)
+    else:
+        u = np.random.default_rng(seed).random((samples, len(varies)))
+    return {v.key: _coerced(v.key, types[v.key], v.at(u[:, j])) for j, v in enumerate(varies)}
+
+
+def _coerced(key: str, tp, vals: list) -> list:
+    """``vals`` as values of the field's type (a spaced or sampled range of an integer
+    field: the nearest integers)."""
+    if tp is int:
+        vals = [round(v) if isinstance(v, float) else v for v in vals]
+    try:
+        return [coerce_value(key, tp, v) for v in vals]
+    except ValueError as e:
+        raise ValueError(f"--vary {key}: {e}") from None
 
 
 def set_scenario(base, values: dict, i: int | None = None):

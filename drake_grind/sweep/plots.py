@@ -18,9 +18,13 @@ from drake_grind.sweep.table import OUTCOMES
 __all__ = ["as_columns", "default_metrics", "plot_metric_map", "plot_failure_map",
            "plot_sweep_heatmaps", "write_sweep_plots", "OUTCOME_COLOURS"]
 
+#: One colour per outcome: greens done, amber not settled, purples contact, blues and
+#: browns the supervisor's stops by reason, red only a divergence, black a set that failed.
 OUTCOME_COLOURS = {"settled": "#2ca02c", "completed": "#8fd18f", "not settled": "#ff9f1c",
-                   "contact lost": "#9467bd", "stopped": "#8c564b", "unstable": "#d62728",
-                   "failed": "#222222"}
+                   "contact lost": "#9467bd", "stopped: no contact": "#c5b0d5",
+                   "stopped: sensor saturated": "#17becf", "stopped: sensor lost": "#9edae5",
+                   "stopped: position command": "#1f77b4", "stopped: force limit": "#8c564b",
+                   "stopped": "#c49c94", "unstable": "#d62728", "failed": "#222222"}
 _DEFAULT_METRICS = {
     "line": ("settling_time_contact_s", "settling_time_step_s", "impact_peak_N",
              "force_error_rms_N"),
@@ -186,9 +190,10 @@ def plot_metric_map(table, x: str, y: str, metric: str, *, ax=None, base=None,
 
 def plot_failure_map(table, x: str, y: str | None = None, *, ax=None, base=None,
                      kind: str = "line", grid: bool = True, title: str | None = None):
-    """Each set's outcome (settled, not settled, contact lost, unstable, failed) over one
-    or two varied keys (the worst over any other varied key), with the Jury limit in
-    ``k_e`` when one axis is the stiffness."""
+    """Each set's outcome (:data:`~drake_grind.sweep.table.OUTCOMES`: settled, not settled,
+    contact lost, stopped by reason, unstable, failed) over one or two varied keys (the
+    worst over any other varied key), with the Jury limit in ``k_e`` when one axis is the
+    stiffness."""
     cols = as_columns(table)
     fig = None
     if ax is None:

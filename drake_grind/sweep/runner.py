@@ -29,6 +29,16 @@ import uuid
 from collections.abc import Callable
 from pathlib import Path
 
+from drake_grind.sweep.budget import (
+    CHECK_SECONDS_PER_SET,
+    SweepBudget,
+    SweepLimits,
+    available_memory_bytes,
+    check_budget,
+    design_size,
+    estimate_budget,
+    format_duration,
+)
 from drake_grind.sweep.design import Vary, make_design, validate_sets
 from drake_grind.sweep.table import (
     JOURNAL,
@@ -40,6 +50,7 @@ from drake_grind.sweep.table import (
 )
 
 __all__ = ["SweepSpec", "SweepPlan", "SweepOutcome", "plan_sweep", "prepare_sweep_dir",
+           "check_placement", "fingerprint_differences",
            "run_sweep", "batch_rows", "ENGINES", "EXECUTORS", "dask_available", "default_workers"]
 
 log = logging.getLogger("drake_grind")
@@ -107,6 +118,7 @@ class SweepPlan:
     engine: str
     varies: list
     design: dict
+    budget: SweepBudget | None = None
 
     @property
     def size(self) -> int:
@@ -130,9 +142,38 @@ class SweepPlan:
                 "sets": self.size}
 
 
-def plan_sweep(spec: SweepSpec) -> SweepPlan:
-    """Load the base scenario, make the design and check every set (before anything
-    runs); raises ValueError (a bad input) naming the key and the first offending set."""
+def check_placement(engine: str, *, scheduler: str | None = None,
+                    executor: str = "auto") -> None:
+    """Refuse a cluster or an executor for the batch engine, which runs in this process
+    (they would be ignored)."""
+    if engine != "batch":
+        return
+    if scheduler:
+        raise ValueError(f"--scheduler {scheduler}: the batch engine runs every set in this "
+                         "process, not on a cluster; drop --scheduler, or give --engine "
+                         "drake to run one Drake set a task there")
+    if executor not in (None, "auto"):
+        raise ValueError(f"--executor {executor}: the batch engine runs every set in this "
+                         "process; drop --executor, or give --engine drake")
+
+
+def plan_sweep(spec: SweepSpec, *, yes: bool = False, workers: int | None = None,
+               scheduler: str | None = None, executor: str = "auto",
+               limits: SweepLimits = SweepLimits()) -> SweepPlan:
+    """Load the base scenario, size the sweep, make the design and check every set
+    (before anything runs).
+
+    The number of sets comes from the ``--vary`` items arithmetically and, with the
+    estimated time, memory and row storage (:mod:`drake_grind.sweep.budget`), is checked
+    against ``limits`` before any value is made: above ``max_sets`` or the memory bound
+    the sweep is refused, above a confirmation threshold it needs ``yes``.
+
+    Raises
+    ------
+    ValueError
+        A bad input, naming the key and the first offending set, or the bound exceeded
+        (:class:`~drake_grind.sweep.budget.SweepTooLarge`).
+    """
     from drake_grind.scenarios import load_scenario, scenario_kind
 
     base = load_scenario(spec.scenario, spec.overrides)
@@ -143,9 +184,24 @@ def plan_sweep(spec: SweepSpec) -> SweepPlan:
     if engine == "batch" and kind != "line":
         raise ValueError(f"--engine batch runs 1-D scenarios only; '{spec.scenario}' is an "
                          f"{kind} scenario: use --engine drake")
+    check_placement(engine, scheduler=scheduler, executor=executor)
+    if workers is not None and workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {workers}")
     varies = [Vary.parse(v) for v in spec.varies]
+    if not varies:
+        raise ValueError("a sweep needs at least one --vary key=...")
+    n = design_size(varies, spec.samples)
+    budget = estimate_budget(n, len(varies), kind=kind, engine=engine,
+                             duration_s=getattr(base, "duration", None),
+                             workers=workers or default_workers())
+    check_budget(budget, limits, yes=yes, memory_available=available_memory_bytes())
+    slow = budget.sets >= 100_000  # building and checking take seconds: say so
+    (log.info if slow else log.debug)("sweep: %s; building the design", budget.describe())
     design = make_design(type(base), varies, samples=spec.samples, method=spec.sampling,
-                         seed=spec.seed)
+                         seed=spec.seed, max_sets=limits.max_sets)
+    if slow:
+        log.info("sweep: checking every set (about %s)",
+                 format_duration(n * CHECK_SECONDS_PER_SET))
     if engine == "batch":
         from drake_grind.line.batch import LineBatch
 
@@ -153,7 +209,7 @@ def plan_sweep(spec: SweepSpec) -> SweepPlan:
     else:
         validate_sets(base, design)
     return SweepPlan(spec=spec, base=base, kind=kind, engine=engine, varies=varies,
-                     design=design)
+                     design=design, budget=budget)
 
 
 def prepare_sweep_dir(out, plan: SweepPlan, *, resume: bool = False,
@@ -175,19 +231,54 @@ def prepare_sweep_dir(out, plan: SweepPlan, *, resume: bool = False,
         stored = json.loads(spec_file.read_text())["fingerprint"]
     except (ValueError, KeyError):
         raise OutputDirError(f"--resume: {spec_file} is not a sweep's description") from None
-    current = plan.fingerprint()
-    for key in current:
-        if stored.get(key) != current[key]:
-            what = {"scenario_yaml": "the scenario (or its --set)"}.get(key, f"--{key}")
-            raise OutputDirError(f"--resume: the sweep in {out} was made with a different "
-                                 f"{what}; resume it with the same command line, or choose "
-                                 "another --out")
+    differs = fingerprint_differences(stored, plan.fingerprint())
+    if differs:
+        raise OutputDirError(f"--resume: the sweep in {out} was made with a different "
+                             f"design ({'; '.join(differs)}); resume it with the same "
+                             "command line, or choose another --out")
     try:
         probe = out / ".drake_grind_write_test"
         probe.write_text("")
         probe.unlink()
     except OSError as e:
         raise OutputDirError(f"--out {out}: cannot be written ({e.strerror})") from None
+    return out
+
+
+def _yaml_difference(old: str, new: str) -> list[str]:
+    """The scenario keys whose values differ between two scenario YAML texts."""
+    import yaml
+
+    def flat(d, prefix=""):
+        if isinstance(d, dict):
+            out = {}
+            for k, v in d.items():
+                out.update(flat(v, f"{prefix}{k}."))
+            return out
+        return {prefix[:-1]: d}
+
+    try:
+        a, b = flat(yaml.safe_load(old) or {}), flat(yaml.safe_load(new) or {})
+    except yaml.YAMLError:
+        return ["the scenario"]
+    return [f"{k}: {a.get(k)!r} there, {b.get(k)!r} now" for k in sorted(set(a) | set(b))
+            if a.get(k) != b.get(k)]
+
+
+def fingerprint_differences(stored: dict, current: dict) -> list[str]:
+    """What differs between a stored sweep's fingerprint and this one's, one phrase an
+    item (a scenario key with both values, ``--vary`` items, the engine, ...)."""
+    out = []
+    for key in current:
+        old, new = stored.get(key), current[key]
+        if old == new:
+            continue
+        if key == "scenario_yaml":
+            out += _yaml_difference(old or "", new) or ["the scenario"]
+        elif key == "vary":
+            out.append(f"--vary {' '.join(old or [])!r} there, {' '.join(new)!r} now")
+        else:
+            out.append(f"{key} {old!r} there, {new!r} now")
     return out
 
 
@@ -285,7 +376,7 @@ def _lost_row(plan: SweepPlan, i: int, error: str) -> dict:
     return flat_row(i, plan.values(i), None, error=error, engine="drake")
 
 
-def _run_dask(plan, todo, stream, *, scheduler, workers) -> str:
+def _run_dask(plan, todo, stream, *, scheduler, workers) -> None:
     from dask.distributed import Client, LocalCluster, as_completed
 
     from drake_grind.sweep.tasks import run_set
@@ -297,13 +388,10 @@ def _run_dask(plan, todo, stream, *, scheduler, workers) -> str:
     cluster = None
     if scheduler:
         client = Client(scheduler, timeout="30s")
-        label = f"dask at {scheduler}"
     else:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                                dashboard_address=None, silence_logs=logging.ERROR)
         client = Client(cluster)
-        label = f"dask LocalCluster, {workers} workers"
-    log.info("sweep: %d sets on %s", len(todo), label)
     futures = {}
     token = uuid.uuid4().hex[:12]  # two sweeps on one scheduler never share a key
     try:
@@ -317,7 +405,7 @@ def _run_dask(plan, todo, stream, *, scheduler, workers) -> str:
                 row = fut.result()
             except Exception as e:  # the worker died with it (KilledWorker, ...)
                 row = _lost_row(plan, i, f"task lost: {type(e).__name__}: {e}")
-            if str(row.get("status", "")).startswith("interrupted"):
+            if _is_interrupted(row):
                 continue
             stream.add([row])
     finally:
@@ -326,35 +414,27 @@ def _run_dask(plan, todo, stream, *, scheduler, workers) -> str:
         if cluster is not None:
             cluster.close()
         quiet.setLevel(level)
-    return label
 
 
-def _run_processes(plan, todo, stream, *, workers) -> str:
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-    from concurrent.futures.process import BrokenProcessPool
+def _is_interrupted(row) -> bool:
+    return str((row or {}).get("status", "")).startswith("interrupted")
 
-    from drake_grind.sweep.tasks import run_set
 
-    label = f"local processes, {workers} workers"
-    log.info("sweep: %d sets on %s", len(todo), label)
-    pool = ProcessPoolExecutor(max_workers=workers,
-                               mp_context=multiprocessing.get_context("spawn"))
-    futures = {}
-    try:
-        for i in todo:
-            futures[pool.submit(run_set, plan.base, plan.values(i), i)] = i
-        for fut in as_completed(futures):
-            row = fut.result()
-            if str(row.get("status", "")).startswith("interrupted"):
-                continue
+def _run_processes(plan, todo, stream, *, workers) -> None:
+    """The Drake sets on local processes (:func:`drake_grind.parallel.run_tasks`: a
+    Ctrl-C stops within its grace, no worker outlives this process); a set a Ctrl-C cut
+    short leaves no row (``--resume`` runs it again)."""
+    from drake_grind.parallel import run_tasks
+    from drake_grind.sweep.tasks import run_set_task
+
+    def done(_, row):
+        if row is not None and not _is_interrupted(row):
             stream.add([row])
-    except BrokenProcessPool as e:
-        raise RuntimeError(f"a worker process died ({e}); the finished sets are kept, "
-                           "--resume runs the rest") from None
-    finally:
-        pool.shutdown(wait=False, cancel_futures=True)
-    return label
+
+    _, interrupted = run_tasks(run_set_task, [(plan.base, plan.values(i), i) for i in todo],
+                               jobs=workers, on_done=done)
+    if interrupted:
+        raise KeyboardInterrupt
 
 
 def run_sweep(plan: SweepPlan, out, *, executor: str = "auto", scheduler: str | None = None,
@@ -409,6 +489,7 @@ def run_sweep(plan: SweepPlan, out, *, executor: str = "auto", scheduler: str | 
                          "[parquet] extra); --format csv needs nothing")
     if executor not in EXECUTORS:
         raise ValueError(f"--executor must be one of {EXECUTORS}, got {executor!r}")
+    check_placement(plan.engine, scheduler=scheduler, executor=executor)
     if plan.engine == "drake":
         if scheduler or executor == "dask":
             if not dask_available():
@@ -435,16 +516,24 @@ def run_sweep(plan: SweepPlan, out, *, executor: str = "auto", scheduler: str | 
     if resume:
         log.info("sweep: resuming, %d of %d sets already done", len(done_sets), plan.size)
     stream = _Stream(out, fmt, plan.size, previous, progress, table_every_s)
-    interrupted, message, label = False, None, "in-process"
+    interrupted, message = False, None
+    if plan.engine == "batch":
+        label = "batch engine, in-process"
+    elif executor == "dask":
+        label = f"dask at {scheduler}" if scheduler else \
+            f"dask LocalCluster, {workers} workers"
+    else:
+        n_proc = min(workers, len(todo))
+        label = f"local processes, {n_proc} workers" if n_proc > 1 else "this process"
     try:
         if todo:
+            log.info("sweep: %d sets on %s", len(todo), label)
             if plan.engine == "batch":
-                label = "batch engine, in-process"
                 _run_batch(plan, todo, stream)
             elif executor == "dask":
-                label = _run_dask(plan, todo, stream, scheduler=scheduler, workers=workers)
+                _run_dask(plan, todo, stream, scheduler=scheduler, workers=workers)
             else:
-                label = _run_processes(plan, todo, stream, workers=workers)
+                _run_processes(plan, todo, stream, workers=workers)
     except KeyboardInterrupt:
         interrupted, message = True, "interrupted"
     except RuntimeError as e:

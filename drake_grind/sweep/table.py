@@ -2,8 +2,8 @@
 Parquet (or CSV) and read back.
 
 The journal ``sweep_rows.jsonl`` is the table's source of truth while a sweep runs: one
-JSON line per finished set, flushed as it comes (a sweep killed mid-line loses that line
-only). ``sweep.parquet`` (``sweep.csv``) is written from it at intervals and at the end,
+JSON line per finished set, written whole and ``fsync``'d as it comes (a sweep killed
+mid-line loses that line only, reported with its file and line when read back). ``sweep.parquet`` (``sweep.csv``) is written from it at intervals and at the end,
 atomically (a temporary file renamed into place), so it is always a readable table.
 """
 
@@ -11,11 +11,14 @@ from __future__ import annotations
 
 import csv
 import json
+import logging
 import math
 import os
 from pathlib import Path
 
 import numpy as np
+
+log = logging.getLogger("drake_grind")
 
 __all__ = ["JOURNAL", "SPEC", "TABLE_FORMATS", "TEXT_COLUMNS", "Journal", "flat_row", "write_table",
            "read_table", "table_path", "parquet_available", "OUTCOMES", "classify_outcome"]
@@ -26,9 +29,18 @@ TABLE_FORMATS = ("parquet", "csv")
 
 #: Columns that hold text (also when every row of a table has None there).
 TEXT_COLUMNS = ("status", "error", "engine", "worker", "outcome")
-#: Outcome of a set (the failure map's colours), from best to worst.
-OUTCOMES = ("settled", "completed", "not settled", "contact lost", "stopped", "unstable",
-            "failed")
+#: Why the supervisor stopped a set: the start of its ``stopped: <reason>`` status and the
+#: reason the table and the failure map give it.
+STOP_REASONS = (("force limit", "force limit"), ("position command", "position command"),
+                ("non-finite position command", "position command"),
+                ("sensor saturated", "sensor saturated"), ("sensor lost", "sensor lost"),
+                ("no contact", "no contact"))
+#: Outcome of a set (the failure map's colours), from best to worst. ``unstable`` only for
+#: a divergence (a measurement went non-finite); a stop by the supervisor is ``stopped:
+#: <reason>`` whatever led to it (an impact above the limit stops a stable loop too).
+OUTCOMES = ("settled", "completed", "not settled", "contact lost", "stopped: no contact",
+            "stopped: sensor saturated", "stopped: sensor lost", "stopped: position command",
+            "stopped: force limit", "stopped", "unstable", "failed")
 
 
 def parquet_available() -> bool:
@@ -45,22 +57,25 @@ def table_path(out: Path, fmt: str) -> Path:
 
 
 def classify_outcome(row: dict) -> str:
-    """A set's outcome from its row: ``failed`` (an error), ``unstable`` (the supervisor
-    stopped it at the force limit or on a bad command, which is how an unstable loop
-    ends, and so does an impact above the limit; or a measurement went non-finite),
-    ``stopped`` (the supervisor stopped it for its sensor: saturated, lost), ``contact
-    lost`` (the force fell to zero after first contact, never touched, or no contact
-    within the approach), ``not settled`` / ``settled`` (within the settling band after
-    contact and after the step, for 1-D and arm runs), ``completed`` (a job: none of
-    the above)."""
+    """A set's outcome from its row (one of :data:`OUTCOMES`).
+
+    ``failed``: an error (the set could not run). ``stopped: <reason>``: the supervisor
+    stopped it, the reason from its status (``force limit``, ``position command``,
+    ``sensor saturated``, ``sensor lost``, ``no contact``; ``stopped`` for another).
+    ``unstable``: the run diverged (a measurement went non-finite); a sweep's own
+    stability verdict comes from a linearisation (:mod:`drake_grind.sweep.stability`),
+    not from a stop. ``contact lost``: the force fell to zero after first contact, or
+    never touched. ``not settled`` / ``settled``: within the settling band after contact
+    and after the step (1-D and arm runs). ``completed``: a job that ended well.
+    """
     if row.get("error"):
         return "failed"
     status = str(row.get("status") or "")
     if status.startswith("stopped"):
-        if "no contact" in status:
-            return "contact lost"
-        if "force limit" in status or "position command" in status:
-            return "unstable"
+        reason = status.partition(":")[2].strip()
+        for start, name in STOP_REASONS:
+            if reason.startswith(start):
+                return f"stopped: {name}"
         return "stopped"
     if status.startswith("failed"):
         return "unstable" if "must be finite" in status else "failed"
@@ -111,39 +126,74 @@ def flat_row(index: int, values: dict, metrics: dict | None, *, error: str | Non
 
 
 class Journal:
-    """The append-only journal of finished rows."""
+    """The append-only journal of finished rows, one JSON object a line.
+
+    Each batch of rows is written as whole lines in one ``os.write`` of the bytes on a
+    file opened for appending, then ``fsync``'d: a sweep killed mid-write leaves at
+    most a torn last line, never half a row glued to the next (a new batch starts on a
+    new line if the file does not end with one). :meth:`read` skips a line it cannot
+    decode (torn, not JSON, not UTF-8) and names the file and line in ``problems``.
+    """
 
     def __init__(self, path: Path):
         self.path = Path(path)
-        self._fh = None
+        self._fd = None
+        #: ``"<file>:<line>: <what>"`` for each line :meth:`read` skipped.
+        self.problems: list[str] = []
 
     def read(self) -> list[dict]:
-        """The rows written so far (a truncated last line, from a killed sweep, skipped)."""
+        """The rows written so far; an undecodable line is skipped and reported (in
+        :attr:`problems` and as a warning) with the file and its line number."""
+        self.problems = []
         if not self.path.is_file():
             return []
         rows = []
-        with open(self.path, encoding="utf-8") as fh:
-            for line in fh:
-                line = line.strip()
-                if not line:
+        with open(self.path, "rb") as fh:
+            for number, raw in enumerate(fh, start=1):
+                if not raw.strip():
                     continue
                 try:
-                    rows.append(json.loads(line))
-                except json.JSONDecodeError:
+                    row = json.loads(raw.decode("utf-8"))
+                    if not isinstance(row, dict) or "set" not in row:
+                        raise ValueError("not a row (no 'set')")
+                except UnicodeDecodeError as e:
+                    self._skip(number, f"not UTF-8 (byte {e.start + 1})")
                     continue
+                except ValueError as e:  # JSONDecodeError is one
+                    torn = not raw.endswith(b"\n")
+                    self._skip(number, "torn (the sweep stopped while writing it)" if torn
+                               else f"not a JSON row ({e})")
+                    continue
+                rows.append(row)
         return rows
 
+    def _skip(self, number: int, what: str) -> None:
+        msg = f"{self.path}:{number}: {what}; line skipped (its set runs again)"
+        self.problems.append(msg)
+        log.warning("sweep: %s", msg)
+
     def append(self, rows) -> None:
-        if self._fh is None:
-            self._fh = open(self.path, "a", encoding="utf-8")
-        for row in rows:
-            self._fh.write(json.dumps(row, allow_nan=False) + "\n")
-        self._fh.flush()
+        """Write ``rows`` as whole lines and ``fsync`` them."""
+        data = "".join(json.dumps(row, allow_nan=False) + "\n" for row in rows).encode()
+        if not data:
+            return
+        if self._fd is None:
+            self._fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+            size = os.fstat(self._fd).st_size
+            if size:  # a torn last line from a killed sweep: start on a line of our own
+                with open(self.path, "rb") as fh:
+                    fh.seek(size - 1)
+                    if fh.read(1) != b"\n":
+                        data = b"\n" + data
+        view = memoryview(data)
+        while view:  # os.write may write less than asked (a signal, a full pipe)
+            view = view[os.write(self._fd, view):]
+        os.fsync(self._fd)
 
     def close(self) -> None:
-        if self._fh is not None:
-            self._fh.close()
-            self._fh = None
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
 
 
 def _columns(rows: list[dict]) -> tuple[list[str], dict[str, list]]:

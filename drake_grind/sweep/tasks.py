@@ -24,7 +24,7 @@ import yaml
 from drake_grind.sweep.design import set_scenario
 from drake_grind.sweep.table import flat_row
 
-__all__ = ["run_set", "identification_key"]
+__all__ = ["run_set", "run_set_task", "identification_key"]
 
 #: Scenario keys that cannot change a tool identification (the static poses, the sensor
 #: model and the start configuration depend on the rest).
@@ -95,3 +95,10 @@ def run_set(base, values: dict, index: int, engine: str = "drake") -> dict:
         error = last.splitlines()[0] if last else type(e).__name__
     return flat_row(index, values, metrics, error=error, engine=engine, worker=_worker(),
                     wall_time_s=time.perf_counter() - t0)
+
+
+def run_set_task(task: tuple) -> dict:
+    """:func:`run_set` of one ``(base, values, index)`` tuple (for
+    :func:`drake_grind.parallel.run_tasks`)."""
+    base, values, index = task
+    return run_set(base, values, index)

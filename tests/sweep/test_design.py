@@ -70,7 +70,7 @@ def test_latin_hypercube_is_stratified_and_seeded():
     (["environment.k_e=1:2"], {}, r"a grid needs start:stop:num"),
     (["controller.f_d=1,2", "controller.f_d=3"], {}, r"given more than once"),
     (["robot.model=1,2"], {}, r"--vary robot.model: robot.model: expected str"),
-    (["controller.f_d=1:2"], {"samples": 0}, r"--samples must be in"),
+    (["controller.f_d=1:2"], {"samples": 0}, r"--samples must be >= 1, got 0"),
 ])
 def test_bad_designs_name_the_key(varies, kwargs, match):
     with pytest.raises(ValueError, match=match):
@@ -88,11 +88,14 @@ def test_every_set_is_checked_by_the_scenarios_own_validate():
 
 @pytest.mark.parametrize("row, outcome", [
     ({"error": "boom"}, "failed"),
-    ({"status": "stopped: force limit exceeded: measured 30 N"}, "unstable"),
-    ({"status": "stopped: position command jumped 0.01 m in one period"}, "unstable"),
-    ({"status": "stopped: no contact within 0.03 m of approach"}, "contact lost"),
-    ({"status": "stopped: sensor saturated (reading 7.771 N)"}, "stopped"),
-    ({"status": "stopped: sensor lost (not valid for 0.05 s)"}, "stopped"),
+    ({"status": "stopped: force limit exceeded: measured 30 N"}, "stopped: force limit"),
+    ({"status": "stopped: position command jumped 0.01 m in one period"},
+     "stopped: position command"),
+    ({"status": "stopped: non-finite position command"}, "stopped: position command"),
+    ({"status": "stopped: no contact within 0.03 m of approach"}, "stopped: no contact"),
+    ({"status": "stopped: sensor saturated (reading 7.771 N)"}, "stopped: sensor saturated"),
+    ({"status": "stopped: sensor lost (not valid for 0.05 s)"}, "stopped: sensor lost"),
+    ({"status": "stopped: event 99 (1.0)"}, "stopped"),
     ({"status": "failed at t = 0.1 s: input 'force_measured' is inf at t = 0.100000 s; a "
                "measurement must be finite"}, "unstable"),
     ({"status": "completed", "contact_lost": True, "settling_time_contact_s": 0.2}, "contact lost"),

@@ -14,7 +14,7 @@ def test_measured_boundary_brackets_the_jury_limit():
     result = steady_contact_sweep(base, k_e, "controller.impedance.b_d", b_d)
     rows = batch_rows(result)
     outcome = np.array([r["outcome"] for r in rows])
-    assert {"settled", "unstable"} <= set(outcome)
+    assert {"settled", "stopped: force limit"} <= set(outcome)
     others, k_stable, k_unstable = measured_boundary(
         [r["environment.k_e"] for r in rows], [r["controller.impedance.b_d"] for r in rows],
         outcome, stable=("settled", "not settled"))

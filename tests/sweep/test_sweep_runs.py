@@ -30,7 +30,7 @@ def test_a_1d_sweep_writes_a_row_per_set_with_its_values(tmp_path, capsys):
     np.testing.assert_allclose(t["controller.impedance.b_d"], [300, 500, 800, 1200] * 3,
                                rtol=0)
     assert set(t["engine"]) == {"batch"} and not any(t["error"])
-    assert {"settled", "unstable"} <= set(t["outcome"])  # b_d = 300: the impact passes 22 N
+    assert {"settled", "stopped: force limit"} <= set(t["outcome"])  # b_d = 300: impact > 22 N
     # a row holds the set's metrics, as simulate_line gives them for that set
     i = 5  # k_e = 2e4, b_d = 500
     d = simulate_line(load_scenario("position-step", ["duration=0.7", "environment.k_e=2e4",
