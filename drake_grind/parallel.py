@@ -31,13 +31,16 @@ import time
 from collections.abc import Callable, Sequence
 from functools import partial
 
-__all__ = ["available_cores", "resolve_jobs", "run_tasks", "worker_pool", "INTERRUPT_GRACE_S"]
+__all__ = ["available_cores", "resolve_jobs", "run_tasks", "worker_pool", "task_was_interrupted",
+           "INTERRUPT_GRACE_S"]
 
 #: After a Ctrl-C, how long the running tasks have to return their partial results (s)
 #: before their workers are terminated.
 INTERRUPT_GRACE_S = 5.0
 #: How often a worker's watchdog looks whether its parent is still there (s).
 _WATCHDOG_PERIOD_S = 0.5
+#: Longest wait for a result without looking for a Ctrl-C (s).
+_POLL_S = 0.2
 _PR_SET_PDEATHSIG = 1
 
 
@@ -92,9 +95,26 @@ def _worker_init(parent_pid: int, channel=None) -> None:
     _CHANNEL = channel
 
 
+_TASK_INTERRUPTED = False  # in a worker: a Ctrl-C arrived during the current task
+
+
+def _interrupt(signum, frame):
+    global _TASK_INTERRUPTED
+    _TASK_INTERRUPTED = True
+    raise KeyboardInterrupt
+
+
+def task_was_interrupted() -> bool:
+    """In a task run by :func:`run_tasks` in a worker: whether a Ctrl-C arrived while it
+    ran (also when a library turned the KeyboardInterrupt into another error)."""
+    return _TASK_INTERRUPTED
+
+
 def _call(fn, task):
     """One task in a worker: a Ctrl-C interrupts it (and only it)."""
-    signal.signal(signal.SIGINT, signal.default_int_handler)
+    global _TASK_INTERRUPTED
+    _TASK_INTERRUPTED = False
+    signal.signal(signal.SIGINT, _interrupt)
     try:
         return fn(task)
     finally:
@@ -241,7 +261,10 @@ def _run_pool(fn, tasks, n_proc, on_done, interrupted_by, channel=None):
         futures = {pool.submit(_call, fn, task): i for i, task in enumerate(tasks)}
         pending = set(futures)
         while pending:
-            timeout = None if deadline is None else max(deadline - time.monotonic(), 0.0)
+            # A bounded wait: a Ctrl-C delivered to one of the executor's threads does not
+            # wake a blocked lock in this one, so come back often enough to see it.
+            timeout = _POLL_S if deadline is None else \
+                min(max(deadline - time.monotonic(), 0.0), _POLL_S)
             try:
                 done, pending = cf.wait(pending, timeout=timeout,
                                         return_when=cf.FIRST_COMPLETED)

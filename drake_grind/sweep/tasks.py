@@ -100,5 +100,10 @@ def run_set(base, values: dict, index: int, engine: str = "drake") -> dict:
 def run_set_task(task: tuple) -> dict:
     """:func:`run_set` of one ``(base, values, index)`` tuple (for
     :func:`drake_grind.parallel.run_tasks`)."""
+    from drake_grind.parallel import task_was_interrupted
+
     base, values, index = task
-    return run_set(base, values, index)
+    row = run_set(base, values, index)
+    if task_was_interrupted():  # cut short (perhaps reported as another error): no row
+        row["status"] = f"interrupted: {row.get('status')}"
+    return row
