@@ -69,3 +69,91 @@ def test_a_parallel_fault_campaign_equals_the_serial_one():
     assert set(runs) == {("spike", True), ("spike", False), ("contact_loss", True),
                          ("contact_loss", False)}
     assert not any(math.isnan(r["peak_true_force_N"]) for r in serial)
+
+
+_PARENT = '''
+import os, sys, time
+sys.path.insert(0, {here!r})
+from test_parallel import _write_pid_and_spin
+from drake_grind.parallel import run_tasks
+if __name__ == "__main__":
+    res, intr = run_tasks(_write_pid_and_spin, [({d!r}, 0, 0.2), ({d!r}, 1, 60), ({d!r}, 2, 60),
+                                                ({d!r}, 3, 60)], jobs=2)
+    print("results", res, "interrupted", intr, flush=True)
+'''
+
+
+def _write_pid_and_spin(task):
+    """Write this worker's pid, then spin ``seconds`` (a loop a Ctrl-C interrupts)."""
+    import os
+    import time
+    folder, i, seconds = task
+    with open(os.path.join(folder, f"pid-{i}"), "w") as fh:
+        fh.write(str(os.getpid()))
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < seconds:
+        time.sleep(0.01)
+    return i
+
+
+def _alive(pid):
+    import os
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    with open(f"/proc/{pid}/stat") as fh:  # a zombie is gone, awaiting its reaper
+        return fh.read().split(")")[-1].split()[0] != "Z"
+
+
+def _start_parent(tmp_path):
+    import os
+    import subprocess
+    import sys
+    import time
+    script = tmp_path / "parent.py"
+    script.write_text(_PARENT.format(here=os.path.dirname(__file__), d=str(tmp_path)))
+    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            env={**os.environ, "PYTHONPATH": os.pathsep.join(sys.path)})
+    deadline = time.monotonic() + 60
+    while not (tmp_path / "pid-1").exists() or not (tmp_path / "pid-2").exists():
+        assert time.monotonic() < deadline and proc.poll() is None, proc.stderr.read()
+        time.sleep(0.1)
+    workers = [int((tmp_path / f"pid-{i}").read_text()) for i in (1, 2)]
+    return proc, workers
+
+
+@pytest.mark.skipif(not __import__("sys").platform.startswith("linux"), reason="Linux /proc")
+def test_a_ctrl_c_stops_within_the_grace_and_keeps_the_finished_run(tmp_path):
+    """A Ctrl-C to the process group (as a terminal sends it): the run that finished
+    before is kept, the queued 60 s task never runs to its end, and no worker is left."""
+    import os
+    import signal
+    import time
+
+    from drake_grind.parallel import INTERRUPT_GRACE_S
+    proc, workers = _start_parent(tmp_path)
+    t0 = time.monotonic()
+    os.killpg(proc.pid, signal.SIGINT)
+    out, err = proc.communicate(timeout=INTERRUPT_GRACE_S + 20)
+    took = time.monotonic() - t0
+    assert "results [0, None, None, None] interrupted True" in out, (out, err)
+    assert took < INTERRUPT_GRACE_S + 10, took  # not the 60 s of the running tasks
+    time.sleep(0.5)
+    assert not any(_alive(p) for p in workers)
+
+
+@pytest.mark.skipif(not __import__("sys").platform.startswith("linux"), reason="Linux /proc")
+def test_workers_do_not_outlive_a_killed_parent(tmp_path):
+    import os
+    import signal
+    import time
+    proc, workers = _start_parent(tmp_path)
+    tracker = [int(p) for p in os.popen(f"pgrep -P {proc.pid}").read().split()]
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=10)
+    deadline = time.monotonic() + 10
+    while any(_alive(p) for p in workers + tracker) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(_alive(p) for p in workers + tracker), (workers, tracker)
