@@ -10,7 +10,7 @@ from drake_grind.models.removal_map import RemovalMap
 from drake_grind.validation import check_empty_figure, check_finite, check_finite_array
 
 __all__ = ["plot_line_result", "plot_line_comparison", "plot_cell_result", "plot_job_force",
-           "plot_arm_vs_line", "plot_removal", "plot_residual_marks"]
+           "plot_arm_vs_line", "plot_removal", "plot_residual_marks", "plot_job_path"]
 
 
 def plot_line_result(result, *, title: str | None = None) -> Figure:
@@ -146,52 +146,99 @@ def plot_cell_result(result, *, title: str | None = None) -> Figure:
     return fig
 
 
+def _grinding_limits(values, f_d=None, band=0.0, extra=(), pad=0.15):
+    """Axis limits that show ``values`` (the grinding phase), the band around ``f_d`` and
+    the ``extra`` lines, with ``pad`` of the span either side."""
+    v = np.asarray(values, dtype=float)
+    v = v[np.isfinite(v)]
+    pts = list(v[[0, -1]] if v.size else [])
+    if v.size:
+        pts += [np.percentile(v, 0.1), np.percentile(v, 99.9)]
+    if f_d is not None:
+        pts += [f_d - band, f_d + band]
+    pts += [x for x in extra if x is not None and np.isfinite(x)]
+    if not pts:
+        return None
+    lo, hi = min(pts), max(pts)
+    span = max(hi - lo, 1e-9)
+    return lo - pad * span, hi + pad * span
+
+
 def plot_job_force(result, *, title: str | None = None) -> Figure:
-    """Force along the grinding path: true and measured normal force, F_d, pass ends,
-    and the compensation applied to the taught points.
+    """Force along the grinding path: true and measured normal force against ``F_d`` with
+    its settling band, and the correction applied along the tool axis.
+
+    The force axis is scaled to the grinding phase (the path between first contact and
+    its end), so the ±band around ``F_d`` is readable; the approach and the retract,
+    which would set it to 0 N, are marked at the ends of the path (their times and the
+    impact peak in the labels) and drawn outside it. Legends sit beside the axes.
 
     Parameters
     ----------
     result : drake_grind.job.run.JobResult
     title : str, optional
     """
-    fig = Figure(figsize=(10, 6.5), layout="constrained")
+    fig = Figure(figsize=(11, 6.5), layout="constrained")
     ax_f, ax_c = fig.subplots(2, 1, sharex=True, height_ratios=[2, 1])
     sc = result.scenario
     f_d = sc.controller.f_d
-    s = 1e3 * result.progress * sum(result.plan.pass_lengths)
+    total = sum(result.plan.pass_lengths)
+    s = 1e3 * result.progress * total
     moving = result.t >= result.motion_start_s
+    grinding = moving & (result.progress < 1.0)  # after the path's end: the retract
+    if not grinding.any():
+        grinding = moving
     band = sc.settle_band * abs(f_d)
-    ax_f.axhspan(f_d - band, f_d + band, color="C2", alpha=0.18, zorder=0,
-                 label=f"±{100 * sc.settle_band:g} % of F_d")
+    m = result.metrics
+    ax_f.axhspan(f_d - band, f_d + band, color="C2", alpha=0.25, zorder=0,
+                 label=f"F_d ± {100 * sc.settle_band:g} % (± {band:.2g} N)")
     ax_f.plot(s[moving], result.force_measured[moving], color="C1", lw=0.6, alpha=0.7,
               label="compensated sensor (controller input)")
     ax_f.plot(s[moving], result.force[moving], color="C0", lw=1.0, label="true normal force")
     ax_f.axhline(f_d, color="k", ls="--", lw=1, label=f"F_d = {f_d:g} N")
-    m = result.metrics
-    if m.get("force_fluctuation_max_N") is not None:
-        fl = m["force_fluctuation_max_N"]
+    fl = m.get("force_fluctuation_max_N")
+    if fl is not None:
         for y in (f_d - fl, f_d + fl):
             ax_f.axhline(y, color="C3", ls=":", lw=0.9,
-                         label=(f"max fluctuation ±{fl:.2f} N ({m['force_fluctuation_pct']:.1f} %)"
-                                if y < f_d else None))
-    total = sum(result.plan.pass_lengths)
+                         label=(f"max fluctuation ± {fl:.2f} N "
+                                f"({m['force_fluctuation_pct']:.1f} %)" if y < f_d else None))
     for k in range(1, sc.passes):
         ax_f.axvline(1e3 * total * k / sc.passes, color="0.6", lw=0.8)
-    ax_f.set_ylabel("normal force [N]")
-    ax_f.legend(loc="upper right", fontsize=8)
+    # the ends of the path: the approach before it, the retract after it
+    t_contact, impact = m.get("t_first_contact_s"), m.get("impact_peak_N")
+    approach = "approach" + (f": contact at {t_contact:.2f} s" if t_contact is not None
+                             else "") + (f", impact {impact:.3g} N" if impact is not None
+                                         else "")
+    ax_f.axvline(0.0, color="0.35", lw=1.2, ls="-.", label=approach)
+    retract = ~grinding & moving & (result.progress >= 1.0)
+    if retract.any():
+        t_r = float(result.t[retract][0])
+        ax_f.axvline(1e3 * total, color="0.35", lw=1.2, ls=(0, (1, 1)),
+                     label=f"retract from {t_r:.2f} s (force to 0 N, off the axis)")
+    lim = _grinding_limits(np.concatenate([result.force[grinding],
+                                           result.force_measured[grinding]]),
+                           f_d, band, extra=[f_d - fl, f_d + fl] if fl is not None else ())
+    if lim is not None:
+        ax_f.set_ylim(*lim)
+    ax_f.set_ylabel("normal force (N)")
+    ax_f.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0, fontsize=8)
     ax_f.grid(True, alpha=0.3)
     if not sc.controller.estimates_environment and sc.path.compensate_next:
-        ax_c.plot(s[moving], 1e3 * result.compensation[moving, 1],
-                  label="learnt offset of the next point (feeds the fixed reference)")
+        lower = 1e3 * result.compensation[:, 1]
+        lower_label = "learnt offset of the next point (feeds the fixed reference)"
     else:
-        ax_c.plot(s[moving], 1e3 * result.x_e_hat[moving], lw=0.8,
-                  label="estimate x̂_e (the adaptive law's surface offset)")
-    ax_c.plot(s[moving], 1e3 * result.command[moving], lw=0.8,
-              label="correction x_c along the tool axis")
-    ax_c.set_ylabel("[mm]")
-    ax_c.set_xlabel("distance along the path [mm]")
-    ax_c.legend(loc="upper right", fontsize=8)
+        lower = 1e3 * result.x_e_hat
+        lower_label = "estimate x̂_e (the adaptive law's surface offset)"
+    command = 1e3 * result.command
+    ax_c.plot(s[moving], lower[moving], lw=0.8, label=lower_label)
+    ax_c.plot(s[moving], command[moving], lw=0.8, label="correction x_c along the tool axis")
+    lim = _grinding_limits(np.concatenate([lower[grinding], command[grinding]]))
+    if lim is not None:
+        ax_c.set_ylim(*lim)
+    ax_c.set_ylabel("along the tool axis (mm)")
+    ax_c.set_xlabel("distance along the path (mm)")
+    ax_c.set_xlim(-0.02 * 1e3 * total, 1.02 * 1e3 * total)
+    ax_c.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0, fontsize=8)
     ax_c.grid(True, alpha=0.3)
     fig.suptitle(title if title is not None else sc.description)
     return fig
@@ -230,18 +277,24 @@ def plot_arm_vs_line(arm_result, line_result, *, t_step: float | None = None,
 
 def plot_removal(removal_map: RemovalMap, *, title: str | None = None, cmap: str = "viridis",
                  fig=None):
-    """Removal depth map (µm) over the patch (mm).
+    """Removal depth map (µm) over the patch (mm), and its profile across the feed.
+
+    The map is drawn with an anti-aliasing filter (no moiré where the screen's pixels and
+    the map's cells do not line up, as with the 2 mm milling cusps at 0.5 mm cells), in
+    axes shaped like the patch; beside it the depth across ``y`` (mean over ``x``, with
+    its range), drawn cell by cell at the map's own resolution, so every cusp and the
+    tracks' overlaps read as they are.
 
     Parameters
     ----------
     removal_map : RemovalMap
         The map to draw.
     title : str, optional
-        Axes title; default states the removed volume and the deepest over-grind.
+        Figure title; default states the removed volume and the deepest over-grind.
     cmap : str, optional
         Matplotlib colour map. Default "viridis".
     fig : matplotlib.figure.Figure, optional
-        An empty figure to draw into. Default: a new 6 x 4.5 in figure.
+        An empty figure to draw into. Default: a new figure shaped like the patch.
 
     Returns
     -------
@@ -249,19 +302,36 @@ def plot_removal(removal_map: RemovalMap, *, title: str | None = None, cmap: str
     """
     if not isinstance(removal_map, RemovalMap):
         raise ValueError(f"removal_map must be a RemovalMap, got {type(removal_map).__name__}")
-    fig = check_empty_figure(fig, (6.0, 4.5))
-    ax = fig.subplots()
     x0, y0, w, h = removal_map.patch
+    aspect = h / w
+    map_w = 5.2
+    fig = check_empty_figure(fig, (map_w + 2.6, min(max(map_w * aspect + 1.9, 3.2), 9.5)))
+    ax, ax_p = fig.subplots(1, 2, sharey=True, width_ratios=[map_w, 1.8])
+    depth_um = removal_map.removal_depth * 1e6
     extent_mm = [x0 * 1e3, (x0 + w) * 1e3, y0 * 1e3, (y0 + h) * 1e3]
-    im = ax.imshow(removal_map.removal_depth * 1e6, origin="lower", extent=extent_mm,
-                   cmap=cmap, aspect="equal", interpolation="nearest")
-    fig.colorbar(im, ax=ax, label="removal depth (µm)")
+    im = ax.imshow(depth_um, origin="lower", extent=extent_mm, cmap=cmap, aspect="equal",
+                   interpolation="antialiased", interpolation_stage="rgba")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
+    fig.colorbar(im, ax=ax, label="removal depth (µm)", location="bottom", pad=0.02,
+                 shrink=0.8, aspect=40)
+    ax.margins(0)
+    # the cusps across the feed, at the map's resolution (one step per cell row)
+    y_mm = np.linspace(y0, y0 + h, depth_um.shape[0] + 1) * 1e3
+    mean, lo, hi = depth_um.mean(axis=1), depth_um.min(axis=1), depth_um.max(axis=1)
+    ax_p.fill_betweenx(np.repeat(y_mm, 2)[1:-1], np.repeat(lo, 2), np.repeat(hi, 2),
+                       color="C0", alpha=0.25, lw=0, label="range over x")
+    ax_p.stairs(mean, y_mm, orientation="horizontal", color="C0", lw=1.0,
+                label="mean over x")
+    ax_p.set_xlabel("removal depth (µm)")
+    ax_p.set_xlim(left=0.0)
+    ax_p.grid(True, alpha=0.3)
+    ax_p.legend(loc="upper left", bbox_to_anchor=(0.0, -0.12), fontsize=7, frameon=False)
+    ax_p.tick_params(labelleft=False)
     if title is None:
         title = (f"removed {removal_map.removed_volume * 1e9:.3g} mm³, "
                  f"over-grind {removal_map.overgrind_depth() * 1e6:.3g} µm")
-    ax.set_title(title)
+    fig.suptitle(title)
     return fig
 
 
@@ -299,4 +369,87 @@ def plot_residual_marks(residual_heights_um, *, target_um: float | None = None,
     ax.set_ylim(bottom=0.0)
     ax.grid(True, alpha=0.3)
     ax.set_title(title)
+    return fig
+
+
+def plot_job_path(surface, *, patch, path_xy, nx: int = 200, ny: int = 136, fig=None):
+    """The job's path on the part: the surface's radius of curvature (mm) with the zone
+    boundaries as labelled contours, and the patch drawn large with the path over it.
+
+    Left, the whole surface: ``R = 1 / max(|k1|, |k2|)`` in mm on a logarithmic colour
+    scale (the paper's zones are radius bands: Zone 1 from 303 to 1000 mm, Zone 2 to
+    1724 mm, Zone 3 to 6250 mm), the boundaries labelled ``R = ... mm``, the patch as a
+    red rectangle. Right, the patch itself, the same radius map behind the path (start
+    and end marked), so the tracks and the turns are legible.
+
+    Parameters
+    ----------
+    surface : GraphSurface
+        The part's surface.
+    patch : tuple of float
+        ``(x0, y0, width, height)`` of the ground patch (m).
+    path_xy : array_like
+        The tool path, ``(N, 2)`` of ``x, y`` (m).
+    nx, ny : int, optional
+        Sampling cells of the radius map (:func:`~drake_grind.models.workpiece.zone_map`).
+    fig : matplotlib.figure.Figure, optional
+        An empty figure to draw into. Default: a new 12 x 5 in figure.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib.colors import LogNorm
+    from matplotlib.patches import Rectangle
+
+    from drake_grind.models.workpiece import CURVATURE_ZONES_PER_MM, zone_map
+
+    xy = check_finite_array("path_xy", path_xy)
+    if xy.ndim != 2 or xy.shape[1] != 2 or xy.shape[0] < 2:
+        raise ValueError(f"path_xy must be (N, 2) with N >= 2, got shape {xy.shape}")
+    try:
+        px, py, pw, ph = (float(v) for v in patch)
+    except (TypeError, ValueError):
+        raise ValueError(f"patch must be (x0, y0, width, height) in m, got {patch!r}") from None
+    fig = check_empty_figure(fig, (12.0, 5.0))
+    ax, ax_z = fig.subplots(1, 2, width_ratios=[1.45, 1.0])
+    zm = zone_map(surface, nx, ny)
+    xm, ym = zm["x"] * 1e3, zm["y"] * 1e3
+    with np.errstate(divide="ignore"):
+        r_mm = 1.0 / np.maximum(zm["abs_curvature_per_mm"], 1e-12)
+    r_mm = np.minimum(r_mm, 1e5)  # a flat region: beyond the scale
+    norm = LogNorm(vmin=max(r_mm.min(), 1.0), vmax=r_mm.max())
+    levels = np.geomspace(norm.vmin, norm.vmax, 25)
+    bounds = sorted({1.0 / b for zone in CURVATURE_ZONES_PER_MM.values() for b in zone})
+    inside = [b for b in bounds if r_mm.min() < b < r_mm.max()]
+    for a in (ax, ax_z):
+        cf = a.contourf(xm, ym, r_mm, levels=levels, norm=norm, cmap="viridis_r")
+        if inside:
+            cs = a.contour(xm, ym, r_mm, levels=inside, colors="k", linewidths=1.0)
+            a.clabel(cs, fmt=lambda v: f"R = {v:.0f} mm", fontsize=8)
+        a.set_aspect("equal")
+        a.set_xlabel("x (mm)")
+        a.set_ylabel("y (mm)")
+    cb = fig.colorbar(cf, ax=ax, label="radius of curvature (mm)", location="left", pad=0.02)
+    ticks = [v for v in (100, 200, 300, 500, 1000, 2000, 3000, 5000, 10000, 20000, 50000)
+             if norm.vmin <= v <= norm.vmax]
+    cb.set_ticks(ticks, labels=[f"{v:g}" for v in ticks])
+    cb.ax.minorticks_off()
+    ax.add_patch(Rectangle((px * 1e3, py * 1e3), pw * 1e3, ph * 1e3, fill=False,
+                           edgecolor="r", linewidth=1.8))
+    ax.annotate("patch (right)", (1e3 * (px + pw), 1e3 * (py + ph)), xytext=(6, 6),
+                textcoords="offset points", color="r", fontsize=9, weight="bold")
+    ax.set_title("the part: radius of curvature")
+    pad = 0.08 * max(pw, ph) * 1e3
+    ax_z.set_xlim(1e3 * px - pad, 1e3 * (px + pw) + pad)
+    ax_z.set_ylim(1e3 * py - pad, 1e3 * (py + ph) + pad)
+    ax_z.add_patch(Rectangle((px * 1e3, py * 1e3), pw * 1e3, ph * 1e3, fill=False,
+                             edgecolor="r", linewidth=1.2, ls="--"))
+    ax_z.plot(1e3 * xy[:, 0], 1e3 * xy[:, 1], color="w", lw=2.4)
+    ax_z.plot(1e3 * xy[:, 0], 1e3 * xy[:, 1], color="k", lw=1.0, label="tool path")
+    ax_z.plot(*(1e3 * xy[0]), "o", color="C2", mec="k", ms=7, label="start")
+    ax_z.plot(*(1e3 * xy[-1]), "s", color="C3", mec="k", ms=7, label="end")
+    length_mm = 1e3 * float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+    ax_z.set_title(f"the patch {1e3 * pw:.0f} x {1e3 * ph:.0f} mm: path {length_mm:.0f} mm")
+    ax_z.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0, fontsize=8)
     return fig

@@ -259,7 +259,6 @@ def _write_plots(result, out: Path, kind: str) -> list[Path]:
     elif kind == "arm":
         save(plotting.plot_cell_result(result), "response.png")
     else:
-        from drake_grind.models.workpiece import plot_zones
         from drake_grind.plotting import plot_removal, plot_residual_marks
 
         save(plotting.plot_job_force(result), "force.png")
@@ -269,8 +268,8 @@ def _write_plots(result, out: Path, kind: str) -> list[Path]:
                               title=f"Removal depth after {passes} pass(es)"), "removal.png")
             if result.residual_history_um:
                 save(plot_residual_marks(result.residual_history_um), "residual_marks.png")
-        save(plot_zones(result.plan.surface, patch=result.plan.patch,
-                        path_xy=result.plan.path.xy), "path.png")
+        save(plotting.plot_job_path(result.plan.surface, patch=result.plan.patch,
+                                    path_xy=result.plan.path.xy), "path.png")
     return written
 
 

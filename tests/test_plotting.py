@@ -20,17 +20,75 @@ def _ground_map():
 def test_removal_map_is_drawn_in_um_over_mm():
     m = _ground_map()
     fig = plot_removal(m)
-    assert isinstance(fig, Figure) and len(fig.axes) == 2          # image and colour bar
-    ax, bar = fig.axes
+    assert isinstance(fig, Figure) and len(fig.axes) == 3  # map, profile, colour bar
+    ax, prof, bar = fig.axes
     image = ax.images[0].get_array()
     np.testing.assert_allclose(image, 1e6 * m.removal_depth, rtol=0, atol=0)
     assert ax.images[0].get_extent() == [0.0, 120.0, 0.0, 120.0]
-    assert bar.get_ylabel() == "removal depth (µm)"
-    assert f"{1e9 * m.removed_volume:.3g} mm³" in ax.get_title()
+    assert ax.images[0].get_interpolation() == "antialiased"  # no moiré on the cusps
+    assert bar.get_xlabel() == "removal depth (µm)"
+    # the profile: one step per cell row, the mean over x in µm, at the map's resolution
+    stairs = prof.patches[-1].get_data()
+    np.testing.assert_allclose(stairs.values, 1e6 * m.removal_depth.mean(axis=1), rtol=1e-12)
+    np.testing.assert_allclose(stairs.edges, np.arange(121.0), rtol=0, atol=1e-9)
+    assert f"{1e9 * m.removed_volume:.3g} mm³" in fig.get_suptitle()
     with pytest.raises(ValueError, match="fig must be empty"):
         plot_removal(m, fig=fig)
     with pytest.raises(ValueError, match="removal_map must be a RemovalMap"):
         plot_removal(np.zeros((3, 3)))
+
+
+def _job_like():
+    """A job's result by hand: 1 s of approach, 2 s along a 0.2 m path at 16 N with a
+    0.5 N bump, 0.5 s of retract down to 0 N."""
+    from types import SimpleNamespace as NS
+    t = np.arange(0.0, 3.5, 0.001)
+    progress = np.clip((t - 1.0) / 2.0, 0.0, 1.0)
+    force = np.where(t < 1.0, 0.0, 16.0) + 0.5 * np.exp(-((t - 2.0) / 0.05) ** 2)
+    force = np.where(t > 3.0, 16.0 * np.clip(1 - (t - 3.0) / 0.2, 0, 1), force)
+    sc = NS(controller=NS(f_d=16.0, estimates_environment=True), settle_band=0.02, passes=1,
+            path=NS(compensate_next=False), description="by hand")
+    return NS(scenario=sc, plan=NS(pass_lengths=[0.2]), t=t, progress=progress,
+              motion_start_s=1.0, force=force, force_measured=force.copy(),
+              metrics={"force_fluctuation_max_N": 0.5, "force_fluctuation_pct": 3.125,
+                       "t_first_contact_s": 0.9, "impact_peak_N": 17.0},
+              x_e_hat=np.where(t > 3.0, -0.01, -0.0014), command=np.full(t.size, -0.0003),
+              compensation=np.zeros((t.size, 2)))
+
+
+def test_job_force_is_scaled_to_the_grinding_phase():
+    from drake_grind.plotting import plot_job_force
+    fig = plot_job_force(_job_like())
+    ax_f, ax_c = fig.axes[:2]
+    # grinding: 16 N .. 16.5 N, the band 15.68 .. 16.32 N, the fluctuation 15.5 .. 16.5 N:
+    # the span 15.5 .. 16.5 N padded by 15 % each side; the retract's 0 N is off the axis
+    np.testing.assert_allclose(ax_f.get_ylim(), (15.5 - 0.15, 16.5 + 0.15), rtol=0,
+                               atol=1e-9)
+    # the lower panel: x_e_hat -1.4 mm and x_c -0.3 mm while grinding (-10 mm only after)
+    np.testing.assert_allclose(ax_c.get_ylim(), (-1.4 - 0.165, -0.3 + 0.165), rtol=0,
+                               atol=1e-9)
+    labels = [t.get_text() for t in ax_f.get_legend().get_texts()]
+    assert "approach: contact at 0.90 s, impact 17 N" in labels
+    assert "retract from 3.00 s (force to 0 N, off the axis)" in labels
+    assert "F_d ± 2 % (± 0.32 N)" in labels
+    assert ax_f.get_ylabel() == "normal force (N)"
+    assert ax_f.get_legend().get_bbox_to_anchor().x0 > ax_f.get_window_extent().x1 - 1
+
+
+def test_job_path_shows_the_radius_in_mm_with_labelled_zone_bounds():
+    from drake_grind.models.workpiece import BladeSurface
+    from drake_grind.plotting import plot_job_path
+    b = BladeSurface()
+    path = np.array([[0.47, 0.32], [0.53, 0.32], [0.53, 0.34], [0.47, 0.34]])
+    fig = plot_job_path(b, patch=(0.47, 0.32, 0.06, 0.04), path_xy=path, nx=60, ny=40)
+    ax, ax_z = fig.axes[:2]
+    labels = {t.get_text() for t in ax.texts}
+    assert "R = 1000 mm" in labels and "R = 1724 mm" in labels  # 1/0.001, 1/0.00058 1/mm
+    np.testing.assert_allclose(ax_z.lines[1].get_xydata(), 1e3 * path, rtol=1e-12)
+    np.testing.assert_allclose(ax_z.get_xlim(), (470 - 4.8, 530 + 4.8), rtol=1e-12)
+    assert fig.axes[2].get_ylabel() == "radius of curvature (mm)"
+    with pytest.raises(ValueError, match=r"path_xy must be \(N, 2\) with N >= 2"):
+        plot_job_path(b, patch=(0.47, 0.32, 0.06, 0.04), path_xy=[[0.5, 0.3]])
 
 
 def test_residual_marks_are_drawn_against_whole_passes():
