@@ -165,6 +165,18 @@ def _version(dist: str) -> str | None:
         return None
 
 
+def _command_line() -> str:
+    """The command as typed, quoted so that ``shlex.split`` gives the arguments back;
+    ``python -m drake_grind`` (argv[0] the package's ``__main__.py``) as ``drake-grind``."""
+    import shlex
+
+    argv = list(sys.argv)
+    if argv and Path(argv[0]).name == "__main__.py" and \
+            Path(argv[0]).parent.name == "drake_grind":
+        argv[0] = "drake-grind"
+    return shlex.join(argv)
+
+
 def provenance(scenario) -> dict:
     """Where a result came from: versions, git revision, seed, command line, time, hash."""
     from drake_grind.scenarios import scenario_to_yaml
@@ -177,7 +189,7 @@ def provenance(scenario) -> dict:
         "python_version": sys.version.split()[0],
         "git_revision": _git_revision(),
         "seed": getattr(sensor, "seed", None),
-        "command_line": " ".join(sys.argv),
+        "command_line": _command_line(),
         "time_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "scenario_sha256": hashlib.sha256(text.encode()).hexdigest(),
     }

@@ -168,3 +168,33 @@ def test_line_metrics_that_do_not_settle_are_null():
     m2 = line_metrics(t, f, k, x, f_d=F_D, band=0.02)
     assert m2["settling_time_contact_s"] is None and m2["settling_time_step_s"] is None
     assert m2["peak_force_after_step_N"] is None
+
+
+def test_window_force_error_counts_undershoots_by_their_size_and_the_window_is_half_open():
+    t = np.arange(6) * 0.5  # 0, 0.5, 1.0, 1.5, 2.0, 2.5
+    # inside [0.5, 2.0): 19 N (3 N over), 15 N (1 N under), 16 N; outside: 0 N and 30 N
+    f = np.array([0.0, 19.0, 15.0, 16.0, 30.0, 30.0])
+    w = window_force_error(t, f, 16.0, 0.5, 2.0)
+    assert w["max_N"] == pytest.approx(3.0, abs=1e-12)  # the largest |f_d - f|
+    assert w["rms_N"] == pytest.approx(np.sqrt((9.0 + 1.0 + 0.0) / 3.0), rel=1e-12)
+    assert w["mean_force_N"] == pytest.approx(50.0 / 3.0, rel=1e-12)
+    # an undershoot larger than every overshoot: still its size, not its sign
+    w = window_force_error(t, [0.0, 17.0, 12.0, 16.0, 30.0, 30.0], 16.0, 0.5, 2.0)
+    assert w["max_N"] == pytest.approx(4.0, abs=1e-12)
+    # the window's start is in it, its end is not
+    assert window_force_error(t, f, 16.0, 2.0, 2.5)["mean_force_N"] == pytest.approx(30.0)
+    assert window_force_error(t, f, 16.0, 0.5, 0.5)["rms_N"] is None
+
+
+def test_approach_speed_is_taken_at_the_sample_before_contact():
+    dt = 0.01
+    t = np.arange(8) * dt
+    x = t**2  # v = 2 t: a central difference gives it exactly at every inner sample
+    force = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 2.0, 3.0, 4.0])  # first contact: sample 5
+    np.testing.assert_allclose(approach_speed(t, x, force), 2 * t[4], rtol=1e-12)  # 0.08
+    # a reading equal to the threshold is not contact: contact from sample 6, speed at 5
+    np.testing.assert_allclose(approach_speed(t, x, force, threshold=2.0), 2 * t[5],
+                               rtol=1e-12)
+    # contact at the first sample: its one-sided difference (x1 - x0) / dt
+    np.testing.assert_allclose(approach_speed(t, x, np.ones(8)), (x[1] - x[0]) / dt,
+                               rtol=1e-12)

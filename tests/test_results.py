@@ -110,3 +110,23 @@ def test_python_dash_m_runs_the_command_line():
     out = subprocess.run([sys.executable, "-m", "drake_grind", "list"], check=True,
                          capture_output=True, text=True).stdout
     assert "blade-patch" in out and "arm-position-step" in out
+
+
+def test_provenance_command_line_splits_back_into_the_arguments(monkeypatch):
+    """An argument with spaces or quotes survives: ``shlex.split`` of the recorded line
+    is the argument list the run was given."""
+    import shlex
+    import sys
+
+    from drake_grind.results import provenance
+    from drake_grind.scenarios import load_scenario
+
+    argv = ["drake-grind", "run", "blade-patch", "--set",
+            "workpiece.patch_mm=[470, 320, 60, 40]", "--set", "description=it's mine"]
+    monkeypatch.setattr(sys, "argv", argv)
+    prov = provenance(load_scenario("position-step"))
+    assert shlex.split(prov["command_line"]) == argv
+    assert prov["command_line"].startswith("drake-grind run blade-patch --set ")
+    monkeypatch.setattr(sys, "argv", ["/x/drake_grind/__main__.py", "sweep", "a b"])
+    assert provenance(load_scenario("position-step"))["command_line"] == \
+        "drake-grind sweep 'a b'"
