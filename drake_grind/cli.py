@@ -640,7 +640,7 @@ def cmd_sweep(args) -> int:
     spec = SweepSpec(args.scenario, list(args.set), list(args.vary), samples=args.samples,
                      sampling=args.sampling, seed=args.seed, engine=args.engine)
     plan = plan_sweep(spec, yes=args.yes, workers=args.workers, scheduler=args.scheduler,
-                      executor=args.executor)  # sized, then every set checked, before anything runs
+                      executor=args.executor)  # sized, then every set checked, first
     out = Path(args.out) if args.out else Path("grind_out") / f"sweep-{plan.base.name}"
     out = prepare_sweep_dir(out, plan, resume=args.resume, overwrite=args.overwrite)
     name = plan.base.name

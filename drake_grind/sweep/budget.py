@@ -26,8 +26,9 @@ SECONDS_PER_SIMULATED_S = {("batch", "line"): 4e-4, ("drake", "line"): 0.15,
                            ("drake", "arm"): 8.0}
 #: A job has no fixed duration (its path sets it): one set of a small patch (s).
 JOB_SECONDS_PER_SET = 60.0
-#: The check of one set with the scenario's ``validate()`` before the sweep starts (s).
-CHECK_SECONDS_PER_SET = 2.5e-5
+#: The check of one set with the scenario's ``validate()`` before the sweep starts (s;
+#: measured 45 us a set for a 10^6-set 1-D grid on the loaded test machine).
+CHECK_SECONDS_PER_SET = 5e-5
 #: One row in this process (a dict of ~40 scalars, measured 1.3 KB for a 1-D set) and in
 #: the journal (JSON, measured 0.97 KB), by scenario kind (arm and job rows carry more
 #: metrics and the event log).

@@ -173,7 +173,7 @@ def make_design(schema, varies: list[Vary], *, samples: int | None = None,
         lengths = [len(g) for g in grids]
         index = np.arange(n, dtype=np.int64)
         out, stride = {}, n
-        for v, g, m in zip(varies, grids, lengths):
+        for v, g, m in zip(varies, grids, lengths, strict=True):
             stride //= m
             cells = np.empty(m, dtype=object)
             cells[:] = g

@@ -159,7 +159,7 @@ def check_placement(engine: str, *, scheduler: str | None = None,
 
 def plan_sweep(spec: SweepSpec, *, yes: bool = False, workers: int | None = None,
                scheduler: str | None = None, executor: str = "auto",
-               limits: SweepLimits = SweepLimits()) -> SweepPlan:
+               limits: SweepLimits | None = None) -> SweepPlan:
     """Load the base scenario, size the sweep, make the design and check every set
     (before anything runs).
 
@@ -176,6 +176,7 @@ def plan_sweep(spec: SweepSpec, *, yes: bool = False, workers: int | None = None
     """
     from drake_grind.scenarios import load_scenario, scenario_kind
 
+    limits = limits or SweepLimits()
     base = load_scenario(spec.scenario, spec.overrides)
     kind = scenario_kind(base)
     engine = spec.engine or ("batch" if kind == "line" else "drake")

@@ -3,7 +3,8 @@ Parquet (or CSV) and read back.
 
 The journal ``sweep_rows.jsonl`` is the table's source of truth while a sweep runs: one
 JSON line per finished set, written whole and ``fsync``'d as it comes (a sweep killed
-mid-line loses that line only, reported with its file and line when read back). ``sweep.parquet`` (``sweep.csv``) is written from it at intervals and at the end,
+mid-line loses that line only, reported with its file and line when read back).
+``sweep.parquet`` (``sweep.csv``) is written from it at intervals and at the end,
 atomically (a temporary file renamed into place), so it is always a readable table.
 """
 

@@ -5,6 +5,7 @@ import time
 
 import pytest
 
+from drake_grind.config import LineScenario
 from drake_grind.sweep import SweepSpec, Vary, make_design, plan_sweep
 from drake_grind.sweep.budget import (
     CHECK_SECONDS_PER_SET,
@@ -17,7 +18,6 @@ from drake_grind.sweep.budget import (
     design_size,
     estimate_budget,
 )
-from drake_grind.config import LineScenario
 
 
 def _varies(*texts):
