@@ -197,7 +197,7 @@ def plot_failure_map(table, x: str, y: str | None = None, *, ax=None, base=None,
     cols = as_columns(table)
     fig = None
     if ax is None:
-        fig = Figure(figsize=(6.4, 4.8 if y is not None else 2.4), layout="constrained")
+        fig = Figure(figsize=(8.0, 4.8 if y is not None else 2.4), layout="constrained")
         ax = fig.subplots()
     code = np.array([OUTCOMES.index(o) if o in OUTCOMES else len(OUTCOMES) - 1
                      for o in cols["outcome"]], dtype=float)
@@ -228,7 +228,8 @@ def plot_failure_map(table, x: str, y: str | None = None, *, ax=None, base=None,
     handles = [Patch(color=OUTCOME_COLOURS[o], label=f"{o} ({int(np.sum(cols['outcome'] == o))})")
                for o in present]
     handles += list(ax.get_legend_handles_labels()[0])
-    ax.legend(handles=handles, loc="best", fontsize=8, framealpha=0.9)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0,
+              fontsize=8)  # beside the map, never over a set
     n = len(cols["outcome"])
     ax.set_title(title if title is not None else f"outcome of each set ({n} sets)")
     return fig if fig is not None else ax.figure

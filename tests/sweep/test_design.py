@@ -135,3 +135,24 @@ def test_measured_boundary():
     np.testing.assert_array_equal(others, [0, 1])
     np.testing.assert_array_equal(k_stable, [2, 4])
     np.testing.assert_array_equal(k_unstable, [3, np.nan])
+
+
+def test_the_failure_map_colours_each_stop_reason_apart_and_keeps_red_for_a_divergence():
+    from matplotlib.colors import to_hex
+
+    from drake_grind.sweep.plots import OUTCOME_COLOURS, plot_failure_map
+    from drake_grind.sweep.table import OUTCOMES
+    assert set(OUTCOME_COLOURS) == set(OUTCOMES)
+    assert len(set(OUTCOME_COLOURS.values())) == len(OUTCOMES)  # one colour a reason
+    rows = [{"set": i, "controller.f_d": float(i), "outcome": o} for i, o in enumerate(
+        ["settled", "stopped: force limit", "stopped: sensor saturated", "unstable"])]
+    fig = plot_failure_map(rows, "controller.f_d")
+    ax = fig.axes[0]
+    legend = ax.get_legend()
+    labels = [t.get_text() for t in legend.get_texts()]
+    assert labels == ["settled (1)", "stopped: sensor saturated (1)",
+                      "stopped: force limit (1)", "unstable (1)"]
+    colours = [to_hex(h.get_facecolor()) for h in legend.legend_handles]
+    assert colours[-1] == OUTCOME_COLOURS["unstable"] == "#d62728"
+    assert OUTCOME_COLOURS["stopped: force limit"] not in ("#d62728",)
+    assert legend.get_bbox_to_anchor().x0 >= ax.get_window_extent().x1 - 1  # off the map
