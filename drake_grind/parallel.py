@@ -36,7 +36,7 @@ __all__ = ["available_cores", "resolve_jobs", "run_tasks", "worker_pool", "task_
 
 #: After a Ctrl-C, how long the running tasks have to return their partial results (s)
 #: before their workers are terminated.
-INTERRUPT_GRACE_S = 5.0
+INTERRUPT_GRACE_S = 3.0
 #: How often a worker's watchdog looks whether its parent is still there (s).
 _WATCHDOG_PERIOD_S = 0.5
 #: Longest wait for a result without looking for a Ctrl-C (s).
