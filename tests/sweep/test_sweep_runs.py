@@ -123,3 +123,23 @@ def test_bad_inputs_are_one_line_before_anything_runs(args, match, tmp_path, cap
     assert len(err) == 1 and err[0].startswith("drake-grind: error: "), err
     assert re.search(match, err[0]), err[0]
     assert not (tmp_path / "bad" / "sweep.json").exists()
+
+
+def test_the_command_line_refuses_a_billion_sets_at_once_and_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "big"
+    argv = ["sweep", "position-step", "--vary", "environment.k_e=1e4:4e4:1000000000",
+            "--out", str(out), "-q"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "the sweep has 1,000,000,000 sets, more than the limit of 10,000,000" in err
+    assert main(argv + ["--yes"]) == 2  # --yes does not pass the hard limit
+    # above the confirmation threshold only: refused without --yes, naming the estimate
+    capsys.readouterr()
+    assert main(["sweep", "arm-position-step", "--vary", "controller.f_d=1:20:5000",
+                 "--out", str(out), "-q"]) == 2
+    assert re.search(r"the sweep is large \(5,000 sets, about [\d.]+ (h|days), .*longer than "
+                     r"4.0 h\); give --yes", err := capsys.readouterr().err), err
+    assert main(["sweep", "position-step", "--vary", "controller.f_d=4,8", "--scheduler",
+                 "tcp://head:8786", "--out", str(out), "-q"]) == 2
+    assert "the batch engine runs every set in this process" in capsys.readouterr().err
+    assert not out.exists()
