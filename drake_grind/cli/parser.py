@@ -1,0 +1,229 @@
+"""The argument parser of ``drake-grind``: every command, its options and examples."""
+
+from __future__ import annotations
+
+import argparse
+
+from drake_grind.cli.campaigns import (
+    cmd_compare,
+    cmd_experiment,
+    cmd_faults,
+    cmd_paper,
+    cmd_pressure,
+    cmd_sweep,
+)
+from drake_grind.cli.info import cmd_list, cmd_show
+from drake_grind.cli.runs import cmd_run, cmd_simulate
+
+_EXAMPLES = {
+    "run": """examples:
+  drake-grind run                                   # blade-patch, one pass (about a minute)
+  drake-grind run --passes 20                       # the paper's 20 passes
+  drake-grind run --set path.kind=hilbert --set controller.f_d=8
+  drake-grind run --set workpiece.kind=grid --set workpiece.grid_file=my_blade.csv""",
+    "experiment": """examples:
+  drake-grind experiment                            # 4, 8, 12, 16 N, adaptive and fixed
+  drake-grind experiment --forces 8 16 --set workpiece.patch_mm=[800,300,60,40]""",
+    "paper": """examples:
+  drake-grind paper                                 # Fig. 14 and 15 against the 0.5 s claim""",
+    "simulate": """examples:
+  drake-grind simulate position-step --set controller.f_d=8
+  drake-grind simulate arm-reorient --meshcat-html replay.html
+  drake-grind simulate arm-position-step --set "faults=[{kind: contact_loss, start: 1.5}]"
+  drake-grind simulate my_scenario.yaml --out results/run1 --format csv""",
+    "faults": """examples:
+  drake-grind faults                                # arm-position-step, every fault class
+  drake-grind faults position-step --classes spike contact_loss stiffness_step""",
+    "compare": """examples:
+  drake-grind compare                               # 5 controllers x 6 scenarios (minutes)
+  drake-grind compare --controllers paper-adaptive rls --scenarios position-step stiffness-step
+  drake-grind compare --scenarios blade-patch --jobs 2 --out grind_out/compare_job""",
+    "show": """examples:
+  drake-grind show blade-patch                      # every key and its value
+  drake-grind show position-step --set controller.f_d=8""",
+    "list": """examples:
+  drake-grind list""",
+    "sweep": """examples:
+  drake-grind sweep position-step --vary environment.k_e=5e3:4e4:8 \\
+      --vary controller.impedance.b_d=100:900:9             # 72 sets, batch engine
+  drake-grind sweep position-step --vary controller.adaptation.r1=1:1e4:9:log \\
+      --vary controller.adaptation.r2=1:1e4:9:log --metric settling_time_step_s
+  drake-grind sweep stiffness-step --vary environment.k_e=5e3:5e4 \\
+      --vary controller.f_d=2:12 --samples 1000             # Latin hypercube
+  drake-grind sweep arm-position-step --set duration=2 --vary controller.f_d=4,8
+  drake-grind sweep blade-patch --vary controller.f_d=8,16 \\
+      --vary path.feed_speed=0.05,0.09 --scheduler tcp://head:8786
+  drake-grind sweep position-step --vary environment.k_e=5e3:4e4:8 --resume""",
+    "pressure": """examples:
+  drake-grind pressure                              # 200 mm to a plane, 0 to 4 theta_min
+  drake-grind pressure --radii 500 inf --multiples 0 1 --mesh coarse""",
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from drake_grind import __version__
+
+    p = argparse.ArgumentParser(
+        prog="drake-grind",
+        description="Robotic constant-force grinding with adaptive impedance control (Drake): "
+                    "the paper's 1-D loop, the grinding cell through a KR 16 arm, and the "
+                    "blade-patch grinding job.",
+        epilog="exit status: 0 completed, 1 failed or interrupted (partial outputs written), "
+               "2 bad input, 3 stopped by the safety supervisor (outputs written)")
+    p.add_argument("--version", action="version", version=f"drake-grind {__version__}")
+    # -v/-q before the command too (drake-grind -q run); after it they add to these
+    p.add_argument("-v", "--verbose", dest="verbose_top", action="count", default=0,
+                   help="more messages (Drake's own too)")
+    p.add_argument("-q", "--quiet", dest="quiet_top", action="count", default=0,
+                   help="errors and results only: no progress")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument("-v", "--verbose", action="count", default=0,
+                        help="more messages (Drake's own too)")
+    common.add_argument("-q", "--quiet", action="count", default=0,
+                        help="errors and results only: no progress")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    def parser(name, help_):
+        return sub.add_parser(name, help=help_, description=help_, parents=[common],
+                              epilog=_EXAMPLES[name],
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+
+    def add_set(sp):
+        sp.add_argument("--set", action="append", default=[], metavar="dotted.key=value",
+                        help="override a scenario key (see `drake-grind show`); repeatable")
+
+    def add_out(sp, default, what="output folder"):
+        sp.add_argument("--out", default=default, metavar="DIR",
+                        help=f"{what} (default: {default})" if default else what)
+        sp.add_argument("--overwrite", action="store_true",
+                        help="replace the outputs of a previous run in that folder")
+
+    def add_jobs(sp):
+        sp.add_argument("--jobs", "-j", type=int, default=0, metavar="N",
+                        help="runs in parallel processes (default 0: every available core; "
+                             "1: one after the other); the results are the same")
+
+    def add_format(sp):
+        sp.add_argument("--format", choices=("npz", "csv"), default="npz",
+                        help="signals as compressed binary NumPy (default) or CSV")
+        sp.add_argument("--no-plots", action="store_true",
+                        help="write the data (signals, metrics, maps) but no figures")
+
+    r = parser("run", "main job: the blade-patch grinding job through the arm")
+    r.add_argument("scenario", nargs="?", default="blade-patch",
+                   help="a job scenario, shipped name or YAML path (default: blade-patch)")
+    r.add_argument("--passes", type=int, help="passes over the path (the paper used 20)")
+    add_out(r, "grind_out", "parent folder; the run writes into DIR/<scenario name>")
+    add_format(r)
+    r.add_argument("--no-meshcat", action="store_true", help="skip the Meshcat HTML replay")
+    add_set(r)
+    r.set_defaults(func=cmd_run)
+
+    e = parser("experiment", "constant-force experiment: 4/8/12/16 N, adaptive vs fixed")
+    e.add_argument("scenario", nargs="?", default="blade-patch",
+                   help="a job scenario (default: blade-patch)")
+    e.add_argument("--forces", type=float, nargs="+", default=[4.0, 8.0, 12.0, 16.0],
+                   metavar="N", help="target forces, N (default: the paper's 4 8 12 16)")
+    add_jobs(e)
+    add_out(e, "grind_out/experiment")
+    add_set(e)
+    e.set_defaults(func=cmd_experiment)
+
+    pp = parser("paper", "the paper's two Section 3.4 simulations (1-D) against its 0.5 s claim")
+    add_out(pp, "grind_out/paper")
+    add_format(pp)
+    add_set(pp)
+    pp.set_defaults(func=cmd_paper)
+
+    pr = parser("pressure", "paper Fig. 7b: hydroelastic contact pressure under the tilted "
+                            "wheel vs the Fig. 8 sector, as a table and plots")
+    add_out(pr, "grind_out/pressure")
+    pr.add_argument("--radii", type=float, nargs="+", default=[200, 300, 500, 1000, float("inf")],
+                    metavar="MM", help="concave radii, mm ('inf' for the plane)")
+    pr.add_argument("--multiples", type=float, nargs="+", default=[0, 0.5, 1, 2, 4],
+                    metavar="M", help="tilts as multiples of theta_min(R)")
+    pr.add_argument("--force", type=float, default=16.0, help="normal force, N (default 16)")
+    pr.add_argument("--mesh", choices=("coarse", "default", "fine"), default="default",
+                    help="resolution of the wheel's mesh (default: 156 k tetrahedra, 1 deg)")
+    pr.add_argument("--blade", action="store_true", help="add the blade's paper patch")
+    pr.set_defaults(func=cmd_pressure)
+
+    s = parser("simulate", "simulate one scenario and write plots, signals, metrics")
+    s.add_argument("scenario", help="shipped scenario name (see `drake-grind list`) or YAML path")
+    add_out(s, None, "output folder (default: grind_out/<scenario name>)")
+    add_format(s)
+    s.add_argument("--meshcat-html", metavar="FILE",
+                   help="arm and job scenarios: save a Meshcat replay as one standalone HTML "
+                        "file (opens offline)")
+    add_set(s)
+    s.set_defaults(func=cmd_simulate)
+
+    fa = parser("faults", "inject each fault class alone, supervisor on and off: faults.json")
+    fa.add_argument("scenario", nargs="?", default="arm-position-step",
+                    help="any scenario (default: arm-position-step)")
+    add_out(fa, "grind_out/faults")
+    fa.add_argument("--classes", nargs="+", metavar="CLASS",
+                    help="fault classes to run (default: all of drake_grind.faults."
+                         "FAULT_CLASSES)")
+    fa.add_argument("--at", type=float, metavar="SECONDS",
+                    help="when the faults start (default: once contact has settled)")
+    add_jobs(fa)
+    add_set(fa)
+    fa.set_defaults(func=cmd_faults)
+
+    sw = parser("sweep", "parameter sweep over scenario keys: one table row per set, heat "
+                         "maps and a failure map")
+    sw.add_argument("scenario", help="the base scenario: shipped name or YAML path")
+    sw.add_argument("--vary", action="append", default=[], metavar="KEY=SPEC",
+                    help="a key and its values: start:stop:num (evenly spaced, both ends "
+                         "included; start:stop:num:log geometric) or v1,v2,...; repeatable "
+                         "(the grid is every combination)")
+    sw.add_argument("--samples", type=int, metavar="N",
+                    help="N sampled sets instead of the full grid (ranges need only "
+                         "start:stop)")
+    sw.add_argument("--sampling", choices=("lhs", "random"), default="lhs",
+                    help="with --samples: Latin hypercube (default) or independent uniform")
+    sw.add_argument("--seed", type=int, default=0, help="seed of the sampling (default 0)")
+    sw.add_argument("--engine", choices=("batch", "drake"),
+                    help="batch: the vectorised 1-D loop, all sets at once (default for 1-D "
+                         "scenarios); drake: one Drake run per set (cell and job scenarios)")
+    sw.add_argument("--scheduler", metavar="ADDRESS",
+                    help="run the Drake sets on this Dask cluster (tcp://host:8786); "
+                         "default: a local cluster of this machine's cores")
+    sw.add_argument("--executor", choices=("auto", "dask", "processes"), default="auto",
+                    help="local workers for --engine drake: Dask if installed (auto), or "
+                         "plain local processes")
+    sw.add_argument("--workers", type=int, metavar="N",
+                    help="local workers (default: the machine's cores)")
+    sw.add_argument("--resume", action="store_true",
+                    help="continue an interrupted sweep in --out: keep its rows, run the rest")
+    sw.add_argument("--format", choices=("parquet", "csv"),
+                    help="the table: sweep.parquet (default with pyarrow) or sweep.csv")
+    sw.add_argument("--metric", action="append", default=[], metavar="NAME",
+                    help="a metric of the heat maps (repeatable; default by scenario kind)")
+    add_out(sw, None, "output folder (default: grind_out/sweep-<scenario name>)")
+    add_set(sw)
+    sw.set_defaults(func=cmd_sweep)
+    from drake_grind.config import CONTROLLER_KINDS
+    from drake_grind.controller_comparison import COMPARE_SCENARIOS
+
+    co = parser("compare", "every force controller on the same scenarios and disturbances: "
+                           "compare.json, compare.md, force and Bode plots")
+    co.add_argument("--controllers", nargs="+", metavar="KIND", default=list(CONTROLLER_KINDS),
+                    choices=CONTROLLER_KINDS,
+                    help=f"controller.kind values (default: all: {' '.join(CONTROLLER_KINDS)})")
+    co.add_argument("--scenarios", nargs="+", metavar="NAME", default=list(COMPARE_SCENARIOS),
+                    choices=COMPARE_SCENARIOS,
+                    help=f"benchmark scenarios (default: all: {' '.join(COMPARE_SCENARIOS)})")
+    add_out(co, "grind_out/compare")
+    add_jobs(co)
+    co.set_defaults(func=cmd_compare)
+
+    sh = parser("show", "print the fully resolved scenario YAML")
+    sh.add_argument("scenario", help="shipped scenario name or YAML path")
+    add_set(sh)
+    sh.set_defaults(func=cmd_show)
+
+    ls = parser("list", "list the shipped scenarios")
+    ls.set_defaults(func=cmd_list)
+    return p
