@@ -11,6 +11,7 @@ range; the systems call it, so a bad value is caught before a simulation runs.
 
 
 import dataclasses as dc
+import math
 
 from drake_grind.validation import (
     check_choice,
@@ -120,10 +121,14 @@ class RlsConfig:
         check_nonnegative(f"{prefix}.dead_zone", self.dead_zone, "N")
         check_positive(f"{prefix}.excitation_min", self.excitation_min)
         # phi' P phi of a tool at rest settles near 1/lambda - lambda + sqrt(q) (+ q): below
-        # that the updates would never stop. (q needs the period; with T <= 1 s it is
-        # at most this.)
-        q = self.k_x_walk ** 2 / self.force_std ** 2 * (period if period is not None else 1.0)
-        floor = 1.0 / self.forgetting - self.forgetting + q ** 0.5 + q
+        # that the updates would never stop. q needs the controller's period: the bound is
+        # checked only where the RLS law runs (``period`` given), as the variable-impedance
+        # bound is, so that it never refuses a period for another law.
+        if period is None:
+            floor = -math.inf
+        else:
+            q = self.k_x_walk ** 2 / self.force_std ** 2 * period
+            floor = 1.0 / self.forgetting - self.forgetting + q ** 0.5 + q
         if not self.excitation_min > floor:
             raise ValueError(f"{prefix}.excitation_min must be above where phi' P phi settles "
                              f"for a tool at rest, 1/forgetting - forgetting + sqrt(q) + q = "
@@ -244,7 +249,8 @@ class ControllerConfig:
         check_finite(f"{prefix}.x_d", self.x_d)
         self.impedance.validate(f"{prefix}.impedance")
         self.adaptation.validate(f"{prefix}.adaptation")
-        self.rls.validate(f"{prefix}.rls", period=self.period)
+        self.rls.validate(f"{prefix}.rls",
+                          period=self.period if self.resolved_kind == "rls" else None)
         # the bound that couples the law to the impedance only where that law runs
         vi = self.resolved_kind == "variable-impedance"
         self.variable_impedance.validate(f"{prefix}.variable_impedance",

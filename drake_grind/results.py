@@ -34,9 +34,20 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_grind.outputs import (
+    OUTPUT_NAMES,
+    OutputDirError,
+    OutputWriteError,
+    RunFolder,
+    atomic_write,
+    atomic_write_text,
+    run_folder,
+)
+
 __all__ = ["SIGNAL_UNITS", "VECTOR_LABELS", "OUTPUT_NAMES", "signal_columns", "detail_columns",
            "write_signals", "provenance", "write_result", "write_json", "load_result",
-           "LoadedResult", "prepare_output_dir", "OutputDirError"]
+           "LoadedResult", "prepare_output_dir", "OutputDirError", "OutputWriteError",
+           "run_folder", "RunFolder", "ResultFolderError"]
 
 #: Unit suffix of each scalar signal (``""``: dimensionless).
 SIGNAL_UNITS = {
@@ -56,22 +67,6 @@ VECTOR_LABELS = {
     "tcp_position": ("x_m", "y_m", "z_m"),
     "status": ("mode", "events", "event_code", "event_value", "stop_code", "in_contact"),
 }
-#: Every file or folder name a run may write into its folder.
-OUTPUT_NAMES = ("signals.npz", "signals.csv", "signals_detail.csv", "metrics.json",
-                "scenario.yaml", "response.png",
-                "force.png", "removal.png", "residual_marks.png", "path.png",
-                "taught_points.csv", "removal_map.npz", "replay.html", "diagram.dot",
-                "diagram.svg", "diagram_ports.txt", "faults.json", "faults.md", "faults.png",
-                "experiment.json", "experiment.txt", "summary.json", "pressure_table.md",
-                "pressure_table.json", "sweep.parquet", "sweep.csv", "sweep_rows.jsonl",
-                "sweep.json", "heatmap.png", "failure_map.png", "compare.json", "compare.md",
-                "compare_force.png", "compare_bode.png")
-
-
-class OutputDirError(ValueError):
-    """A destination that cannot or must not be written to."""
-
-
 def _arrays(result) -> dict[str, np.ndarray]:
     """The result's logged signals by name (every ndarray field, time first)."""
     out = {}
@@ -115,11 +110,14 @@ def _write_csv(path: Path, cols: dict, rows_per_block: int = 50_000) -> None:
     """CSV with a header of the column names, written in blocks (bounded memory)."""
     arrays = list(cols.values())
     n = arrays[0].shape[0] if arrays else 0
-    with open(path, "w") as f:
+
+    def write(f):
         f.write(",".join(cols) + "\n")
         for k in range(0, n, rows_per_block):
             block = np.column_stack([a[k:k + rows_per_block] for a in arrays])
             np.savetxt(f, block, delimiter=",", fmt="%.10g")
+
+    atomic_write(path, write, mode="w")
 
 
 def write_signals(result, out: Path, fmt: str = "npz") -> list[Path]:
@@ -131,7 +129,7 @@ def write_signals(result, out: Path, fmt: str = "npz") -> list[Path]:
     cols, detail = signal_columns(result), detail_columns(result)
     if fmt == "npz":
         path = out / "signals.npz"
-        np.savez_compressed(path, **cols, **detail)
+        atomic_write(path, lambda f: np.savez_compressed(f, **cols, **detail))
         return [path]
     written = [out / "signals.csv"]
     _write_csv(written[0], cols)
@@ -198,9 +196,8 @@ def _json_ready(x):
 
 def write_json(path, data) -> Path:
     """``data`` as strict JSON (a non-finite float is ``null``) into ``path``."""
-    path = Path(path)
-    path.write_text(json.dumps(_json_ready(data), indent=2, allow_nan=False) + "\n")
-    return path
+    return atomic_write_text(Path(path), json.dumps(_json_ready(data), indent=2,
+                                                     allow_nan=False) + "\n", fsync=True)
 
 
 def _kind(result) -> str:
@@ -224,25 +221,34 @@ def write_result(result, out, *, fmt: str = "npz", plots: bool = True) -> list[P
     written = write_signals(result, out, fmt)
     metrics = dict(result.metrics)
     metrics["provenance"] = provenance(result.scenario)
-    (out / "metrics.json").write_text(json.dumps(_json_ready(metrics), indent=2,
-                                                 allow_nan=False) + "\n")
-    (out / "scenario.yaml").write_text(scenario_to_yaml(result.scenario))
+    write_json(out / "metrics.json", metrics)
+    atomic_write_text(out / "scenario.yaml", scenario_to_yaml(result.scenario))
     written += [out / "metrics.json", out / "scenario.yaml"]
     if kind == "job":
-        (out / "taught_points.csv").write_text(
-            "x_m,y_m,z_m\n" + "\n".join(",".join(f"{v:.6f}" for v in row)
+        atomic_write_text(
+            out / "taught_points.csv", "x_m,y_m,z_m\n" + "\n".join(",".join(f"{v:.6f}" for v in row)
                                         for row in result.taught_W) + "\n")
         written.append(out / "taught_points.csv")
         rm = result.removal_map
         if rm is not None:
-            np.savez_compressed(out / "removal_map.npz", x_m=rm.x, y_m=rm.y,
-                                height_m=np.asarray(rm.heights),
-                                removal_depth_m=np.asarray(rm.removal_depth),
-                                residual_history_um=np.asarray(result.residual_history_um))
+            atomic_write(out / "removal_map.npz", lambda f: np.savez_compressed(
+                f, x_m=rm.x, y_m=rm.y, height_m=np.asarray(rm.heights),
+                removal_depth_m=np.asarray(rm.removal_depth),
+                residual_history_um=np.asarray(result.residual_history_um),
+                patch_m=np.asarray(rm.patch, dtype=float),
+                removed_volume_m3=np.asarray(rm.removed_volume),
+                pass_lengths_m=np.asarray(result.plan.pass_lengths, dtype=float),
+                motion_start_s=np.asarray(result.motion_start_s),
+                path_xy_m=np.asarray(result.plan.path.xy, dtype=float)))
             written.append(out / "removal_map.npz")
     if plots:
         written += _write_plots(result, out, kind)
     return written
+
+
+def save_figure(fig, path, *, dpi: int = 110) -> Path:
+    """Save a Matplotlib figure as PNG, atomically (:func:`~drake_grind.outputs.atomic_write`)."""
+    return atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=dpi))
 
 
 def _write_plots(result, out: Path, kind: str) -> list[Path]:
@@ -251,8 +257,7 @@ def _write_plots(result, out: Path, kind: str) -> list[Path]:
     written = []
 
     def save(fig, name):
-        fig.savefig(out / name, dpi=110)
-        written.append(out / name)
+        written.append(save_figure(fig, out / name))
 
     if kind == "line":
         save(plotting.plot_line_result(result), "response.png")
@@ -274,23 +279,47 @@ def _write_plots(result, out: Path, kind: str) -> list[Path]:
     return written
 
 
+class ResultFolderError(ValueError):
+    """A result's folder that cannot be read back: one line naming the file and why."""
+
+
 @dc.dataclass
 class LoadedResult:
-    """A run read back from its folder: ``signals`` by base name (vectors as (N, k)
-    arrays), the ``metrics``, the ``scenario`` and its ``kind`` (line, arm, job);
-    each signal is also an attribute (``r.t``, ``r.force``, ...)."""
+    """A run read back from its folder.
+
+    Attributes
+    ----------
+    folder : Path
+    kind : {"line", "arm", "job"}
+    scenario : the scenario that was run
+    metrics : dict
+    signals : dict of ndarray
+        Every column under the files' own name, the unit in the name (``t_s``,
+        ``force_N``, ``status_mode``, ``wrench_raw_Fx_N``, ...), each (N,).
+
+    Each signal is also an attribute under its base name in the shape a run's result
+    has (``r.t``, ``r.force``; vectors as (N, k) arrays, ``r.status`` (N, 6) with the
+    columns :data:`VECTOR_LABELS` ``["status"]``), so the plot functions redraw a
+    loaded result as they draw a fresh one. A job's also has ``removal_map`` (a
+    :class:`~drake_grind.models.removal_map.RemovalMap`), ``residual_history_um``,
+    ``motion_start_s`` and ``plan`` (``pass_lengths``, ``patch``, ``path.xy``).
+    """
 
     folder: Path
     kind: str
     scenario: object
     metrics: dict
     signals: dict
+    arrays: dict = dc.field(default_factory=dict, repr=False)
+    extra: dict = dc.field(default_factory=dict, repr=False)
 
     def __getattr__(self, name):
-        signals = self.__dict__.get("signals", {})
-        if name in signals:
-            return signals[name]
-        raise AttributeError(name)
+        for where in ("arrays", "extra"):
+            d = self.__dict__.get(where, {})
+            if name in d:
+                return d[name]
+        raise AttributeError(f"{name!r}: no such signal in {self.__dict__.get('folder')} "
+                             f"(signals: {', '.join(self.__dict__.get('signals', {}))})")
 
     @property
     def completed(self) -> bool:
@@ -314,40 +343,88 @@ def _base_names(columns) -> dict[str, list[str]]:
     return groups
 
 
+def _read(path: Path, what: str, read):
+    """``read(path)``, a damaged or missing file as one :class:`ResultFolderError` line."""
+    import zipfile
+
+    if not path.is_file():
+        raise ResultFolderError(f"{path}: missing; not the folder of a complete drake_grind "
+                                "run") from None
+    try:
+        return read(path)
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as e:
+        why = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise ResultFolderError(f"{path}: cannot be read as {what} ({why})") from None
+
+
+def _read_npz(path: Path) -> dict:
+    with np.load(path) as z:
+        return {k: z[k] for k in z.files}
+
+
+def _read_csv(path: Path) -> dict:
+    data = np.genfromtxt(path, delimiter=",", names=True, invalid_raise=True)
+    if data.dtype.names is None:
+        raise ValueError("no header of column names")
+    return {k: np.atleast_1d(data[k]) for k in data.dtype.names}
+
+
 def load_result(folder) -> LoadedResult:
     """Read a run's folder written by :func:`write_result` (npz or csv signals).
 
     Raises
     ------
-    ValueError
-        If the folder holds no run (no metrics.json / scenario.yaml / signals), naming it.
+    ResultFolderError
+        A file is missing or damaged (a torn zip, invalid JSON, a bad scenario), naming it.
     """
     from drake_grind.scenarios import load_scenario, scenario_kind
 
     folder = Path(folder)
-    for name in ("metrics.json", "scenario.yaml"):
-        if not (folder / name).is_file():
-            raise ValueError(f"{folder}: no {name}; not the folder of a drake_grind run")
-    metrics = json.loads((folder / "metrics.json").read_text())
-    scenario = load_scenario(str(folder / "scenario.yaml"))
+    if not folder.is_dir():
+        raise ResultFolderError(f"{folder}: no such folder")
+    metrics = _read(folder / "metrics.json", "JSON", lambda p: json.loads(p.read_text()))
+    scenario = _read(folder / "scenario.yaml", "a scenario", lambda p: load_scenario(str(p)))
     if (folder / "signals.npz").is_file():
-        with np.load(folder / "signals.npz") as z:
-            columns = {k: z[k] for k in z.files}
+        columns = _read(folder / "signals.npz", "NumPy arrays (.npz)", _read_npz)
     elif (folder / "signals.csv").is_file():
-        columns = {}
-        for name in ("signals.csv", "signals_detail.csv"):
-            if (folder / name).is_file():
-                data = np.genfromtxt(folder / name, delimiter=",", names=True)
-                columns.update({k: np.atleast_1d(data[k]) for k in data.dtype.names})
+        columns = _read(folder / "signals.csv", "CSV", _read_csv)
+        if (folder / "signals_detail.csv").is_file():
+            columns.update(_read(folder / "signals_detail.csv", "CSV", _read_csv))
     else:
-        raise ValueError(f"{folder}: no signals.npz or signals.csv")
-    signals = {}
+        raise ResultFolderError(f"{folder / 'signals.npz'}: missing (nor signals.csv); not "
+                                "the folder of a complete drake_grind run")
+    arrays = {}
     for base, cols in _base_names(list(columns)).items():
-        arrays = [columns[c] for c in cols]
-        signals[base] = arrays[0] if len(arrays) == 1 and base in SIGNAL_UNITS else \
-            np.column_stack(arrays)
-    return LoadedResult(folder=folder, kind=scenario_kind(scenario), scenario=scenario,
-                        metrics=metrics, signals=signals)
+        a = [columns[c] for c in cols]
+        arrays[base] = a[0] if len(a) == 1 and base in SIGNAL_UNITS else np.column_stack(a)
+    kind = scenario_kind(scenario)
+    extra = _load_job_extra(folder) if kind == "job" else {}
+    return LoadedResult(folder=folder, kind=kind, scenario=scenario, metrics=metrics,
+                        signals=columns, arrays=arrays, extra=extra)
+
+
+def _load_job_extra(folder: Path) -> dict:
+    """A job's removal map, residual history and what its plots need of the plan."""
+    from types import SimpleNamespace
+
+    from drake_grind.models.removal_map import RemovalMap, RemovalSnapshot
+
+    path = folder / "removal_map.npz"
+    if not path.is_file():  # a job without a removal map
+        return {"removal_map": None, "residual_history_um": []}
+    z = _read(path, "NumPy arrays (.npz)", _read_npz)
+    try:
+        x = z["x_m"]
+        rm = RemovalMap(tuple(z["patch_m"]), float(x[1] - x[0]))
+        rm.restore(RemovalSnapshot(z["height_m"], z["removal_depth_m"],
+                                   float(z["removed_volume_m3"]), 0.0, 0.0))
+        plan = SimpleNamespace(pass_lengths=list(z["pass_lengths_m"]),
+                               patch=tuple(z["patch_m"]),
+                               path=SimpleNamespace(xy=z["path_xy_m"]))
+        return {"removal_map": rm, "residual_history_um": list(z["residual_history_um"]),
+                "motion_start_s": float(z["motion_start_s"]), "plan": plan}
+    except (KeyError, IndexError, ValueError) as e:
+        raise ResultFolderError(f"{path}: not a job's removal map ({e})") from None
 
 
 def prepare_output_dir(out, *, overwrite: bool = False) -> Path:

@@ -169,7 +169,9 @@ def test_quiet_counts_before_and_after_the_command(tmp_path, capsys):
     for argv in (["-q", "simulate", "position-step"], ["simulate", "position-step", "-q"]):
         assert main([*argv, "--out", str(tmp_path / argv[0])]) == 0
         out = capsys.readouterr()
-        assert out.out == "" and out.err == ""
+        # -q: the results (the summary, the files) and errors only: no progress, no notes
+        assert out.out.startswith("position-step: completed\n") and "wrote" in out.out
+        assert out.err == ""
 
 
 def test_no_plots_writes_the_data_and_no_figure(tmp_path):

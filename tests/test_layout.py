@@ -17,7 +17,7 @@ RANK = {
     "validation": 0, "config": 0, "scenarios": 1, "scenario_keys": 1,
     "models": 1,
     "running": 2, "signal_spool": 2, "parallel": 2, "metrics": 2, "plotting": 2,
-    "results": 2, "tables": 2, "systems": 2,
+    "results": 2, "outputs": 2, "tables": 2, "systems": 2,
     "line": 3, "cell": 3,
     "analysis": 4, "job": 4,
     "faults": 5, "sweep": 5, "controller_comparison": 5,

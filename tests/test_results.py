@@ -110,3 +110,101 @@ def test_python_dash_m_runs_the_command_line():
     out = subprocess.run([sys.executable, "-m", "drake_grind", "list"], check=True,
                          capture_output=True, text=True).stdout
     assert "blade-patch" in out and "arm-position-step" in out
+
+
+# ---------------------------------------------------------------------------------------
+# load_result: the files' own names, named status columns, damaged folders, redrawing.
+# ---------------------------------------------------------------------------------------
+
+def test_loaded_signals_keep_the_files_column_names(line_run, tmp_path):
+    from drake_grind.results import VECTOR_LABELS
+
+    write_result(line_run, tmp_path, plots=False)
+    back = load_result(tmp_path)
+    with np.load(tmp_path / "signals.npz") as z:
+        assert set(back.signals) == set(z.files)
+    np.testing.assert_allclose(back.signals["force_N"], line_run.force, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(back.signals["t_s"], line_run.t, rtol=0, atol=1e-12)
+    # the supervisor's status under named columns; the attribute keeps the run's (N, 6)
+    for j, label in enumerate(VECTOR_LABELS["status"]):
+        np.testing.assert_array_equal(back.signals[f"status_{label}"], line_run.status[:, j])
+    np.testing.assert_array_equal(back.status, line_run.status)
+    with pytest.raises(AttributeError, match=r"'forces': no such signal in .*force_N"):
+        back.forces  # noqa: B018
+
+
+def _damage_zip(folder):
+    data = (folder / "signals.npz").read_bytes()
+    (folder / "signals.npz").write_bytes(data[: len(data) // 2])
+
+
+@pytest.mark.parametrize("damage, match", [
+    (lambda d: _damage_zip(d), r"signals.npz: cannot be read as NumPy arrays"),
+    (lambda d: (d / "metrics.json").write_text('{"status": "comp'),
+     r"metrics.json: cannot be read as JSON"),
+    (lambda d: (d / "scenario.yaml").unlink(), r"scenario.yaml: missing"),
+    (lambda d: (d / "signals.npz").unlink(), r"signals.npz: missing \(nor signals.csv\)"),
+    (lambda d: (d / "scenario.yaml").write_text("controller: {f_d: -1}\n"),
+     r"scenario.yaml: cannot be read as a scenario .*controller.f_d must be in \(0, 22\) N"),
+])
+def test_a_damaged_folder_is_one_line_naming_the_file(line_run, tmp_path, damage, match):
+    from drake_grind.results import ResultFolderError
+
+    write_result(line_run, tmp_path, plots=False)
+    damage(tmp_path)
+    with pytest.raises(ResultFolderError, match=match) as e:
+        load_result(tmp_path)
+    assert "\n" not in str(e.value) and str(tmp_path) in str(e.value)
+
+
+def _lines(fig):
+    """Every line's (x, y) of a figure, axes by axes."""
+    return [[(np.asarray(ln.get_xdata(), float), np.asarray(ln.get_ydata(), float))
+             for ln in ax.get_lines()] for ax in fig.axes]
+
+
+def _assert_same_drawing(fig_a, fig_b):
+    a, b = _lines(fig_a), _lines(fig_b)
+    assert [len(x) for x in a] == [len(x) for x in b] and sum(map(len, a)) > 0
+    for axis_a, axis_b in zip(a, b, strict=True):
+        for (xa, ya), (xb, yb) in zip(axis_a, axis_b, strict=True):
+            np.testing.assert_allclose(xb, xa, rtol=1e-9, atol=1e-12)
+            np.testing.assert_allclose(yb, ya, rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("fmt", ["npz", "csv"])
+def test_a_loaded_line_run_redraws_as_the_run(line_run, tmp_path, fmt):
+    from drake_grind.plotting import plot_line_result
+
+    write_result(line_run, tmp_path, fmt=fmt, plots=False)
+    _assert_same_drawing(plot_line_result(line_run), plot_line_result(load_result(tmp_path)))
+
+
+def test_a_loaded_arm_run_redraws_as_the_run(tmp_path):
+    from drake_grind.cell.simulation import simulate_cell
+    from drake_grind.plotting import plot_cell_result
+
+    arm = simulate_cell(load_scenario("arm-position-step", ["duration=0.3"]))
+    write_result(arm, tmp_path, plots=False)
+    back = load_result(tmp_path)
+    assert back.kind == "arm" and back.wrench_raw.shape == (arm.t.size, 6)
+    _assert_same_drawing(plot_cell_result(arm), plot_cell_result(back))
+
+
+def test_a_loaded_job_redraws_its_force_removal_and_marks(tmp_path):
+    from drake_grind.job.run import run_job
+    from drake_grind.plotting import plot_job_force, plot_removal, plot_residual_marks
+
+    job = run_job(load_scenario("blade-patch", ["workpiece.patch_mm=[800, 300, 60, 40]",
+                                                "compensation.mode=model"]))
+    write_result(job, tmp_path, plots=False)
+    back = load_result(tmp_path)
+    assert back.kind == "job" and back.motion_start_s == job.motion_start_s
+    assert back.plan.pass_lengths == job.plan.pass_lengths
+    _assert_same_drawing(plot_job_force(job), plot_job_force(back))
+    _assert_same_drawing(plot_residual_marks(job.residual_history_um),
+                         plot_residual_marks(back.residual_history_um))
+    img = plot_removal(back.removal_map).axes[0].images[0].get_array()
+    np.testing.assert_allclose(img, job.removal_map.removal_depth * 1e6, rtol=0, atol=1e-9)
+    assert plot_removal(back.removal_map).axes[0].get_title() == \
+        plot_removal(job.removal_map).axes[0].get_title()

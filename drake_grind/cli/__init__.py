@@ -13,19 +13,23 @@
     drake-grind show SCENARIO [--set ...]     # the fully resolved YAML: every key you can --set
     drake-grind list                          # shipped scenarios
 
-Results go to stdout, progress and messages to stderr (``-q`` fewer, ``-v`` more). A bad
-input is one line on stderr (exit status 2); a run the safety supervisor stopped exits 3,
-one that failed or was interrupted 1, both with their outputs written.
+Results go to stdout, progress and messages to stderr (``-q``: results and errors only,
+``-v`` more). The exit status, the same for every command (:data:`EXIT_STATUS_HELP`):
+0 it ran to its end (a campaign: its table is complete, whatever its rows found), 1 it was
+interrupted or is incomplete, 2 bad input (one line on stderr), 3 the safety supervisor
+stopped the run (single runs; a campaign with ``--strict``).
 """
 
 from __future__ import annotations
 
+import contextlib
 import sys
 
 from drake_grind.cli.common import (  # noqa: F401  (the command line's public names)
     EXIT_BAD_INPUT,
     EXIT_COMPLETED,
     EXIT_INCOMPLETE,
+    EXIT_STATUS_HELP,
     EXIT_STOPPED,
     Progress,
     _setup_logging,
@@ -38,6 +42,11 @@ __all__ = ["main", "build_parser", "Progress", "EXIT_COMPLETED", "EXIT_INCOMPLET
 
 
 def main(argv=None) -> int:
+    """Run the command line; returns the exit status (see :data:`EXIT_STATUS_HELP`)."""
+    import signal
+
+    from drake_grind.outputs import OutputWriteError
+
     args = build_parser().parse_args(argv)
     # < 0 quiet, > 0 verbose; -v/-q count before and after the command
     args.verbosity = args.verbose + args.verbose_top - args.quiet - args.quiet_top
@@ -45,8 +54,15 @@ def main(argv=None) -> int:
     try:
         return args.func(args)
     except KeyboardInterrupt:
-        log.error("drake-grind: interrupted")
-        return 130
+        # A second Ctrl-C while the interpreter winds down (its imports, Meshcat's
+        # threads) must not print a traceback over the one line.
+        with contextlib.suppress(ValueError):  # not in the main thread
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        log.error("drake-grind: interrupted; nothing was left looking complete")
+        return EXIT_INCOMPLETE
+    except OutputWriteError as e:  # the run's outputs could not be written: incomplete
+        log.error("drake-grind: error: %s", e.strerror or e)
+        return EXIT_INCOMPLETE
     except (ValueError, RuntimeError, OSError, SystemExit) as e:
         # SystemExit: pydrake raises it on some internal assertions; it must not end the
         # process without a line

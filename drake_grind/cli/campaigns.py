@@ -12,56 +12,90 @@ from drake_grind.cli.common import (
     PAPER_SCENARIOS,
     REQUIREMENT_S,
     Progress,
+    _campaign_exit,
     _fmt,
     _hms,
-    _set_exit,
     _set_progress,
     _SetProgress,
+    _table_status,
     log,
 )
 from drake_grind.cli.runs import _simulate
+
+
+def _no_duplicates(option: str, names) -> list:
+    """``names`` as a list; a name given twice is refused (it would run twice)."""
+    names = list(names)
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(f"{option}: {', '.join(twice)} given more than once; name each once")
+    return names
+
+
+def _wrote(folder, paths) -> str:
+    return ", ".join(str(folder.final(p)) for p in paths)
 
 
 def cmd_experiment(args) -> int:
     """Constant-force experiment: adaptive vs fixed impedance beside the paper's figures."""
     from drake_grind.job.experiment import experiment_table, run_experiment
     from drake_grind.parallel import resolve_jobs
-    from drake_grind.results import prepare_output_dir
+    from drake_grind.results import atomic_write_text, run_folder
     from drake_grind.scenarios import load_scenario
 
     scenario = load_scenario(args.scenario, args.set)
-    for f in args.forces:
+    forces = _no_duplicates("--forces", args.forces)
+    for f in forces:
         if not 0.0 < f < scenario.safety.force_limit:
             raise ValueError(f"--forces: {f:g} N is outside (0, {scenario.safety.force_limit:g})"
                              " N (safety.force_limit, the tool's rated force)")
-    out = prepare_output_dir(args.out, overwrite=args.overwrite)
-    n_runs = 2 * len(args.forces)
-    n_proc = min(resolve_jobs(args.jobs), n_runs)
-    progress = _set_progress(f"{scenario.name}: {n_runs} runs", n_runs, n_proc, args)
-    log.info("%s: %d forces x 2 controllers, %d pass(es) each, %d process(es)", scenario.name,
-             len(args.forces), scenario.passes, n_proc)
-    rows = run_experiment(scenario, args.forces, progress=progress, jobs=n_proc)
-    progress.close()
-    table = experiment_table(rows)
-    print(table)
-    (out / "experiment.json").write_text(json.dumps(rows, indent=2) + "\n")
-    (out / "experiment.txt").write_text(table + "\n")
-    print(f"wrote {out / 'experiment.json'} and {out / 'experiment.txt'}")
-    return _set_exit([r.get(f"{c}_status") for r in rows for c in ("adaptive", "fixed")])
+    with run_folder(args.out, overwrite=args.overwrite) as folder:
+        n_runs = 2 * len(forces)
+        n_proc = min(resolve_jobs(args.jobs), n_runs)
+        progress = _set_progress(f"{scenario.name}: {n_runs} runs", n_runs, n_proc, args)
+        log.info("%s: %d forces x 2 controllers, %d pass(es) each, %d process(es)",
+                 scenario.name, len(forces), scenario.passes, n_proc)
+        rows = run_experiment(scenario, forces, progress=progress, jobs=n_proc)
+        progress.close()
+        table = experiment_table(rows)
+        print(table)
+        written = [atomic_write_text(folder.path / "experiment.json",
+                                     json.dumps(rows, indent=2) + "\n"),
+                   atomic_write_text(folder.path / "experiment.txt", table + "\n")]
+        statuses = [r.get(f"{c}_status") for r in rows for c in ("adaptive", "fixed")]
+        code = _campaign_exit(statuses, complete=len(rows) == len(forces), strict=args.strict)
+        folder.finish(_table_status(statuses, len(rows) == len(forces)))
+    print(f"wrote {_wrote(folder, written)}")
+    return code
 
 
 def cmd_paper(args) -> int:
-    from drake_grind.results import prepare_output_dir
+    from drake_grind.cli.runs import _report
+    from drake_grind.results import run_folder, write_json
     from drake_grind.scenarios import load_scenario
 
-    out = prepare_output_dir(args.out, overwrite=args.overwrite)
-    rows = []
-    for name in PAPER_SCENARIOS:
-        scenario = load_scenario(name, args.set)
-        sub = prepare_output_dir(out / name, overwrite=args.overwrite)
-        result = _simulate(scenario, sub, args.format, quiet=args.verbosity < 0,
-                           plots=not args.no_plots)
-        rows.append((name, result.metrics))
+    with run_folder(args.out, overwrite=args.overwrite) as folder:
+        rows, reports = [], []
+        for name in PAPER_SCENARIOS:
+            scenario = load_scenario(name, args.set)
+            sub = folder.path / name
+            sub.mkdir()
+            result, written = _simulate(scenario, sub, args.format, quiet=args.verbosity < 0,
+                                        plots=not args.no_plots)
+            rows.append((name, result.metrics))
+            reports.append((scenario, result, written))
+        table = []
+        for name, m in rows:
+            sc, ss = m.get("settling_time_contact_s"), m.get("settling_time_step_s")
+            ok = (sc is not None and sc <= REQUIREMENT_S and ss is not None
+                  and ss <= REQUIREMENT_S and not m.get("contact_lost")
+                  and m.get("completed", True))
+            table.append({"scenario": name, "requirement_met": ok, **m})
+        write_json(folder.path / "summary.json", table)
+        statuses = [m.get("status", "completed") for _, m in rows]
+        folder.finish(_table_status(statuses, True))
+    for scenario, result, written in reports:
+        _report(scenario, result, [folder.final(p) for p in written])
     head = (f"{'scenario':16s} {'peak [N]':>9s} {'settle contact [s]':>19s} "
             f"{'settle step [s]':>16s} {'e_ss [N]':>10s} {'req 0.5 s':>9s}")
     print()
@@ -69,20 +103,18 @@ def cmd_paper(args) -> int:
           f"{REQUIREMENT_S} s of contact and of the step")
     print(head)
     print("-" * len(head))
-    table = []
-    all_ok = True
-    for name, m in rows:
-        sc, ss = m.get("settling_time_contact_s"), m.get("settling_time_step_s")
-        ok = (sc is not None and sc <= REQUIREMENT_S and ss is not None and ss <= REQUIREMENT_S
-              and not m.get("contact_lost") and m.get("completed", True))
-        all_ok &= ok
-        print(f"{name:16s} {_fmt(m['peak_force_N']):>9s} {_fmt(sc, 's'):>19s} "
-              f"{_fmt(ss, 's'):>16s} {m['steady_state_error_N']:>10.2e} "
-              f"{'met' if ok else 'NOT met':>9s}")
-        table.append({"scenario": name, "requirement_met": ok, **m})
-    (out / "summary.json").write_text(json.dumps(table, indent=2) + "\n")
-    print(f"\nwrote {out / 'summary.json'} and one folder per scenario in {out}")
-    return EXIT_COMPLETED if all_ok else EXIT_INCOMPLETE
+    for row in table:
+        print(f"{row['scenario']:16s} {_fmt(row['peak_force_N']):>9s} "
+              f"{_fmt(row.get('settling_time_contact_s'), 's'):>19s} "
+              f"{_fmt(row.get('settling_time_step_s'), 's'):>16s} "
+              f"{row['steady_state_error_N']:>10.2e} "
+              f"{'met' if row['requirement_met'] else 'NOT met':>9s}")
+    print(f"\nwrote {folder.final(folder.path / 'summary.json')} and one folder per scenario "
+          f"in {folder.destination}")
+    code = _campaign_exit(statuses, complete=True, strict=args.strict)
+    if code == EXIT_COMPLETED and args.strict and not all(r["requirement_met"] for r in table):
+        return EXIT_INCOMPLETE
+    return code
 
 
 def cmd_faults(args) -> int:
@@ -94,32 +126,34 @@ def cmd_faults(args) -> int:
         run_fault_campaign,
     )
     from drake_grind.parallel import resolve_jobs
-    from drake_grind.results import prepare_output_dir
+    from drake_grind.results import atomic_write_text, run_folder, save_figure
     from drake_grind.scenarios import load_scenario
 
     scenario = load_scenario(args.scenario, args.set)
-    classes = args.classes or list(FAULT_CLASSES)
+    classes = _no_duplicates("--classes", args.classes or list(FAULT_CLASSES))
     unknown = [c for c in classes if c not in FAULT_CLASSES]
     if unknown:
         raise ValueError(f"--classes: unknown fault class(es) {', '.join(unknown)}; "
                          f"known: {', '.join(FAULT_CLASSES)}")
-    out = prepare_output_dir(args.out, overwrite=args.overwrite)
-    n_proc = min(resolve_jobs(args.jobs), 2 * len(classes))
-    log.info("%s: %d fault classes x supervisor on/off, %d process(es)", scenario.name,
-             len(classes), n_proc)
-    verb = "done" if n_proc > 1 else "running"
-    rows, runs = run_fault_campaign(scenario, classes, t_fault=args.at, jobs=n_proc,
-                                    progress=lambda label: log.info("  %s: %s", label, verb))
-    table = fault_table(rows)
-    print(table)
-    (out / "faults.json").write_text(json.dumps(rows, indent=2) + "\n")
-    (out / "faults.md").write_text(table + "\n")
-    plot_fault_campaign(runs).savefig(out / "faults.png", dpi=110)
-    print(f"wrote {out / 'faults.json'}, {out / 'faults.md'}, {out / 'faults.png'}")
-    if len(rows) < 2 * len(classes) or any(
-            str(r["outcome"]).startswith(("interrupted", "failed")) for r in rows):
-        return EXIT_INCOMPLETE
-    return EXIT_COMPLETED
+    with run_folder(args.out, overwrite=args.overwrite) as folder:
+        n_proc = min(resolve_jobs(args.jobs), 2 * len(classes))
+        log.info("%s: %d fault classes x supervisor on/off, %d process(es)", scenario.name,
+                 len(classes), n_proc)
+        verb = "done" if n_proc > 1 else "running"
+        rows, runs = run_fault_campaign(scenario, classes, t_fault=args.at, jobs=n_proc,
+                                        progress=lambda label: log.info("  %s: %s", label,
+                                                                        verb))
+        table = fault_table(rows)
+        print(table)
+        written = [atomic_write_text(folder.path / "faults.json",
+                                     json.dumps(rows, indent=2) + "\n"),
+                   atomic_write_text(folder.path / "faults.md", table + "\n"),
+                   save_figure(plot_fault_campaign(runs), folder.path / "faults.png")]
+        statuses = [str(r["outcome"]) for r in rows]
+        complete = len(rows) == 2 * len(classes)
+        folder.finish(_table_status(statuses, complete))
+    print(f"wrote {_wrote(folder, written)}")
+    return _campaign_exit(statuses, complete=complete, strict=args.strict)
 
 
 def cmd_compare(args) -> int:
@@ -132,41 +166,48 @@ def cmd_compare(args) -> int:
         run_comparison,
     )
     from drake_grind.parallel import resolve_jobs
-    from drake_grind.results import prepare_output_dir, provenance, write_json
+    from drake_grind.results import (
+        atomic_write_text,
+        provenance,
+        run_folder,
+        save_figure,
+        write_json,
+    )
     from drake_grind.scenarios import load_scenario
 
-    controllers, scenarios = list(args.controllers), list(args.scenarios)
-    out = prepare_output_dir(args.out, overwrite=args.overwrite)
-    n_tasks = len(controllers) * (len(scenarios) + 1)
-    n_proc = min(resolve_jobs(args.jobs), n_tasks)
-    log.info("compare: %d controllers x %d scenarios (and each loop's analysis), "
-             "%d process(es)", len(controllers), len(scenarios), n_proc)
-    progress = _SetProgress("compare", n_tasks, max(n_proc, 2), args.verbosity >= 0)
-    res = run_comparison(controllers, scenarios, jobs=n_proc, progress=progress)
-    progress.close()
-    rows = res["rows"]
-    analysis = [a.row() for a in res["analysis"].values()]
-    table = comparison_table(rows)
-    print(table)
-    bode = analysis_table(analysis)
-    print()
-    print(bode)
-    write_json(out / "compare.json", {
-        "rows": rows, "analysis": analysis,
-        "provenance": provenance(load_scenario("position-step"))})
-    (out / "compare.md").write_text(table + "\n\n" + bode + "\n")
-    written = [out / "compare.json", out / "compare.md"]
-    if res["traces"]:
-        plot_comparison_force(res["traces"], scenarios).savefig(out / "compare_force.png",
-                                                                dpi=110)
-        written.append(out / "compare_force.png")
-    if res["analysis"]:
-        plot_comparison_bode(res["analysis"]).savefig(out / "compare_bode.png", dpi=110)
-        written.append(out / "compare_bode.png")
-    print("wrote " + ", ".join(str(p) for p in written))
-    if res["interrupted"] or len(rows) < len(controllers) * len(scenarios):
-        return EXIT_INCOMPLETE
-    return _set_exit([r["status"] for r in rows])
+    controllers = _no_duplicates("--controllers", args.controllers)
+    scenarios = _no_duplicates("--scenarios", args.scenarios)
+    with run_folder(args.out, overwrite=args.overwrite) as folder:
+        out = folder.path
+        n_tasks = len(controllers) * (len(scenarios) + 1)
+        n_proc = min(resolve_jobs(args.jobs), n_tasks)
+        log.info("compare: %d controllers x %d scenarios (and each loop's analysis), "
+                 "%d process(es)", len(controllers), len(scenarios), n_proc)
+        progress = _SetProgress("compare", n_tasks, max(n_proc, 2), args.verbosity >= 0)
+        res = run_comparison(controllers, scenarios, jobs=n_proc, progress=progress)
+        progress.close()
+        rows = res["rows"]
+        analysis = [a.row() for a in res["analysis"].values()]
+        table = comparison_table(rows)
+        print(table)
+        bode = analysis_table(analysis)
+        print()
+        print(bode)
+        written = [write_json(out / "compare.json", {
+            "rows": rows, "analysis": analysis,
+            "provenance": provenance(load_scenario("position-step"))}),
+            atomic_write_text(out / "compare.md", table + "\n\n" + bode + "\n")]
+        if res["traces"]:
+            written.append(save_figure(plot_comparison_force(res["traces"], scenarios),
+                                       out / "compare_force.png"))
+        if res["analysis"]:
+            written.append(save_figure(plot_comparison_bode(res["analysis"]),
+                                       out / "compare_bode.png"))
+        statuses = [r["status"] for r in rows]
+        complete = not res["interrupted"] and len(rows) == len(controllers) * len(scenarios)
+        folder.finish(_table_status(statuses, complete))
+    print("wrote " + _wrote(folder, written))
+    return _campaign_exit(statuses, complete=complete, strict=args.strict)
 
 
 def cmd_pressure(args) -> int:

@@ -14,9 +14,17 @@ log = logging.getLogger("drake_grind")
 REQUIREMENT_S = 0.5
 PAPER_SCENARIOS = ("position-step", "stiffness-step")
 
-#: Exit codes: the run completed; it was interrupted or failed (partial outputs written);
-#: a bad input (one error line); the safety supervisor stopped it (outputs written).
+#: Exit codes: it ran to its end; it was interrupted, failed or is incomplete (its outputs
+#: in ``<out>.incomplete``); a bad input (one error line); the safety supervisor stopped it.
 EXIT_COMPLETED, EXIT_INCOMPLETE, EXIT_BAD_INPUT, EXIT_STOPPED = 0, 1, 2, 3
+
+#: The exit-status contract, as ``--help`` prints it.
+EXIT_STATUS_HELP = (
+    "exit status (every command): 0 ran to its end (a campaign - faults, compare, sweep, "
+    "experiment, paper - its table is complete, whatever its rows found); 1 interrupted, "
+    "failed or incomplete (outputs in <out>.incomplete); 2 bad input (one line on stderr); "
+    "3 stopped by the safety supervisor (single runs: run, simulate). Campaigns with "
+    "--strict: 1 if a row failed, 3 if the supervisor stopped a row.")
 
 #: Rough real-time factors on a 2-core machine (simulated s per wall s), for the estimate
 #: a long run prints before it starts.
@@ -34,14 +42,17 @@ class Progress:
     def __init__(self, label: str, *, enabled: bool = True, report_s: float = 30.0):
         self.label, self.enabled, self.report_s = label, enabled, report_s
         self._bar = None
+        self._ended = False
         self._t0 = time.perf_counter()
         self._last_report = self._t0
         self._tty = hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
 
     def __call__(self, fraction: float) -> None:
-        if not self.enabled:
+        if not self.enabled or self._ended:
             return
         fraction = min(max(float(fraction), 0.0), 1.0)
+        if fraction >= 1.0:  # the step ended: its bar closes now, not when the run ends
+            self._ended = True
         if self._tty and self._bar is None:  # shown from its first report
             from tqdm import tqdm
 
@@ -53,6 +64,8 @@ class Progress:
                 self._bar.set_description_str(self.label, refresh=False)
             self._bar.n = round(100 * fraction, 1)
             self._bar.refresh()
+            if self._ended:
+                self.close()
             return
         now = time.perf_counter()
         if now - self._last_report >= self.report_s or fraction >= 1.0:
@@ -86,7 +99,10 @@ def _setup_logging(verbosity: int) -> None:
     root.addHandler(handler)
     root.setLevel(logging.WARNING)
     log.setLevel(level)
-    # Drake's own INFO lines ("Meshcat listening ...") only with -v.
+    # Drake's own INFO lines ("Meshcat listening ...") only with -v. Importing pydrake
+    # resets Drake's C++ log level to INFO: set it after the import (which syncs it).
+    import pydrake.common  # noqa: F401
+
     logging.getLogger("drake").setLevel(logging.INFO if verbosity > 0 else logging.WARNING)
 
 
@@ -199,12 +215,14 @@ def _check_html(path) -> Path | None:
     p = Path(path)
     if p.is_dir():
         raise ValueError(f"--meshcat-html {p}: is a folder; give a file name (replay.html)")
-    try:
+    import os
+
+    try:  # the folder, never the file: a run that does not end leaves no empty replay
         p.parent.mkdir(parents=True, exist_ok=True)
-        with open(p, "a"):
-            pass
     except OSError as e:
         raise ValueError(f"--meshcat-html {p}: cannot be written ({e.strerror})") from None
+    if not os.access(p.parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise ValueError(f"--meshcat-html {p}: cannot be written (permission denied)")
     return p
 
 
@@ -243,10 +261,32 @@ def _set_progress(label, n_runs, n_proc, args) -> _SetProgress:
     return _SetProgress(label, n_runs, n_proc, args.verbosity >= 0)
 
 
-def _set_exit(statuses) -> int:
-    """Exit status of a set of runs: 1 if one failed, was interrupted or did not run; 3
-    if the supervisor stopped one; 0 if all completed."""
+def _unfinished(s: str) -> bool:
+    """A row that did not run to its end (the campaign was interrupted, or it never ran)."""
+    return s == "not run" or s.startswith(("interrupted", "incomplete"))
+
+
+def _table_status(statuses, complete: bool) -> str:
+    """The status of a campaign's folder: ``completed`` once its table holds every row,
+    whatever the rows found; ``incomplete: ...`` otherwise."""
     statuses = [s or "not run" for s in statuses]
-    if any(not (s == "completed" or s.startswith("stopped")) for s in statuses):
+    missing = sum(_unfinished(s) for s in statuses)
+    if complete and not missing:
+        return "completed"
+    return f"incomplete: {missing} row(s) interrupted or not run" if missing else \
+        "incomplete: the table is missing rows"
+
+
+def _campaign_exit(statuses, *, complete: bool, strict: bool = False) -> int:
+    """Exit status of a campaign (faults, compare, experiment, paper): 1 if its table is
+    incomplete (interrupted, a row not run); else 0 whatever the rows found. With
+    ``strict``: 1 if a row failed, else 3 if the supervisor stopped a row."""
+    statuses = [s or "not run" for s in statuses]
+    if not complete or any(_unfinished(s) for s in statuses):
         return EXIT_INCOMPLETE
-    return EXIT_STOPPED if any(s.startswith("stopped") for s in statuses) else EXIT_COMPLETED
+    if strict:
+        if any(not (s == "completed" or s.startswith("stopped")) for s in statuses):
+            return EXIT_INCOMPLETE
+        if any(s.startswith("stopped") for s in statuses):
+            return EXIT_STOPPED
+    return EXIT_COMPLETED

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import textwrap
 
 from drake_grind.cli.campaigns import (
     cmd_compare,
@@ -12,6 +13,7 @@ from drake_grind.cli.campaigns import (
     cmd_pressure,
     cmd_sweep,
 )
+from drake_grind.cli.common import EXIT_STATUS_HELP
 from drake_grind.cli.info import cmd_list, cmd_show
 from drake_grind.cli.runs import cmd_run, cmd_simulate
 
@@ -68,8 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Robotic constant-force grinding with adaptive impedance control (Drake): "
                     "the paper's 1-D loop, the grinding cell through a KR 16 arm, and the "
                     "blade-patch grinding job.",
-        epilog="exit status: 0 completed, 1 failed or interrupted (partial outputs written), "
-               "2 bad input, 3 stopped by the safety supervisor (outputs written)")
+        epilog=EXIT_STATUS_HELP)
     p.add_argument("--version", action="version", version=f"drake-grind {__version__}")
     # -v/-q before the command too (drake-grind -q run); after it they add to these
     p.add_argument("-v", "--verbose", dest="verbose_top", action="count", default=0,
@@ -85,7 +86,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     def parser(name, help_):
         return sub.add_parser(name, help=help_, description=help_, parents=[common],
-                              epilog=_EXAMPLES[name],
+                              epilog=_EXAMPLES[name] + "\n\n" + textwrap.fill(
+                                  EXIT_STATUS_HELP, 88),
                               formatter_class=argparse.RawDescriptionHelpFormatter)
 
     def add_set(sp):
@@ -96,7 +98,13 @@ def build_parser() -> argparse.ArgumentParser:
         sp.add_argument("--out", default=default, metavar="DIR",
                         help=f"{what} (default: {default})" if default else what)
         sp.add_argument("--overwrite", action="store_true",
-                        help="replace the outputs of a previous run in that folder")
+                        help="replace a previous run in that folder, once the new one has "
+                             "ended (until then the old one is kept)")
+
+    def add_strict(sp):
+        sp.add_argument("--strict", action="store_true",
+                        help="exit 1 if a row failed, 3 if the supervisor stopped a row "
+                             "(default: 0 once the table is complete)")
 
     def add_jobs(sp):
         sp.add_argument("--jobs", "-j", type=int, default=0, metavar="N",
@@ -127,12 +135,14 @@ def build_parser() -> argparse.ArgumentParser:
     add_jobs(e)
     add_out(e, "grind_out/experiment")
     add_set(e)
+    add_strict(e)
     e.set_defaults(func=cmd_experiment)
 
     pp = parser("paper", "the paper's two Section 3.4 simulations (1-D) against its 0.5 s claim")
     add_out(pp, "grind_out/paper")
     add_format(pp)
     add_set(pp)
+    add_strict(pp)
     pp.set_defaults(func=cmd_paper)
 
     pr = parser("pressure", "paper Fig. 7b: hydroelastic contact pressure under the tilted "
@@ -169,6 +179,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="when the faults start (default: once contact has settled)")
     add_jobs(fa)
     add_set(fa)
+    add_strict(fa)
     fa.set_defaults(func=cmd_faults)
 
     sw = parser("sweep", "parameter sweep over scenario keys: one table row per set, heat "
@@ -217,6 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help=f"benchmark scenarios (default: all: {' '.join(COMPARE_SCENARIOS)})")
     add_out(co, "grind_out/compare")
     add_jobs(co)
+    add_strict(co)
     co.set_defaults(func=cmd_compare)
 
     sh = parser("show", "print the fully resolved scenario YAML")

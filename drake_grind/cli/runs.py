@@ -19,7 +19,8 @@ from drake_grind.cli.common import (
 
 def _simulate(scenario, out: Path, fmt: str, *, quiet: bool = False, meshcat_html=None,
               plots: bool = True):
-    """Run one scenario of any kind into ``out`` (already checked) and write its outputs."""
+    """Run one scenario of any kind and write its outputs into the folder ``out``;
+    returns ``(result, files written)``."""
     from drake_grind.config import ArmScenario, JobScenario
     from drake_grind.results import write_result
 
@@ -54,13 +55,9 @@ def _simulate(scenario, out: Path, fmt: str, *, quiet: bool = False, meshcat_htm
         result = simulate_line(scenario, progress=bar)
         bar.close()
     written = write_result(result, out, fmt=fmt, plots=plots) + written
-    if meshcat_html:
+    if meshcat_html and Path(meshcat_html).is_file():
         written.append(Path(meshcat_html))
-    if not quiet:
-        print(_summary(scenario.name, result.metrics))
-        print(f"  wrote {', '.join(str(p) for p in written)}")
-    _warn_incomplete(result)
-    return result
+    return result, written
 
 
 def _run_job(scenario, out: Path, fmt: str, meshcat_html, quiet: bool = False,
@@ -77,14 +74,40 @@ def _run_job(scenario, out: Path, fmt: str, meshcat_html, quiet: bool = False,
     ident.close()
     bar.close()
     written = write_result(result, out, fmt=fmt, plots=plots)
-    if meshcat_html:
+    if meshcat_html and Path(meshcat_html).is_file():
         written.append(Path(meshcat_html))
-    if not quiet:
+    return result, written
+
+
+def _report(scenario, result, written) -> None:
+    """The run's summary and its files on stdout (also with -q), a line on stderr if it
+    did not complete."""
+    from drake_grind.config import JobScenario
+
+    if isinstance(scenario, JobScenario):
         print(f"{scenario.name}: {result.metrics.get('status', 'completed')}")
         print(_job_summary(result.metrics))
-        print(f"  wrote {', '.join(str(p) for p in written)}")
+    else:
+        print(_summary(scenario.name, result.metrics))
+    print(f"  wrote {', '.join(str(p) for p in written)}")
     _warn_incomplete(result)
-    return result
+
+
+def _run_into(scenario, out: Path, args, *, html_name=None, html=None) -> int:
+    """One run into the destination ``out`` through a temporary folder (see
+    :func:`drake_grind.outputs.run_folder`); returns the exit status."""
+    from drake_grind.results import run_folder
+
+    with run_folder(out, overwrite=args.overwrite) as folder:
+        if html_name is not None:
+            html = folder.path / html_name
+        result, written = _simulate(scenario, folder.path, args.format, meshcat_html=html,
+                                    quiet=args.verbosity < 0, plots=not args.no_plots)
+        folder.finish(result.metrics.get("status", "completed"))
+        written = [folder.final(p) if folder.path in Path(p).parents else p
+                   for p in written]
+    _report(scenario, result, written)
+    return _exit_code(result.metrics)
 
 
 # ----------------------------------------------------------------------------------
@@ -94,7 +117,6 @@ def _run_job(scenario, out: Path, fmt: str, meshcat_html, quiet: bool = False,
 def cmd_run(args) -> int:
     """The main job: the blade-patch scenario (or another job scenario)."""
     from drake_grind.config import JobScenario
-    from drake_grind.results import prepare_output_dir
     from drake_grind.scenarios import load_scenario
 
     overrides = list(args.set)
@@ -104,21 +126,13 @@ def cmd_run(args) -> int:
     if not isinstance(scenario, JobScenario):
         raise ValueError(f"'{args.scenario}' is not a job scenario (kind: job); use "
                          "`drake-grind simulate` for it")
-    out = prepare_output_dir(Path(args.out) / scenario.name, overwrite=args.overwrite)
-    html = None if args.no_meshcat else _check_html(out / "replay.html")
-    result = _run_job(scenario, out, args.format, html, quiet=args.verbosity < 0,
-                      plots=not args.no_plots)
-    return _exit_code(result.metrics)
+    return _run_into(scenario, Path(args.out) / scenario.name, args,
+                     html_name=None if args.no_meshcat else "replay.html")
 
 
 def cmd_simulate(args) -> int:
-    from drake_grind.results import prepare_output_dir
     from drake_grind.scenarios import load_scenario
 
     scenario = load_scenario(args.scenario, args.set)
-    out = prepare_output_dir(Path(args.out) if args.out else Path("grind_out") / scenario.name,
-                             overwrite=args.overwrite)
-    html = _check_html(args.meshcat_html)
-    result = _simulate(scenario, out, args.format, meshcat_html=html, quiet=args.verbosity < 0,
-                       plots=not args.no_plots)
-    return _exit_code(result.metrics)
+    out = Path(args.out) if args.out else Path("grind_out") / scenario.name
+    return _run_into(scenario, out, args, html=_check_html(args.meshcat_html))

@@ -169,6 +169,9 @@ def _read_yaml(source: str) -> tuple[dict, str]:
         raise ScenarioError(_yaml_error(str(path), e)) from None
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: the top level must be a mapping of keys")
+    if source not in shipped and "name" not in data:
+        # a user's file without a name is named after the file (its output folder too)
+        data = {"name": path.stem, **data}
     return data, str(path)
 
 
