@@ -109,7 +109,9 @@ def save_meshcat_recording(visualizer, meshcat, path, *,
     if before_publish is not None:
         before_publish(meshcat)
     visualizer.PublishRecording()
-    Path(path).write_text(meshcat.StaticHtml())
+    from drake_grind.outputs import atomic_write_text
+
+    atomic_write_text(Path(path), meshcat.StaticHtml())  # never a truncated replay
 
 
 def final_supervisor_status(diagram, context):

@@ -28,7 +28,8 @@ def _no_duplicates(option: str, names) -> list:
     names = list(names)
     twice = sorted({n for n in names if names.count(n) > 1})
     if twice:
-        raise ValueError(f"{option}: {', '.join(twice)} given more than once; name each once")
+        shown = ", ".join(f"{n:g}" if isinstance(n, float) else str(n) for n in twice)
+        raise ValueError(f"{option}: {shown} given more than once; name each once")
     return names
 
 
