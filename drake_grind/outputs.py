@@ -29,6 +29,7 @@ and the free space on its disk.
 from __future__ import annotations
 
 import contextlib
+import fnmatch
 import json
 import logging
 import os
@@ -237,8 +238,12 @@ OUTPUT_NAMES = ("signals.npz", "signals.csv", "signals_detail.csv", "metrics.jso
                 "compare_force.png", "compare_bode.png", "position-step", "stiffness-step")
 
 
+#: Patterns of the outputs named after their content (``drake-grind pressure``'s plots).
+OUTPUT_PATTERNS = ("fig7b_*.png",)
+
+
 def _is_output(name: str, output_names) -> bool:
-    return name in output_names
+    return name in output_names or any(fnmatch.fnmatch(name, p) for p in OUTPUT_PATTERNS)
 
 
 def _check_destination(out: Path, overwrite: bool, output_names) -> None:

@@ -81,8 +81,9 @@ def test_overwrite_replaces_the_old_run_only_once_the_new_one_has_ended(tmp_path
     (out / "metrics.json").write_text('{"old": true}')
     (out / "signals.csv").write_text("old")
     (out / "my_notes.txt").write_text("keep me")
-    with pytest.raises(OutputDirError, match=r"already holds a run \(metrics.json, "
-                                             r"signals.csv\); pass --overwrite"):
+    (out / "fig7b_R200mm.png").write_text("an old run's plot that the new one does not draw")
+    with pytest.raises(OutputDirError, match=r"already holds a run \(fig7b_R200mm.png, "
+                                             r"metrics.json, signals.csv\); pass --overwrite"):
         with run_folder(out):
             pass
     # an interrupted new run: the old run is untouched

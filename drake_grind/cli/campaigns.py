@@ -217,31 +217,32 @@ def cmd_pressure(args) -> int:
 
     from drake_grind.cell.contact_pressure import sector_sweep
     from drake_grind.models.pressure_field import comparison_table, plot_pressure_annulus
-    from drake_grind.results import prepare_output_dir
+    from drake_grind.results import atomic_write_text, run_folder, save_figure
 
-    out = prepare_output_dir(args.out, overwrite=args.overwrite)
-    radii = [r * 1e-3 for r in args.radii]
-    bar = Progress("pressure", enabled=args.verbosity >= 0)
-    sweep = sector_sweep(radii, args.multiples, normal_force=args.force, blade=args.blade,
-                         mesh=args.mesh, progress=bar)
-    bar.close()
-    table = comparison_table(sweep.rows)
-    print(table)
-    (out / "pressure_table.md").write_text(table + "\n")
-    (out / "pressure_table.json").write_text(json.dumps(sweep.rows, indent=2) + "\n")
-    written = [out / "pressure_table.md", out / "pressure_table.json"]
-    middle = args.multiples[len(args.multiples) // 2]
-    for (label, m), field in sweep.fields.items():
-        if m == middle and field.penetration > 0.0:
-            png = out / f"fig7b_{label}.png"
-            plot_pressure_annulus(field, sweep.rig.wheel).savefig(png, dpi=110)
-            written.append(png)
+    with run_folder(args.out, overwrite=args.overwrite) as folder:
+        out = folder.path
+        radii = [r * 1e-3 for r in args.radii]
+        bar = Progress("pressure", enabled=args.verbosity >= 0)
+        sweep = sector_sweep(radii, args.multiples, normal_force=args.force, blade=args.blade,
+                             mesh=args.mesh, progress=bar)
+        bar.close()
+        table = comparison_table(sweep.rows)
+        print(table)
+        written = [atomic_write_text(out / "pressure_table.md", table + "\n"),
+                   atomic_write_text(out / "pressure_table.json",
+                                     json.dumps(sweep.rows, indent=2) + "\n")]
+        middle = args.multiples[len(args.multiples) // 2]
+        for (label, m), field in sweep.fields.items():
+            if m == middle and field.penetration > 0.0:
+                written.append(save_figure(plot_pressure_annulus(field, sweep.rig.wheel),
+                                           out / f"fig7b_{label}.png"))
+        folder.finish("completed")
     print(f"mesh {len(sweep.rig.mesh.tetrahedra)} tetrahedra, built in "
           f"{sweep.rig.build_time:.1f} s; hydroelastic modulus {sweep.rig.modulus:.3g} Pa over "
           f"H = {sweep.rig.foundation_depth * 1e3:.2f} mm; tilts x theta_min(R) "
           f"(the plane's x theta_min(1 m) = {math.degrees(sweep.rig.wheel.min_tilt_angle(1.0)):.2f}"
           " deg)")
-    print("wrote " + ", ".join(str(p) for p in written))
+    print("wrote " + _wrote(folder, written))
     return EXIT_COMPLETED
 
 
