@@ -145,3 +145,60 @@ def test_a_progress_bar_ends_at_its_last_step(caplog, monkeypatch):
     assert tty._bar is not None
     tty(1.0)
     assert tty._bar is None  # closed when the step ended, not when the run ends
+
+
+@pytest.mark.parametrize("after_s", [1.0, 2.0, 3.5])
+def test_ctrl_c_at_any_time_is_one_line_and_exit_1(tmp_path, after_s):
+    """A terminal's Ctrl-C (SIGINT) while pydrake loads, the job is planned or it runs: no
+    traceback (pydrake turns an interrupted import into ImportError and a 30-line trace
+    unless the signal waits for the import), exit 1, nothing that looks complete."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "o"
+    p = subprocess.Popen([sys.executable, "-m", "drake_grind", "run", "--out", str(out),
+                          "--no-plots"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    time.sleep(after_s)
+    p.send_signal(signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=120)
+    assert p.returncode == 1, stderr
+    assert "Traceback" not in stderr and "ImportError" not in stderr, stderr
+    assert "Could not initialize pydrake" not in stderr, stderr
+    assert not (out / "blade-patch").exists()
+    assert "interrupted" in stderr.strip().splitlines()[-1]
+
+
+def test_ctrl_c_inside_an_import_waits_for_it(monkeypatch):
+    import os
+    import signal
+    import types
+
+    from drake_grind.cli.common import _install_interrupt_handler
+
+    previous = signal.getsignal(signal.SIGINT)
+    sent = []
+    monkeypatch.setattr(os, "kill", lambda pid, sig: sent.append((pid, sig)))
+    try:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        _install_interrupt_handler()
+        handler = signal.getsignal(signal.SIGINT)
+        assert handler is not signal.default_int_handler
+        code = types.SimpleNamespace(co_filename="<frozen importlib._bootstrap>")
+        importing = types.SimpleNamespace(f_code=code, f_back=None)
+        user = types.SimpleNamespace(
+            f_code=types.SimpleNamespace(co_filename="drake_grind/cli/runs.py"),
+            f_back=importing)
+        handler(signal.SIGINT, user)  # inside an import: deferred, no exception
+        import time
+
+        time.sleep(0.2)
+        assert sent == [(os.getpid(), signal.SIGINT)]
+        plain = types.SimpleNamespace(f_code=user.f_code, f_back=None)
+        with pytest.raises(KeyboardInterrupt):
+            handler(signal.SIGINT, plain)
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -23,6 +23,7 @@ stopped the run (single runs; a campaign with ``--strict``).
 from __future__ import annotations
 
 import contextlib
+import signal
 import sys
 
 from drake_grind.cli.common import (  # noqa: F401  (the command line's public names)
@@ -32,6 +33,7 @@ from drake_grind.cli.common import (  # noqa: F401  (the command line's public n
     EXIT_STATUS_HELP,
     EXIT_STOPPED,
     Progress,
+    _install_interrupt_handler,
     _setup_logging,
     log,
 )
@@ -43,21 +45,25 @@ __all__ = ["main", "build_parser", "Progress", "EXIT_COMPLETED", "EXIT_INCOMPLET
 
 def main(argv=None) -> int:
     """Run the command line; returns the exit status (see :data:`EXIT_STATUS_HELP`)."""
-    import signal
-
     from drake_grind.outputs import OutputWriteError
 
-    args = build_parser().parse_args(argv)
+    previous = signal.getsignal(signal.SIGINT)
+    _install_interrupt_handler()
+    try:
+        parser = build_parser()
+    except KeyboardInterrupt:
+        log.error("drake-grind: interrupted; nothing was left looking complete")
+        return EXIT_INCOMPLETE
+    args = parser.parse_args(argv)
     # < 0 quiet, > 0 verbose; -v/-q count before and after the command
     args.verbosity = args.verbose + args.verbose_top - args.quiet - args.quiet_top
-    _setup_logging(args.verbosity)
     try:
+        _setup_logging(args.verbosity)
         return args.func(args)
-    except KeyboardInterrupt:
-        # A second Ctrl-C while the interpreter winds down (its imports, Meshcat's
-        # threads) must not print a traceback over the one line.
-        with contextlib.suppress(ValueError):  # not in the main thread
-            signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except (KeyboardInterrupt, ImportError) as e:
+        if isinstance(e, ImportError) and not isinstance(e.__cause__ or e.__context__,
+                                                         KeyboardInterrupt):
+            raise  # a real ImportError: a broken install, not an interruption
         log.error("drake-grind: interrupted; nothing was left looking complete")
         return EXIT_INCOMPLETE
     except OutputWriteError as e:  # the run's outputs could not be written: incomplete
@@ -69,6 +75,12 @@ def main(argv=None) -> int:
         msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
         log.error("drake-grind: error: %s", msg)
         return EXIT_BAD_INPUT
+    finally:
+        # The command line's process ends now: a second Ctrl-C while the interpreter winds
+        # down (Meshcat's threads, pydrake's teardown) must not print a traceback over the
+        # one line. Called from Python (argv given), the caller's handler comes back.
+        with contextlib.suppress(ValueError, TypeError):  # not in the main thread
+            signal.signal(signal.SIGINT, signal.SIG_IGN if argv is None else previous)
 
 
 if __name__ == "__main__":

@@ -106,6 +106,34 @@ def _setup_logging(verbosity: int) -> None:
     logging.getLogger("drake").setLevel(logging.INFO if verbosity > 0 else logging.WARNING)
 
 
+def _install_interrupt_handler() -> None:
+    """Ctrl-C as KeyboardInterrupt, but never in the middle of an import: pydrake's C++
+    modules turn an interruption of their initialisation into ``ImportError:
+    initialization failed`` and print a 30-line trace. Inside an import the signal is
+    deferred (sent again 50 ms later) until the import has finished. A SIGINT the parent
+    ignores stays ignored."""
+    import os
+    import signal
+    import threading
+
+    if signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        return
+
+    def handler(signum, frame):
+        f = frame
+        while f is not None:
+            if f.f_code.co_filename.startswith("<frozen importlib"):
+                threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT)).start()
+                return
+            f = f.f_back
+        raise KeyboardInterrupt
+
+    try:
+        signal.signal(signal.SIGINT, handler)
+    except ValueError:  # not the main thread (main() called from a thread): leave it
+        pass
+
+
 def _fmt(x, unit="", digits=3):
     if x is None:
         return "not settled" if unit == "s" else "n/a"
