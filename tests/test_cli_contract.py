@@ -20,6 +20,7 @@ from drake_grind.cli.common import Progress, _campaign_exit, _table_status
     (["stopped: force limit", "failed at t = 1 s: x"], True, True, 1),  # failed first
     (["completed", "interrupted at t = 2 s"], True, False, 1),
     (["completed", None], True, False, 1),  # a row that never ran
+    (["completed", "not run (interrupted)"], True, False, 1),  # experiment's word for it
     (["completed", "completed"], False, False, 1),  # the table misses rows
     (["completed", "incomplete: sensor lost"], True, False, 1),
 ])

@@ -291,7 +291,7 @@ def _set_progress(label, n_runs, n_proc, args) -> _SetProgress:
 
 def _unfinished(s: str) -> bool:
     """A row that did not run to its end (the campaign was interrupted, or it never ran)."""
-    return s == "not run" or s.startswith(("interrupted", "incomplete"))
+    return s.startswith(("not run", "interrupted", "incomplete"))
 
 
 def _table_status(statuses, complete: bool) -> str:
