@@ -11,11 +11,13 @@ range; the systems call it, so a bad value is caught before a simulation runs.
 
 
 import dataclasses as dc
+import math
 
 from drake_grind.validation import (
     check_choice,
     check_finite,
     check_int_range,
+    check_model_file,
     check_name,
     check_nonnegative,
     check_positive,
@@ -792,7 +794,9 @@ class ArmScenario:
 # The grinding job (blade patch, scan path, dynamic trajectory, material removal).
 # --------------------------------------------------------------------------------------
 
-WORKPIECE_KINDS = ("blade", "grid", "plate")
+WORKPIECE_KINDS = ("blade", "grid", "plate", "mesh")
+#: File types of ``workpiece.mesh_file`` (read by trimesh, models.mesh_surface).
+MESH_SUFFIXES = (".stl", ".obj", ".ply")
 PATH_KINDS = ("zigzag", "spiral", "hilbert")
 
 
@@ -800,8 +804,21 @@ PATH_KINDS = ("zigzag", "spiral", "hilbert")
 class WorkpieceConfig:
     """The workpiece surface and where its patch sits in front of the robot."""
 
-    kind: str = "blade"  # "blade" (parametric, the paper's envelope) | "grid" | "plate"
+    kind: str = "blade"  # "blade" (parametric, the paper's envelope) | "grid" | "plate" | "mesh"
     grid_file: str = ""  # kind "grid": CSV/NPY height grid of z over x, y in mm
+    # kind "mesh": a triangle mesh (STL, OBJ, PLY; a path or package://drake_grind/...) of the
+    # part, its unit ("m" or "mm"), and the patch to grind given in the mesh's frame: a point
+    # on the surface at the patch centre (mm), the outward normal there (out of the material),
+    # the direction of the patch's width (empty: the mesh's x axis) and its size [width,
+    # height] (mm). The patch is fitted by a least-squares bicubic spline with knots every
+    # mesh_knot_spacing_mm (models.mesh_surface).
+    mesh_file: str = ""
+    mesh_units: str = "m"
+    patch_point_mm: list[float] = dc.field(default_factory=list)
+    patch_normal: list[float] = dc.field(default_factory=list)
+    patch_x_axis: list[float] = dc.field(default_factory=list)
+    patch_size_mm: list[float] = dc.field(default_factory=list)
+    mesh_knot_spacing_mm: float = 50.0  # spline knot spacing, mm (2/3 of the wheel)
     # Patch (x0, y0, width, height) on the surface, mm; empty: the blade's paper patch.
     patch_mm: list[float] = dc.field(default_factory=list)
     # Where the patch centre's surface point lies in the robot base frame, m.
@@ -814,6 +831,14 @@ class WorkpieceConfig:
         check_choice(f"{prefix}.kind", self.kind, WORKPIECE_KINDS)
         if self.kind == "grid" and not self.grid_file:
             raise ValueError(f"{prefix}.grid_file must name a CSV/NPY file for kind: grid")
+        if self.kind == "mesh":
+            self._validate_mesh(prefix)
+        else:
+            for key in ("mesh_file", "patch_point_mm", "patch_normal", "patch_x_axis",
+                        "patch_size_mm"):
+                if getattr(self, key):
+                    raise ValueError(f"{prefix}.{key} is only used by kind: mesh (kind is "
+                                     f"{self.kind!r})")
         if self.patch_mm and len(self.patch_mm) != 4:
             raise ValueError(f"{prefix}.patch_mm must be [x0, y0, width, height] in mm, "
                              f"got {len(self.patch_mm)} entries")
@@ -826,6 +851,32 @@ class WorkpieceConfig:
         check_positive(f"{prefix}.k_e", self.k_e, "N/m")
         check_nonnegative(f"{prefix}.b_e", self.b_e, "N s/m")
         check_range(f"{prefix}.mu", self.mu, 0.0, 1.0)
+
+    def _validate_mesh(self, prefix: str) -> None:
+        check_model_file(f"{prefix}.mesh_file", self.mesh_file, MESH_SUFFIXES)
+        check_choice(f"{prefix}.mesh_units", self.mesh_units, ("m", "mm"))
+        if self.patch_mm:
+            raise ValueError(f"{prefix}.patch_mm is for the analytic and grid surfaces; a mesh "
+                             f"patch is patch_point_mm, patch_normal and patch_size_mm")
+        _check_vec3(f"{prefix}.patch_point_mm", self.patch_point_mm)
+        for key in ("patch_normal", "patch_x_axis"):
+            v = getattr(self, key)
+            if key == "patch_x_axis" and not v:
+                continue
+            _check_vec3(f"{prefix}.{key}", v)
+            if not math.hypot(*v) > 1e-9:
+                raise ValueError(f"{prefix}.{key} must be a non-zero direction, got {v}")
+        if len(self.patch_size_mm) != 2:
+            raise ValueError(f"{prefix}.patch_size_mm must be [width, height] in mm, got "
+                             f"{len(self.patch_size_mm)} entries")
+        for i, v in enumerate(self.patch_size_mm):
+            check_positive(f"{prefix}.patch_size_mm[{i}]", v, "mm")
+        check_range(f"{prefix}.mesh_knot_spacing_mm", self.mesh_knot_spacing_mm, 5.0, 500.0,
+                    "mm")
+
+    def mesh_path(self):
+        """The mesh file as a ``Path`` (a ``package://drake_grind/`` URL resolved)."""
+        return check_model_file("workpiece.mesh_file", self.mesh_file, MESH_SUFFIXES)
 
 
 @dc.dataclass

@@ -115,3 +115,44 @@ def check_empty_figure(fig, figsize):
     if fig.axes:
         raise ValueError(f"fig must be empty, it already has {len(fig.axes)} axes")
     return fig
+
+
+#: ROS package name of the project's models folder (``urdf/``, its ``package.xml``).
+PACKAGE_NAME = "drake_grind"
+
+
+def models_dir():
+    """The project's models folder, the ROS package ``drake_grind`` (robots, tool, fixtures,
+    example workpieces): inside the installed package (``drake_grind/urdf`` in a wheel), else
+    the repository's top-level ``urdf/`` (a source tree or an editable install)."""
+    from pathlib import Path
+
+    package = Path(__file__).resolve().parent
+    for candidate in (package / "urdf", package.parent / "urdf"):
+        if (candidate / "package.xml").is_file():
+            return candidate
+    raise FileNotFoundError(
+        f"the robot models (urdf/package.xml) are neither in {package / 'urdf'} nor in "
+        f"{package.parent / 'urdf'}: reinstall drake_grind (pip install .) from a clone")
+
+
+def check_model_file(name: str, value, suffixes):
+    """Return the file ``value`` names as a ``Path``: a path (absolute or relative to the
+    working directory) or a ``package://drake_grind/...`` URL (the models folder,
+    :func:`models_dir`); raise naming ``name`` unless it exists and ends in one of
+    ``suffixes`` (case-insensitive)."""
+    from pathlib import Path
+
+    if not isinstance(value, str) or not value:
+        raise ValueError(f"{name} must name a file ({', '.join(suffixes)}), got {value!r}")
+    prefix = f"package://{PACKAGE_NAME}/"
+    if value.startswith("package://") and not value.startswith(prefix):
+        raise ValueError(f"{name}: only {prefix}... URLs are resolved here, got {value!r}; "
+                         f"give a file path for another package's model")
+    path = models_dir() / value[len(prefix):] if value.startswith(prefix) else Path(value)
+    if path.suffix.lower() not in suffixes:
+        raise ValueError(f"{name} must end in one of {', '.join(suffixes)}, got {value!r}")
+    if not path.is_file():
+        raise ValueError(f"{name}: no such file '{value}'" +
+                         (f" ({path})" if str(path) != value else ""))
+    return path

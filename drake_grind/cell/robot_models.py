@@ -34,7 +34,6 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from pydrake.math import RigidTransform
@@ -50,31 +49,18 @@ from pydrake.multibody.tree import (
 )
 
 from drake_grind.validation import (
+    PACKAGE_NAME,
     check_choice,
     check_finite_array,
     check_nonnegative,
     check_positive,
     check_range,
+    models_dir,
 )
 
-
-def _models_dir() -> Path:
-    """The robot models (the ROS package ``drake_grind``): inside the installed package
-    (``drake_grind/urdf`` in a wheel), else the repository's top-level ``urdf/`` (a source
-    tree or an editable install)."""
-    package = Path(__file__).resolve().parents[1]
-    for candidate in (package / "urdf", package.parent / "urdf"):
-        if (candidate / "package.xml").is_file():
-            return candidate
-    raise FileNotFoundError(
-        f"the robot models (urdf/package.xml) are neither in {package / 'urdf'} nor in "
-        f"{package.parent / 'urdf'}: reinstall drake_grind (pip install .) from a clone")
-
-
-#: The robot models' folder: the ROS package ``drake_grind`` (see :func:`_models_dir`).
-MODELS_DIR = _models_dir()
-#: ROS package name of :data:`MODELS_DIR` (its ``package.xml``).
-PACKAGE_NAME = "drake_grind"
+#: The robot models' folder: the ROS package :data:`PACKAGE_NAME` (``drake_grind``, see
+#: :func:`drake_grind.validation.models_dir`).
+MODELS_DIR = models_dir()
 KR16_URL = f"package://{PACKAGE_NAME}/kr16/kr16.urdf"
 GRINDER_URL = f"package://{PACKAGE_NAME}/tool/grinder.urdf"
 PLATE_URL = f"package://{PACKAGE_NAME}/fixtures/plate.urdf"

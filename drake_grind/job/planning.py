@@ -12,8 +12,10 @@ import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
+from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS
 from drake_grind.config import JobScenario
 from drake_grind.job.paths import hilbert_path, spiral_path, tcp_poses, zigzag_path
+from drake_grind.models.mesh_surface import MeshPatchSurface
 from drake_grind.models.workpiece import BladeSurface, HeightGridSurface, Plane
 
 __all__ = ["JobPlan", "plan_job"]
@@ -55,6 +57,13 @@ def _build_surface(scenario: JobScenario):
         (x0, x1), (y0, y1) = surface.x_range, surface.y_range
         default_patch = (x0 + 0.05 * (x1 - x0), y0 + 0.05 * (y1 - y0),
                          0.9 * (x1 - x0), 0.9 * (y1 - y0))
+    elif wp.kind == "mesh":
+        surface = MeshPatchSurface.load(
+            wp.mesh_path(), units=wp.mesh_units, patch_point=1e-3 * np.asarray(wp.patch_point_mm),
+            patch_normal=wp.patch_normal, patch_size=1e-3 * np.asarray(wp.patch_size_mm),
+            patch_x_axis=wp.patch_x_axis or None, knot_spacing=1e-3 * wp.mesh_knot_spacing_mm,
+            margin=WHEEL_OUTER_RADIUS, wheel_diameter=2.0 * WHEEL_OUTER_RADIUS)
+        default_patch = surface.patch
     else:
         surface = Plane(x_range=(-0.5, 0.5), y_range=(-0.5, 0.5))
         default_patch = (-0.1, -0.15, 0.2, 0.3)
