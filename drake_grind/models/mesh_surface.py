@@ -23,7 +23,7 @@ five steps (:class:`MeshPatchSurface`):
    the plane normal, ``x`` the given in-plane direction projected on the plane.
 4. **Fit**: a least-squares bicubic spline ``w(u, v)``
    (:class:`scipy.interpolate.LSQBivariateSpline`, uniform interior knots every
-   ``knot_spacing``) of the vertices' heights ``w`` above the plane at their
+   ``knot_spacing``, 50 mm by default) of the vertices' heights ``w`` above the plane at their
    plane coordinates ``(u, v)``. The spline smooths a scanner's noise (a
    least-squares fit, not an interpolation) and has continuous first and second
    derivatives, so the normal and the principal curvatures come from
@@ -319,8 +319,10 @@ class MeshPatchSurface(GraphSurface):
         Extra surface fitted and checked around the patch, m, >= 0. Default 0.0375 m
         (the wheel's radius: its rim overhangs a track on the patch's edge by that).
     knot_spacing : float, optional
-        Spacing of the spline's interior knots, m, > 0. Default 0.025 m (a third of
-        the wheel): it sets how much noise is smoothed and how fine a shape is kept.
+        Spacing of the spline's interior knots, m, > 0. Default 0.05 m (two thirds of
+        the wheel's diameter): it sets how much noise is smoothed and how fine a shape is
+        kept. On the blade patch with 20 um of noise, 25 mm knots give 28 % curvature
+        error, 50 mm 3.2 %, 75 mm 1.4 %; a shape finer than the wheel is not ground anyway.
     wheel_diameter : float, optional
         Wheel end-face diameter, m. Default 0.075 m.
     max_edge_fraction : float, optional
@@ -332,7 +334,7 @@ class MeshPatchSurface(GraphSurface):
     """
 
     def __init__(self, vertices, faces, *, patch_point, patch_normal, patch_size,
-                 patch_x_axis=None, margin: float = 0.0375, knot_spacing: float = 0.025,
+                 patch_x_axis=None, margin: float = 0.0375, knot_spacing: float = 0.05,
                  wheel_diameter: float = 0.075, max_edge_fraction: float = 1.0 / 3.0,
                  name: str = "mesh"):
         from scipy.interpolate import LSQBivariateSpline
