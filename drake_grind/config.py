@@ -797,7 +797,7 @@ class ArmScenario:
 WORKPIECE_KINDS = ("blade", "grid", "plate", "mesh")
 #: File types of ``workpiece.mesh_file`` (read by trimesh, models.mesh_surface).
 MESH_SUFFIXES = (".stl", ".obj", ".ply")
-PATH_KINDS = ("zigzag", "spiral", "hilbert")
+PATH_KINDS = ("zigzag", "spiral", "hilbert", "slicer")
 
 
 @dc.dataclass
@@ -883,11 +883,14 @@ class WorkpieceConfig:
 class PathConfig:
     """The scan path over the patch and how the TCP moves along it."""
 
-    kind: str = "zigzag"  # "zigzag" | "spiral" | "hilbert"
+    # "zigzag" | "spiral" | "hilbert" | "slicer" (noether's plane slicer: parallel cuts of
+    # the surface at track_spacing_mm, each resampled every grinding_step_mm along the surface)
+    kind: str = "zigzag"
     track_spacing_mm: float = 20.0  # between tracks (paper: 20 mm)
     grinding_step_mm: float = 25.0  # between taught points along a track (paper: 25 mm)
     feed_step_mm: float = 20.0  # between taught points of the move to the next track (20 mm)
     hilbert_order: int = 3  # order of the Hilbert curve (kind hilbert)
+    slicer_angle_deg: float = 0.0  # kind slicer: direction of the cuts from the patch's x, deg
     # TCP speed along the path, m/s (the paper: 20 passes of ~3 m in 672 s; our zigzag's
     # taught path over the blade patch is 3.63 m)
     feed_speed: float = 0.09
@@ -907,6 +910,7 @@ class PathConfig:
         check_positive(f"{prefix}.grinding_step_mm", self.grinding_step_mm, "mm")
         check_positive(f"{prefix}.feed_step_mm", self.feed_step_mm, "mm")
         check_int_range(f"{prefix}.hilbert_order", self.hilbert_order, 1, 8)
+        check_range(f"{prefix}.slicer_angle_deg", self.slicer_angle_deg, -90.0, 90.0, "deg")
         check_range(f"{prefix}.feed_speed", self.feed_speed, 0.0, 1.0, "m/s",
                     low_inclusive=False)
         check_range(f"{prefix}.turnaround_acceleration", self.turnaround_acceleration, 0.0,

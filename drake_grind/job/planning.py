@@ -15,6 +15,7 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS
 from drake_grind.config import JobScenario
 from drake_grind.job.paths import hilbert_path, spiral_path, tcp_poses, zigzag_path
+from drake_grind.job.slicer import plane_slicer_path
 from drake_grind.models.mesh_surface import MeshPatchSurface
 from drake_grind.models.workpiece import BladeSurface, HeightGridSurface, Plane
 
@@ -78,8 +79,13 @@ def _build_surface(scenario: JobScenario):
     return surface, patch
 
 
-def _make_path(scenario: JobScenario, patch):
+def _make_path(scenario: JobScenario, surface, patch):
     pc = scenario.path
+    if pc.kind == "slicer":
+        return plane_slicer_path(surface, patch, spacing=1e-3 * pc.track_spacing_mm,
+                                 step=1e-3 * pc.grinding_step_mm,
+                                 angle_deg=pc.slicer_angle_deg,
+                                 feed_step=1e-3 * pc.feed_step_mm)
     if pc.kind == "zigzag":
         return zigzag_path(patch, track_spacing=1e-3 * pc.track_spacing_mm,
                            grinding_step=1e-3 * pc.grinding_step_mm,
@@ -116,7 +122,7 @@ def plan_job(scenario: JobScenario) -> JobPlan:
     """
     scenario.validate()
     surface, patch = _build_surface(scenario)
-    path = _make_path(scenario, patch)
+    path = _make_path(scenario, surface, patch)
     X_WP, p_c = _placement(surface, patch, scenario.workpiece.patch_centre_xyz)
     taught = tcp_poses(surface, path, tilt_margin_deg=scenario.path.tilt_margin_deg, X_WP=X_WP)
     forward = list(taught.X_WT)

@@ -1,0 +1,90 @@
+"""The plane-slicer raster: cuts at the track spacing, resampled along the surface."""
+
+import math
+
+import numpy as np
+import pytest
+
+from drake_grind.job.planning import plan_job
+from drake_grind.job.slicer import plane_slicer_path
+from drake_grind.models.workpiece import Cylinder, Plane
+from drake_grind.scenarios import load_scenario
+
+PATCH = (0.0, 0.0, 0.2, 0.3)
+
+
+def test_cuts_along_x_on_a_plane_are_the_raster_of_the_patch():
+    p = plane_slicer_path(Plane(), PATCH, spacing=0.02, step=0.025)
+    tracks = p.runs("track")
+    # 300 mm across at <= 20 mm: 15 cuts at 20 mm, inset 10 mm from each edge.
+    assert p.meta["n_tracks"] == len(tracks) == 15
+    np.testing.assert_allclose([t[0, 1] for t in tracks], 0.01 + 0.02 * np.arange(15),
+                               atol=1e-12)
+    for k, t in enumerate(tracks):
+        # Each cut spans the patch (x from 0 to 0.2), alternately, at 8 equal 25 mm steps.
+        np.testing.assert_allclose(t[[0, -1], 0], [0.0, 0.2] if k % 2 == 0 else [0.2, 0.0],
+                                   atol=1e-12)
+        np.testing.assert_allclose(np.linalg.norm(np.diff(t, axis=0), axis=1), 0.025,
+                                   rtol=1e-9)
+    # One feed segment joins each cut to the next: 14 of them, 20 mm each.
+    np.testing.assert_allclose(p.segment_lengths("feed"), 0.02, rtol=1e-9)
+    assert len(p.segment_lengths("feed")) == 14
+
+
+def test_a_raster_at_an_angle_stays_in_the_patch_with_equal_pitch():
+    p = plane_slicer_path(Plane(), PATCH, spacing=0.02, step=0.025, angle_deg=30.0,
+                          feed_step=0.005)
+    x0, y0, w, h = PATCH
+    assert np.all((p.xy[:, 0] >= x0 - 1e-12) & (p.xy[:, 0] <= x0 + w + 1e-12))
+    assert np.all((p.xy[:, 1] >= y0 - 1e-12) & (p.xy[:, 1] <= y0 + h + 1e-12))
+    a = math.radians(30.0)
+    c = np.array([-math.sin(a), math.cos(a)])
+    offsets = [t @ c for t in p.runs("track")]
+    for o in offsets:                      # every cut is one plane: constant offset
+        np.testing.assert_allclose(o, o[0], atol=1e-12)
+    pitch = np.diff([o[0] for o in offsets])
+    np.testing.assert_allclose(pitch, pitch[0], rtol=1e-9)
+    assert 0.0 < pitch[0] <= 0.02
+    # The feed moves are split at <= 5 mm.
+    assert p.segment_lengths("feed").max() <= 0.005 + 1e-12
+
+
+def test_cuts_across_a_cylinder_are_resampled_along_its_arc():
+    # A convex cylinder of radius R with its axis along y: a cut along x is a circular arc
+    # of length R (asin(x1 / R) - asin(x0 / R)); equal steps of arc length are equal chords.
+    R = 0.25
+    cyl = Cylinder(R, axis="y", concave=False, x_range=(-0.12, 0.12), y_range=(-0.1, 0.1))
+    patch = (-0.1, -0.05, 0.2, 0.1)
+    p = plane_slicer_path(cyl, patch, spacing=0.02, step=0.025)
+    arc = R * (math.asin(0.1 / R) - math.asin(-0.1 / R))
+    np.testing.assert_allclose(p.meta["arc_lengths"], arc, rtol=1e-6)
+    n = math.ceil(arc / 0.025)
+    for t in p.runs("track"):
+        assert len(t) == n + 1
+        chords = np.linalg.norm(np.diff(cyl.point(t[:, 0], t[:, 1]), axis=0), axis=1)
+        np.testing.assert_allclose(chords, 2 * R * math.sin(arc / n / (2 * R)), rtol=1e-5)
+    # The steps in the plane shrink where the surface slopes (toward |x| = 0.1).
+    t = p.runs("track")[0]
+    dx = np.abs(np.diff(t[:, 0]))
+    assert dx[0] < dx[len(dx) // 2]
+
+
+def test_bad_arguments_name_the_field():
+    with pytest.raises(ValueError, match=r"angle_deg must be in \[-90.0, 90.0\] deg"):
+        plane_slicer_path(Plane(), PATCH, spacing=0.02, step=0.025, angle_deg=120.0)
+    with pytest.raises(ValueError, match="spacing must be > 0 m"):
+        plane_slicer_path(Plane(), PATCH, spacing=0.0, step=0.025)
+    with pytest.raises(ValueError, match="path.slicer_angle_deg must be in"):
+        load_scenario("blade-mesh", ["path.kind=slicer", "path.slicer_angle_deg=100"])
+
+
+def test_slicer_on_the_mesh_plans_the_tool_axis_and_tilt_like_the_zigzag():
+    zig = plan_job(load_scenario("blade-mesh"))
+    sl = plan_job(load_scenario("blade-mesh", ["path.kind=slicer"]))
+    assert sl.path.kind == "slicer" and sl.path.meta["n_tracks"] == 15
+    # The same patch and curvature: theta_min over the slicer's points spans the zigzag's.
+    lo, hi = zig.taught.tilt_angle.min(), zig.taught.tilt_angle.max()
+    assert lo - 5e-4 <= sl.taught.tilt_angle.min() and sl.taught.tilt_angle.max() <= hi + 5e-4
+    # Along the surface, the steps of a cut are <= 25 mm (the grinding step).
+    steps = np.asarray(sl.path.meta["grinding_steps"])
+    assert np.all(steps <= 0.025 + 1e-12) and np.all(steps > 0.02)
