@@ -677,8 +677,20 @@ class SurfaceConfig:
 
 @dc.dataclass
 class RobotArmConfig:
-    """The robot: its interface rate, joint servos and tracking limit (every cell and job)."""
+    """The robot: its model, where it stands, its interface rate, joint servos and tracking
+    limit (every cell and job)."""
 
+    # The arm: a URDF or SDF (a path or package://drake_grind/...) with six actuated revolute
+    # joints; its joint limits are read from it. Default the project's KR 16; the project
+    # also ships a UR10e-class arm, package://drake_grind/ur10e/ur10e.urdf.
+    model: str = "package://drake_grind/kr16/kr16.urdf"
+    base_frame: str = "base_link"  # the arm's frame welded to the floor
+    flange_frame: str = "flange"  # the tool flange (+z out of it): the F/T sensor mounts here
+    # Pose of base_frame in the cell: x, y, z (m) and roll, pitch, yaw (deg).
+    base_pose: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    # Home configuration, deg (6): where the inverse kinematics starts from (it picks the
+    # arm's elbow and wrist configuration); empty: the KR 16's home (required for another arm).
+    start_joint_deg: list[float] = dc.field(default_factory=list)
     interface_period: float = 0.004  # robot-interface cycle (KUKA RSI 4 ms), s
     plant_time_step: float = 0.001  # MultibodyPlant discrete step, s
     max_correction_per_cycle_mm: float = 0.05  # largest TCP target step per cycle, mm (12.5 mm/s)
@@ -689,6 +701,25 @@ class RobotArmConfig:
     tracking_error_limit_mm: float = 5.0  # |TCP target - DiffIK pose| that aborts the run, mm
 
     def validate(self, prefix: str = "arm", controller_period: float | None = None) -> None:
+        check_model_file(f"{prefix}.model", self.model, (".urdf", ".sdf"))
+        for key in ("base_frame", "flange_frame"):
+            if not getattr(self, key):
+                raise ValueError(f"{prefix}.{key} must name a frame of the arm model")
+        if len(self.base_pose) != 6:
+            raise ValueError(f"{prefix}.base_pose must be [x, y, z (m), roll, pitch, yaw "
+                             f"(deg)], got {len(self.base_pose)} entries")
+        for i, v in enumerate(self.base_pose):
+            check_finite(f"{prefix}.base_pose[{i}]", v)
+        if self.start_joint_deg:
+            if len(self.start_joint_deg) != 6:
+                raise ValueError(f"{prefix}.start_joint_deg must have 6 entries (deg), got "
+                                 f"{len(self.start_joint_deg)}")
+            for i, v in enumerate(self.start_joint_deg):
+                check_range(f"{prefix}.start_joint_deg[{i}]", v, -720.0, 720.0, "deg")
+        elif self.model != RobotArmConfig.model:
+            raise ValueError(f"{prefix}.start_joint_deg must be given (6 joint angles, deg) "
+                             f"for an arm other than the KR 16 ({prefix}.model = "
+                             f"{self.model!r}): the inverse kinematics starts there")
         check_range(f"{prefix}.interface_period", self.interface_period, 0.0, 0.1, "s",
                     low_inclusive=False)
         check_range(f"{prefix}.plant_time_step", self.plant_time_step, 0.0, 0.01, "s",

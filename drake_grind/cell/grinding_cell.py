@@ -37,7 +37,6 @@ from drake_grind.cell.robot_models import (
     WHEEL_OUTER_RADIUS,
     add_arm_plant,
     add_fixture,
-    home_joint_positions,
     static_sag,
 )
 from drake_grind.config import ArmScenario, RobotArmConfig
@@ -130,7 +129,7 @@ def solve_start_configuration(plant: MultibodyPlant, arm_model, X_WT: RigidTrans
                              X_WT.translation() + position_tol)
     ik.AddOrientationConstraint(tcp, RotationMatrix(), plant.world_frame(), X_WT.rotation(),
                                 angle_tol)
-    guess = home_joint_positions() if q_guess is None else np.asarray(q_guess)
+    guess = arm_model.q_home if q_guess is None else np.asarray(q_guess)
     prog = ik.get_mutable_prog()
     prog.AddQuadraticErrorCost(np.eye(len(guess)) * 1e-3, guess, q)
     # A local solver: also try the wrist turned half a turn (A6, then A4 and A6), which

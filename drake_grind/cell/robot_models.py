@@ -31,12 +31,13 @@ weight as a real sensor does.
 
 from __future__ import annotations
 
+import dataclasses as dc
 import math
 import numbers
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.multibody.tree import (
@@ -170,6 +171,9 @@ class ArmModel:
         Mass outboard of the measuring joint, kg (from the plant).
     tool_com_S : numpy.ndarray
         Its centre of mass, position from So expressed in S, m.
+    q_home : numpy.ndarray
+        The arm's home (start) configuration, rad: the starting guess of the inverse
+        kinematics (:func:`home_joint_positions` for the KR 16).
     """
 
     arm: ModelInstanceIndex
@@ -184,16 +188,21 @@ class ArmModel:
     X_ST: RigidTransform
     tool_mass: float
     tool_com_S: np.ndarray
+    q_home: np.ndarray = dc.field(default_factory=lambda: home_joint_positions())
 
 
 def add_grinding_arm(plant: MultibodyPlant, *, X_WB: RigidTransform = _IDENTITY,
-                     parser: Parser | None = None) -> ArmModel:
-    """Add the KR 16 arm with the F/T sensor and grinder to ``plant``.
+                     parser: Parser | None = None, model: str = KR16_URL,
+                     base_frame: str = "base_link", flange_frame: str = "flange",
+                     q_home=None) -> ArmModel:
+    """Add a 6-axis arm (by default the KR 16) with the F/T sensor and grinder to ``plant``.
 
-    Loads ``kr16.urdf`` and ``grinder.urdf``, welds ``base_link`` to the world at ``X_WB``,
-    welds the sensor's mounting face (``ft_sensor`` body frame) to ``flange`` with identity
-    pose, adds the TCP frame ``tcp`` on the tool body at :data:`X_ST`, and disables gravity
-    for the arm instance only (see the module docstring).
+    Loads ``model`` and ``grinder.urdf``, welds the arm's ``base_frame`` to the world at
+    ``X_WB``, welds the sensor's mounting face (``ft_sensor`` body frame) to the arm's
+    ``flange_frame`` with identity pose, adds the TCP frame ``tcp`` on the tool body at
+    :data:`X_ST`, and disables gravity for the arm instance only (see the module
+    docstring). Any URDF or SDF with six actuated revolute joints in a chain serves; its
+    position, velocity and effort limits are the plant's (Drake reads them from the file).
 
     Parameters
     ----------
@@ -205,6 +214,14 @@ def add_grinding_arm(plant: MultibodyPlant, *, X_WB: RigidTransform = _IDENTITY,
     parser : Parser, optional
         The parser to use (its package map gets ``drake_grind`` if missing); by default
         :func:`make_parser`.
+    model : str, optional
+        The arm: a file path or a ``package://`` URL (``package://drake_grind/...`` is this
+        project's models folder). Default the KR 16 (:data:`KR16_URL`).
+    base_frame, flange_frame : str, optional
+        The arm's frame welded to the world, and its tool flange (+z out of the flange,
+        where the sensor mounts). Defaults ``base_link`` and ``flange``.
+    q_home : array_like, optional
+        Home configuration, rad (6). Default :func:`home_joint_positions` (the KR 16's).
 
     Returns
     -------
@@ -215,7 +232,8 @@ def add_grinding_arm(plant: MultibodyPlant, *, X_WB: RigidTransform = _IDENTITY,
     Raises
     ------
     ValueError
-        If ``X_WB`` is not a RigidTransform.
+        If ``X_WB`` is not a RigidTransform, the model has not six actuated revolute joints,
+        or a frame is missing (the message names the file and lists its frames).
     RuntimeError
         If the plant is finalised, or the models are already in it (their names collide).
     """
@@ -227,11 +245,42 @@ def add_grinding_arm(plant: MultibodyPlant, *, X_WB: RigidTransform = _IDENTITY,
         parser = make_parser(plant)
     else:
         _register_package(parser)
-    (arm,) = parser.AddModelsFromUrl(KR16_URL)
+    name = model.rsplit("/", 1)[-1]
+    try:
+        if model.startswith("package://"):
+            arms = parser.AddModelsFromUrl(model)
+        else:
+            arms = parser.AddModels(model)
+    except RuntimeError as e:
+        raise ValueError(f"{name}: the arm model cannot be loaded: {e}") from None
+    if len(arms) != 1:
+        raise ValueError(f"{name}: the arm model must hold one model, it holds {len(arms)}")
+    (arm,) = arms
     (tool,) = parser.AddModelsFromUrl(GRINDER_URL)
+    frames = {plant.get_frame(i).name() for i in plant.GetFrameIndices(arm)}
+    for role, fname in (("arm.base_frame", base_frame), ("arm.flange_frame", flange_frame)):
+        if fname not in frames:
+            raise ValueError(f"{name}: {role} '{fname}' is not a frame of the arm; its frames: "
+                             f"{', '.join(sorted(frames))}")
+    joints = [plant.get_joint(i) for i in plant.GetJointIndices(arm)]
+    moving = [j for j in joints if j.num_positions() > 0]
+    revolute = [j for j in moving if j.type_name() == "revolute"]
+    if len(moving) != 6 or len(revolute) != 6:
+        raise ValueError(f"{name}: a grinding arm has six revolute joints; this model has "
+                         f"{len(revolute)} revolute of {len(moving)} moving joints "
+                         f"({', '.join(j.name() for j in moving) or 'none'})")
+    actuated = {plant.get_joint_actuator(a).joint().index()
+                for a in plant.GetJointActuatorIndices() if
+                plant.get_joint_actuator(a).model_instance() == arm}
+    missing = [j.name() for j in revolute if j.index() not in actuated]
+    if missing:
+        raise ValueError(f"{name}: joints {missing} have no actuator (a URDF needs a "
+                         f"<transmission> per joint, an SDF a <drake:...> actuator or effort "
+                         f"limit)")
+    revolute.sort(key=lambda j: j.position_start())
 
-    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base_link", arm), X_WB)
-    flange_frame = plant.GetFrameByName("flange", arm)
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(base_frame, arm), X_WB)
+    flange_frame = plant.GetFrameByName(flange_frame, arm)
     sensor_body = plant.GetBodyByName("ft_sensor", tool)
     plant.WeldFrames(flange_frame, sensor_body.body_frame(), RigidTransform())
 
@@ -249,7 +298,7 @@ def add_grinding_arm(plant: MultibodyPlant, *, X_WB: RigidTransform = _IDENTITY,
     return ArmModel(
         arm=arm,
         tool=tool,
-        joint_names=list(ARM_JOINT_NAMES),
+        joint_names=[j.name() for j in revolute],
         flange_frame=flange_frame,
         sensor_body=sensor_body,
         tool_body=tool_body,
@@ -259,6 +308,7 @@ def add_grinding_arm(plant: MultibodyPlant, *, X_WB: RigidTransform = _IDENTITY,
         X_ST=RigidTransform(X_ST),
         tool_mass=float(tool_body.default_mass()),
         tool_com_S=np.array(tool_body.default_com(), dtype=float),
+        q_home=home_joint_positions() if q_home is None else np.asarray(q_home, dtype=float),
     )
 
 
@@ -506,7 +556,12 @@ def add_arm_plant(builder, scenario):
     # step about to be taken from the current state, so the sensor has a true
     # reading at initialisation too (sampled ports are zero until the first step).
     plant.SetUseSampledOutputPorts(False)
-    arm_model = add_grinding_arm(plant)
+    a = scenario.arm
+    x, y, z, roll, pitch, yaw = a.base_pose
+    X_WB = RigidTransform(RollPitchYaw(np.radians([roll, pitch, yaw])), [x, y, z])
+    arm_model = add_grinding_arm(
+        plant, X_WB=X_WB, model=a.model, base_frame=a.base_frame, flange_frame=a.flange_frame,
+        q_home=np.radians(a.start_joint_deg) if a.start_joint_deg else None)
     set_joint_pd_gains(plant, arm_model, scenario.arm.joint_kp, scenario.arm.joint_kd)
     return plant, scene_graph, arm_model
 

@@ -125,6 +125,10 @@ def job_metrics(r: JobResult, wall_time_s: float | None) -> dict:
     and ``removal_depth_std_um`` over those, ``removal_uniformity_cv``,
     ``overgrind_depth_um``, ``removed_volume_mm3``.
 
+    A mesh workpiece adds its fit (:meth:`~drake_grind.models.mesh_surface.MeshPatchSurface.
+    residual_summary`): ``mesh_fit_rms_um``, ``mesh_fit_max_um``, ``mesh_n_fit_points``,
+    ``mesh_n_triangles``, ``mesh_max_edge_mm``.
+
     Also ``real_time_factor``, ``t_first_contact_s`` and ``impact_peak_N`` (the largest
     true force from first contact until the motion starts), and the safety keys of
     :func:`drake_grind.metrics.safety_metrics` (``status``, ``safety_events``,
@@ -199,6 +203,9 @@ def job_metrics(r: JobResult, wall_time_s: float | None) -> dict:
     impact = ((np.arange(r.t.size) >= i0) & (r.t < t0) if i0 is not None
               else np.zeros(r.t.size, bool))
     m["impact_peak_N"] = float(r.force[impact].max()) if impact.any() else None
+    fit = getattr(r.plan.surface, "residual_summary", None)
+    if fit is not None:  # a mesh workpiece: how well the spline fits the mesh under the patch
+        m.update({f"mesh_{k}": v for k, v in fit().items()})
     m.update(safety_metrics(r.t, r.force, r.position, r.status, run_status=r.run_status,
                             final=getattr(r, "final_status", None)))
     if wall_time_s:
