@@ -277,7 +277,16 @@ def add_grinding_arm(plant: MultibodyPlant, *, X_WB: RigidTransform = _IDENTITY,
         raise ValueError(f"{name}: joints {missing} have no actuator (a URDF needs a "
                          f"<transmission> per joint, an SDF a <drake:...> actuator or effort "
                          f"limit)")
-    revolute.sort(key=lambda j: j.position_start())
+    # Base to flange: each joint's depth is the number of joints between it and the base.
+    by_child = {j.child_body().index(): j for j in joints}
+
+    def depth(j):
+        n, body = 0, j.parent_body().index()
+        while body in by_child:
+            n, body = n + 1, by_child[body].parent_body().index()
+        return n
+
+    revolute.sort(key=depth)
 
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(base_frame, arm), X_WB)
     flange_frame = plant.GetFrameByName(flange_frame, arm)
