@@ -484,6 +484,8 @@ class MeshPatchSurface(GraphSurface):
         # 5. Residual over the domain.
         dom = (np.abs(u) <= half[0]) & (np.abs(v) <= half[1])
         r = w[dom] - spline.ev(u[dom], v[dom])
+        self._residual = np.column_stack([u[dom], v[dom], r])
+        self._residual.flags.writeable = False
         self.fit_rms = float(np.sqrt(np.mean(r * r)))
         self.fit_max = float(np.max(np.abs(r)))
         self.n_fit_points = int(len(u))
@@ -565,6 +567,54 @@ class MeshPatchSurface(GraphSurface):
         return {"fit_rms_um": 1e6 * self.fit_rms, "fit_max_um": 1e6 * self.fit_max,
                 "n_fit_points": self.n_fit_points, "n_triangles": self.n_triangles,
                 "max_edge_mm": 1e3 * self.max_edge}
+
+    @property
+    def residuals(self) -> np.ndarray:
+        """``(k, 3)``: plane coordinates ``u``, ``v`` (m) of the vertices over the domain and
+        their residual ``w - fit`` along the plane normal (m), read-only."""
+        return self._residual
+
+    def plot_fit(self, fig=None):
+        """The fitted surface and its residual, for an engineer checking a scan (axes in mm).
+
+        Left: the fitted height above the best-fit plane (mm) over the domain, with the
+        patch outlined. Right: the residual of every vertex (um), its RMS and largest in
+        the title.
+
+        Parameters
+        ----------
+        fig : matplotlib.figure.Figure, optional
+            An empty figure; default a new 11 x 4.5 in one.
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        from matplotlib.patches import Rectangle
+
+        from drake_grind.validation import check_empty_figure
+
+        fig = check_empty_figure(fig, (11.0, 4.5))
+        ax1, ax2 = fig.subplots(1, 2, sharey=True)
+        (x0, x1), (y0, y1) = self.x_range, self.y_range
+        X, Y = np.meshgrid(np.linspace(x0, x1, 121), np.linspace(y0, y1, 121))
+        cf = ax1.contourf(1e3 * X, 1e3 * Y, 1e3 * self.height(X, Y), levels=20, cmap="viridis")
+        fig.colorbar(cf, ax=ax1, label="height above the best-fit plane (mm)")
+        u, v, r = self._residual.T
+        lim = float(np.max(np.abs(r))) * 1e6 or 1.0
+        sc = ax2.scatter(1e3 * u, 1e3 * v, c=1e6 * r, s=2, cmap="RdBu_r", vmin=-lim, vmax=lim)
+        fig.colorbar(sc, ax=ax2, label="residual along the normal (µm)")
+        px, py, pw, ph = (1e3 * c for c in self.patch)
+        for ax in (ax1, ax2):
+            ax.add_patch(Rectangle((px, py), pw, ph, fill=False, edgecolor="k", lw=1.5))
+            ax.set_xlabel("x on the fitted plane (mm)")
+            ax.set_aspect("equal")
+        ax1.set_ylabel("y on the fitted plane (mm)")
+        ax1.set_title(f"{self.name}: bicubic fit, knots every {1e3 * self.knot_spacing:g} mm "
+                      f"(patch outlined)", fontsize=9)
+        ax2.set_title(f"residual: RMS {1e6 * self.fit_rms:.1f} µm, max {1e6 * self.fit_max:.1f} "
+                      f"µm, {len(u)} vertices", fontsize=9)
+        return fig
 
     # --- evaluation ----------------------------------------------------------------------
     def _ev(self, x, y, dx, dy):
