@@ -44,7 +44,8 @@ def test_bad_1d_inputs_name_the_field(overrides, match):
 
 
 @pytest.mark.parametrize("overrides, match", [
-    (["arm.tilt_deg=25"], r"unknown key 'arm.tilt_deg'; allowed keys here: interface_period"),
+    (["arm.tilt_deg=25"], r"unknown key 'arm.tilt_deg'; allowed keys here: base_frame, "
+     r"base_pose, flange_frame, interface_period"),
     (["arm.tcp_start_xyz=[1, 0, 0.5]"], r"unknown key 'arm.tcp_start_xyz'"),
     (["sensor.rate_hz=0.5"], r"sensor.rate_hz must be in \[100.0, 100000.0\] Hz, got 0.5 Hz"),
     (["passes=1000"], r"passes must be an integer in \[1, 100\]"),
