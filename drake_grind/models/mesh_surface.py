@@ -47,7 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_grind.config import MESH_SUFFIXES
-from drake_grind.models.workpiece import GraphSurface
+from drake_grind.models.workpiece import SplineGraphSurface
 from drake_grind.validation import check_finite_array, check_positive, check_range
 
 __all__ = ["MESH_SUFFIXES", "MeshPatchSurface", "grid_mesh", "load_mesh", "save_mesh"]
@@ -290,7 +290,7 @@ def _coverage(tri_uv: np.ndarray, u_grid: np.ndarray, v_grid: np.ndarray) -> np.
 # The surface
 # ---------------------------------------------------------------------------
 
-class MeshPatchSurface(GraphSurface):
+class MeshPatchSurface(SplineGraphSurface):
     """A rectangular patch of a triangle mesh, fitted by a smoothing bicubic spline.
 
     The method and its checks are in the module docstring. The surface frame P is
@@ -615,20 +615,6 @@ class MeshPatchSurface(GraphSurface):
         ax2.set_title(f"residual: RMS {1e6 * self.fit_rms:.1f} µm, max {1e6 * self.fit_max:.1f} "
                       f"µm, {len(u)} vertices", fontsize=9)
         return fig
-
-    # --- evaluation ----------------------------------------------------------------------
-    def _ev(self, x, y, dx, dy):
-        x, y = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(y, dtype=float))
-        return self._spline.ev(x.ravel(), y.ravel(), dx=dx, dy=dy).reshape(x.shape)
-
-    def height(self, x, y):
-        return self._ev(x, y, 0, 0)
-
-    def gradient(self, x, y):
-        return self._ev(x, y, 1, 0), self._ev(x, y, 0, 1)
-
-    def hessian(self, x, y):
-        return self._ev(x, y, 2, 0), self._ev(x, y, 1, 1), self._ev(x, y, 0, 2)
 
 
 # ---------------------------------------------------------------------------

@@ -69,6 +69,7 @@ __all__ = [
     "Cylinder",
     "Sphere",
     "BladeSurface",
+    "SplineGraphSurface",
     "HeightGridSurface",
     "zone_of",
     "zone_map",
@@ -635,7 +636,28 @@ def _check_axis(name: str, value, wheel_diameter: float) -> np.ndarray:
     return a
 
 
-class HeightGridSurface(GraphSurface):
+class SplineGraphSurface(GraphSurface):
+    """A graph surface whose height is a bivariate spline (``self._spline``, SI, with
+    scipy's ``ev(x, y, dx, dy)``): the height grid's interpolation and a mesh patch's fit
+    (:class:`drake_grind.models.mesh_surface.MeshPatchSurface`) share its evaluation."""
+
+    _spline = None  # set by the subclass's constructor
+
+    def _ev(self, x, y, dx, dy):
+        x, y = _xy(x, y)
+        return self._spline.ev(x.ravel(), y.ravel(), dx=dx, dy=dy).reshape(x.shape)
+
+    def height(self, x, y):
+        return self._ev(x, y, 0, 0)
+
+    def gradient(self, x, y):
+        return self._ev(x, y, 1, 0), self._ev(x, y, 0, 1)
+
+    def hessian(self, x, y):
+        return self._ev(x, y, 2, 0), self._ev(x, y, 1, 1), self._ev(x, y, 0, 2)
+
+
+class HeightGridSurface(SplineGraphSurface):
     """A surface from heights sampled on a rectangular grid, interpolated by a cubic spline.
 
     Build it with :meth:`from_arrays` (arrays in mm) or :meth:`load` (a file).
@@ -927,19 +949,6 @@ class HeightGridSurface(GraphSurface):
         """Grid heights, mm, shape ``(ny, nx)`` (read-only)."""
         return self._z_mm
 
-    # --- evaluation --------------------------------------------------------------------
-    def _ev(self, x, y, dx, dy):
-        x, y = _xy(x, y)
-        return self._spline.ev(x.ravel(), y.ravel(), dx=dx, dy=dy).reshape(x.shape)
-
-    def height(self, x, y):
-        return self._ev(x, y, 0, 0)
-
-    def gradient(self, x, y):
-        return self._ev(x, y, 1, 0), self._ev(x, y, 0, 1)
-
-    def hessian(self, x, y):
-        return self._ev(x, y, 2, 0), self._ev(x, y, 1, 1), self._ev(x, y, 0, 2)
 
 
 # ---------------------------------------------------------------------------
