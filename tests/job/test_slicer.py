@@ -88,3 +88,18 @@ def test_slicer_on_the_mesh_plans_the_tool_axis_and_tilt_like_the_zigzag():
     # Along the surface, the steps of a cut are <= 25 mm (the grinding step).
     steps = np.asarray(sl.path.meta["grinding_steps"])
     assert np.all(steps <= 0.025 + 1e-12) and np.all(steps > 0.02)
+
+
+@pytest.mark.parametrize("kind", ["spiral", "hilbert"])
+def test_the_other_paths_plan_on_the_mesh_too(kind):
+    zig = plan_job(load_scenario("blade-mesh"))
+    p = plan_job(load_scenario("blade-mesh", [f"path.kind={kind}"]))
+    assert p.path.kind == kind
+    # Inside the fitted patch, every point gets a tool axis 0.4 to 0.6 deg off the normal
+    # (theta_min of the Zone 3 radii, 1.9 to 2.5 m), as the zigzag's.
+    x0, y0, w, h = p.patch
+    assert np.all((p.path.xy[:, 0] >= x0 - 1e-9) & (p.path.xy[:, 0] <= x0 + w + 1e-9))
+    lo, hi = zig.taught.tilt_angle.min(), zig.taught.tilt_angle.max()
+    assert lo - 5e-4 <= p.taught.tilt_angle.min() and p.taught.tilt_angle.max() <= hi + 5e-4
+    z_W = np.array([X.rotation().col(2) for X in p.X_WT_all])
+    assert np.all(z_W[:, 2] < -0.99)      # the tool points down at the part placed normal-up
