@@ -849,6 +849,9 @@ class WorkpieceConfig:
     patch_normal: list[float] = dc.field(default_factory=list)
     patch_x_axis: list[float] = dc.field(default_factory=list)
     patch_size_mm: list[float] = dc.field(default_factory=list)
+    # Or, instead of patch_point_mm and patch_size_mm, the patch's boundary: points [x, y, z]
+    # in the mesh frame (mm, in order, near the surface); ground by path.kind: slicer.
+    patch_polygon_mm: list[list[float]] = dc.field(default_factory=list)
     mesh_knot_spacing_mm: float = 50.0  # spline knot spacing, mm (2/3 of the wheel)
     # Patch (x0, y0, width, height) on the surface, mm; empty: the blade's paper patch.
     patch_mm: list[float] = dc.field(default_factory=list)
@@ -866,7 +869,7 @@ class WorkpieceConfig:
             self._validate_mesh(prefix)
         else:
             for key in ("mesh_file", "patch_point_mm", "patch_normal", "patch_x_axis",
-                        "patch_size_mm"):
+                        "patch_size_mm", "patch_polygon_mm"):
                 if getattr(self, key):
                     raise ValueError(f"{prefix}.{key} is only used by kind: mesh (kind is "
                                      f"{self.kind!r})")
@@ -889,7 +892,17 @@ class WorkpieceConfig:
         if self.patch_mm:
             raise ValueError(f"{prefix}.patch_mm is for the analytic and grid surfaces; a mesh "
                              f"patch is patch_point_mm, patch_normal and patch_size_mm")
-        _check_vec3(f"{prefix}.patch_point_mm", self.patch_point_mm)
+        if self.patch_polygon_mm:
+            if self.patch_point_mm or self.patch_size_mm:
+                raise ValueError(f"{prefix}.patch_polygon_mm replaces patch_point_mm and "
+                                 f"patch_size_mm: give one or the other")
+            if len(self.patch_polygon_mm) < 3:
+                raise ValueError(f"{prefix}.patch_polygon_mm needs 3 or more points, got "
+                                 f"{len(self.patch_polygon_mm)}")
+            for i, p in enumerate(self.patch_polygon_mm):
+                _check_vec3(f"{prefix}.patch_polygon_mm[{i}]", p)
+        else:
+            _check_vec3(f"{prefix}.patch_point_mm", self.patch_point_mm)
         for key in ("patch_normal", "patch_x_axis"):
             v = getattr(self, key)
             if key == "patch_x_axis" and not v:
@@ -897,7 +910,7 @@ class WorkpieceConfig:
             _check_vec3(f"{prefix}.{key}", v)
             if not math.hypot(*v) > 1e-9:
                 raise ValueError(f"{prefix}.{key} must be a non-zero direction, got {v}")
-        if len(self.patch_size_mm) != 2:
+        if len(self.patch_size_mm) != 2 and not self.patch_polygon_mm:
             raise ValueError(f"{prefix}.patch_size_mm must be [width, height] in mm, got "
                              f"{len(self.patch_size_mm)} entries")
         for i, v in enumerate(self.patch_size_mm):
@@ -1056,6 +1069,10 @@ class JobScenario:
         self.arm.validate(controller_period=self.controller.period)
         self.workpiece.validate()
         self.path.validate()
+        if self.workpiece.kind == "mesh" and self.workpiece.patch_polygon_mm and \
+                self.path.kind != "slicer":
+            raise ValueError(f"workpiece.patch_polygon_mm is ground by path.kind: slicer (the "
+                             f"{self.path.kind} covers a rectangle), got {self.path.kind!r}")
         self.disturbances.validate()
         self.removal.validate()
         d, res = self.disturbances, self.removal.resolution_mm

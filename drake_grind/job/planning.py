@@ -59,11 +59,14 @@ def _build_surface(scenario: JobScenario):
         default_patch = (x0 + 0.05 * (x1 - x0), y0 + 0.05 * (y1 - y0),
                          0.9 * (x1 - x0), 0.9 * (y1 - y0))
     elif wp.kind == "mesh":
+        where = ({"patch_polygon": 1e-3 * np.asarray(wp.patch_polygon_mm)}
+                 if wp.patch_polygon_mm else
+                 {"patch_point": 1e-3 * np.asarray(wp.patch_point_mm),
+                  "patch_size": 1e-3 * np.asarray(wp.patch_size_mm)})
         surface = MeshPatchSurface.load(
-            wp.mesh_path(), units=wp.mesh_units, patch_point=1e-3 * np.asarray(wp.patch_point_mm),
-            patch_normal=wp.patch_normal, patch_size=1e-3 * np.asarray(wp.patch_size_mm),
+            wp.mesh_path(), units=wp.mesh_units, patch_normal=wp.patch_normal,
             patch_x_axis=wp.patch_x_axis or None, knot_spacing=1e-3 * wp.mesh_knot_spacing_mm,
-            margin=WHEEL_OUTER_RADIUS, wheel_diameter=2.0 * WHEEL_OUTER_RADIUS)
+            margin=WHEEL_OUTER_RADIUS, wheel_diameter=2.0 * WHEEL_OUTER_RADIUS, **where)
         default_patch = surface.patch
     else:
         surface = Plane(x_range=(-0.5, 0.5), y_range=(-0.5, 0.5))
@@ -85,7 +88,8 @@ def _make_path(scenario: JobScenario, surface, patch):
         return plane_slicer_path(surface, patch, spacing=1e-3 * pc.track_spacing_mm,
                                  step=1e-3 * pc.grinding_step_mm,
                                  angle_deg=pc.slicer_angle_deg,
-                                 feed_step=1e-3 * pc.feed_step_mm)
+                                 feed_step=1e-3 * pc.feed_step_mm,
+                                 polygon=getattr(surface, "polygon", None))
     if pc.kind == "zigzag":
         return zigzag_path(patch, track_spacing=1e-3 * pc.track_spacing_mm,
                            grinding_step=1e-3 * pc.grinding_step_mm,

@@ -47,8 +47,26 @@ def _clip(p0: np.ndarray, t: np.ndarray, patch) -> tuple[float, float] | None:
     return (lo, hi) if hi - lo > 1e-9 else None
 
 
+def _clip_polygon(p0: np.ndarray, t: np.ndarray, polygon: np.ndarray) -> list[tuple]:
+    """Parameter intervals of the line ``p0 + s t`` inside a closed polygon (even-odd rule):
+    the crossings with its edges, sorted and paired."""
+    a, b = polygon, np.roll(polygon, -1, axis=0)
+    e = b - a
+    den = t[0] * e[:, 1] - t[1] * e[:, 0]
+    ok = np.abs(den) > 1e-15
+    d = a - p0
+    s = np.where(ok, (d[:, 0] * e[:, 1] - d[:, 1] * e[:, 0]) / np.where(ok, den, 1.0), np.nan)
+    u = np.where(ok, (d[:, 0] * t[1] - d[:, 1] * t[0]) / np.where(ok, den, 1.0), np.nan)
+    # Half-open edges [a, b) so that a line through a vertex crosses once.
+    hit = ok & (u >= 0.0) & (u < 1.0)
+    cuts = np.sort(s[hit])
+    return [(float(cuts[i]), float(cuts[i + 1])) for i in range(0, len(cuts) - 1, 2)
+            if cuts[i + 1] - cuts[i] > 1e-9]
+
+
 def plane_slicer_path(surface, patch, *, spacing: float, step: float, angle_deg: float = 0.0,
-                      feed_step: float | None = None, resolution: float = 5e-4) -> ScanPath:
+                      feed_step: float | None = None, resolution: float = 5e-4,
+                      polygon=None) -> ScanPath:
     """A raster of plane cuts over ``patch``, each resampled along the surface.
 
     Parameters
@@ -68,6 +86,10 @@ def plane_slicer_path(surface, patch, *, spacing: float, step: float, angle_deg:
         Largest distance between taught points on a feed move, m; None: one segment.
     resolution : float, optional
         Sampling of each cut for its arc length, m, > 0. Default 0.5 mm.
+    polygon : array_like, optional
+        ``(k, 2)`` boundary (m, in P's xy, inside ``patch``) to clip the cuts to instead of
+        the rectangle; a cut that crosses it several times (a concave polygon) gives one
+        track per piece. The planes then span the polygon.
 
     Returns
     -------
@@ -92,6 +114,12 @@ def plane_slicer_path(surface, patch, *, spacing: float, step: float, angle_deg:
     t = np.array([math.cos(a), math.sin(a)])
     c = np.array([-math.sin(a), math.cos(a)])
     corners = np.array([[x0, y0], [x0 + w, y0], [x0, y0 + h], [x0 + w, y0 + h]])
+    if polygon is not None:
+        polygon = np.asarray(polygon, dtype=float)
+        if polygon.ndim != 2 or polygon.shape[1] != 2 or len(polygon) < 3:
+            raise ValueError(f"polygon must be (k, 2) points with k >= 3, got shape "
+                             f"{polygon.shape}")
+        corners = polygon
     o = corners @ c
     span = float(o.max() - o.min())
     n_gaps = max(1, _n_segments(span, s)) if span > 1e-12 else 0
@@ -102,11 +130,15 @@ def plane_slicer_path(surface, patch, *, spacing: float, step: float, angle_deg:
     offsets = o.min() + pitch * (np.arange(n_gaps) + 0.5) if n_gaps else np.array([o.min()])
     centre = np.array([x0 + w / 2.0, y0 + h / 2.0])
     xy_all, kinds, lengths, steps = [], [], [], []
+    pieces = []
     for ok in offsets:
         p0 = centre + (ok - centre @ c) * c
-        iv = _clip(p0, t, (x0, y0, w, h))
-        if iv is None:
-            continue
+        if polygon is None:
+            iv = _clip(p0, t, (x0, y0, w, h))
+            pieces += [] if iv is None else [(p0, iv)]
+        else:
+            pieces += [(p0, iv) for iv in _clip_polygon(p0, t, polygon)]
+    for p0, iv in pieces:
         n_s = max(2, math.ceil((iv[1] - iv[0]) / res) + 1)
         ss = np.linspace(iv[0], iv[1], n_s)
         xy = p0 + ss[:, None] * t

@@ -305,13 +305,18 @@ class MeshPatchSurface(SplineGraphSurface):
         ``(n, 3)`` vertex positions in the mesh frame M, m.
     faces : array_like
         ``(m, 3)`` vertex indices of each triangle.
+    patch_normal : array_like
+        The surface's outward normal at the patch (out of the material, toward the tool),
+        in M; need not be exact (the fitted plane's normal is used), nor unit.
     patch_point : array_like
         A point on (or within a few mm of) the surface at the patch centre, in M, m.
-    patch_normal : array_like
-        The surface's outward normal there (out of the material, toward the tool), in
-        M; need not be exact (the fitted plane's normal is used), nor unit.
     patch_size : tuple of float
         ``(width, height)`` of the patch, m, > 0; width along ``patch_x_axis``.
+    patch_polygon : array_like, optional
+        Instead of ``patch_point`` and ``patch_size``: the patch's boundary, ``(k, 3)``
+        points in M (m, in order, near the surface). The patch is then the polygon's
+        bounding rectangle in the patch's plane and :attr:`polygon` the polygon in P
+        (the plane slicer clips its cuts to it).
     patch_x_axis : array_like, optional
         Direction of the patch's width in M (projected onto the fitted plane). Default
         M's x axis (its y axis if x is within 10 deg of the normal).
@@ -333,10 +338,10 @@ class MeshPatchSurface(SplineGraphSurface):
         The file's name, for the messages.
     """
 
-    def __init__(self, vertices, faces, *, patch_point, patch_normal, patch_size,
-                 patch_x_axis=None, margin: float = 0.0375, knot_spacing: float = 0.05,
-                 wheel_diameter: float = 0.075, max_edge_fraction: float = 1.0 / 3.0,
-                 name: str = "mesh"):
+    def __init__(self, vertices, faces, *, patch_normal, patch_point=None, patch_size=None,
+                 patch_polygon=None, patch_x_axis=None, margin: float = 0.0375,
+                 knot_spacing: float = 0.05, wheel_diameter: float = 0.075,
+                 max_edge_fraction: float = 1.0 / 3.0, name: str = "mesh"):
         from scipy.interpolate import LSQBivariateSpline
 
         self.name = str(name)
@@ -350,17 +355,10 @@ class MeshPatchSurface(SplineGraphSurface):
         F = F.astype(np.int64)
         if F.min() < 0 or F.max() >= len(V):
             raise ValueError(f"{self.name}: face indices must lie in [0, {len(V) - 1}]")
-        c0 = check_finite_array("patch_point", patch_point).reshape(-1)
-        if c0.shape != (3,):
-            raise ValueError(f"patch_point must have 3 entries, got {c0.size}")
         n0 = _unit("patch_normal", patch_normal)
-        try:
-            w_, h_ = (float(v) for v in patch_size)
-        except (TypeError, ValueError):
-            raise ValueError(f"patch_size must be (width, height) in m, got {patch_size!r}") \
-                from None
-        W = check_positive("patch_size width", w_, "m")
-        H = check_positive("patch_size height", h_, "m")
+        if (patch_polygon is None) == (patch_point is None or patch_size is None):
+            raise ValueError("give the patch as patch_point and patch_size, or as "
+                             "patch_polygon (not both)")
         margin = check_range("margin", margin, 0.0, math.inf, "m")
         knot = check_positive("knot_spacing", knot_spacing, "m")
         D = check_positive("wheel_diameter", wheel_diameter, "m")
@@ -373,6 +371,33 @@ class MeshPatchSurface(SplineGraphSurface):
         else:
             xa = _unit("patch_x_axis", patch_x_axis)
         R0 = self._frame(n0, xa, "patch_x_axis")
+        poly = None
+        if patch_polygon is None:
+            c0 = check_finite_array("patch_point", patch_point).reshape(-1)
+            if c0.shape != (3,):
+                raise ValueError(f"patch_point must have 3 entries, got {c0.size}")
+            try:
+                w_, h_ = (float(v) for v in patch_size)
+            except (TypeError, ValueError):
+                raise ValueError(f"patch_size must be (width, height) in m, got "
+                                 f"{patch_size!r}") from None
+            W = check_positive("patch_size width", w_, "m")
+            H = check_positive("patch_size height", h_, "m")
+        else:
+            # The polygon's bounding rectangle in the patch's plane is the patch; its centre,
+            # at the polygon's mean height, is moved onto the mesh below.
+            poly = check_finite_array("patch_polygon", patch_polygon)
+            if poly.ndim != 2 or poly.shape[1] != 3 or len(poly) < 3:
+                raise ValueError(f"patch_polygon must be 3 or more points (x, y, z), got shape "
+                                 f"{poly.shape}")
+            m0 = poly.mean(axis=0)
+            uv = (poly - m0) @ R0[:, :2]
+            lo_, hi_ = uv.min(axis=0), uv.max(axis=0)
+            W, H = (float(v) for v in hi_ - lo_)
+            if not (W > 1e-6 and H > 1e-6):
+                raise ValueError("patch_polygon has no area in the patch's plane (its points "
+                                 "are on a line)")
+            c0 = m0 + R0[:, :2] @ (0.5 * (lo_ + hi_))
 
         # 1. Select the triangles under the grown patch.
         tri = V[F]                                            # (m, 3, 3)
@@ -394,8 +419,13 @@ class MeshPatchSurface(SplineGraphSurface):
                              f"{_fmt_mm(c0)} (the mesh spans {_fmt_mm(V.min(0))} to "
                              f"{_fmt_mm(V.max(0))}); check workpiece.patch_point_mm and "
                              f"mesh_units")
-        dist = np.linalg.norm(cen - c0, axis=1)
+        if poly is None:
+            dist = np.linalg.norm(cen - c0, axis=1)
+        else:   # the polygon need not touch the surface: the nearest triangle along the normal
+            dist = np.linalg.norm(uv_c, axis=1)
         seed = int(np.flatnonzero(candidate)[np.argmin(dist[candidate])])
+        if poly is not None:
+            c0 = c0 + ((cen[seed] - c0) @ n0) * n0
         gap = float(abs((cen[seed] - c0) @ nrm[seed]))
         if gap > max(0.005, 2.0 * float(elen.max())):
             raise ValueError(f"{self.name}: the patch point {_fmt_mm(c0)} is {1e3 * gap:.1f} mm "
@@ -456,6 +486,12 @@ class MeshPatchSurface(SplineGraphSurface):
         self._X_MP.flags.writeable = False
         super().__init__((-half[0], half[0]), (-half[1], half[1]))
         self.patch = (-W / 2.0, -H / 2.0, W, H)
+        #: The patch's polygon in P's (x, y), m, ``(k, 2)``, or None for a rectangle.
+        self.polygon = None if poly is None else (poly - origin) @ R[:, :2]
+        if poly is not None:  # the bounding rectangle in the fitted plane (a hair off R0's)
+            lo_, hi_ = self.polygon.min(axis=0), self.polygon.max(axis=0)
+            self.patch = (float(lo_[0]), float(lo_[1]), float(hi_[0] - lo_[0]),
+                          float(hi_[1] - lo_[1]))
         self.margin = margin
 
         # Coverage of the grown patch by the selected triangles (holes, falling off).

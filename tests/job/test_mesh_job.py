@@ -94,3 +94,17 @@ def test_mesh_scenario_keys_are_checked_where_the_scenario_is_loaded(tmp_path):
     with pytest.raises(ValueError, match="looks like a mesh in mm; set workpiece.mesh_units"):
         from drake_grind.job.planning import plan_job
         plan_job(load_scenario("blade-mesh", ["workpiece.mesh_units=m"]))
+
+
+def test_polygon_keys_are_checked_where_the_scenario_is_loaded():
+    poly = "workpiece.patch_polygon_mm=[[800, 220, 84], [960, 200, 85], [960, 470, 100]]"
+    with pytest.raises(ScenarioError, match="patch_polygon_mm replaces patch_point_mm"):
+        load_scenario("blade-mesh", [poly, "path.kind=slicer"])
+    with pytest.raises(ScenarioError, match="patch_polygon_mm needs 3 or more points"):
+        load_scenario("blade-mesh", ["workpiece.patch_point_mm=[]", "workpiece.patch_size_mm=[]",
+                                     "workpiece.patch_polygon_mm=[[0, 0, 0], [1, 0, 0]]",
+                                     "path.kind=slicer"])
+    with pytest.raises(ScenarioError, match=r"patch_polygon_mm\[1\] must have 3 entries"):
+        load_scenario("blade-mesh", ["workpiece.patch_point_mm=[]", "workpiece.patch_size_mm=[]",
+                                     "workpiece.patch_polygon_mm=[[0, 0, 0], [1, 0], [0, 1, 0]]",
+                                     "path.kind=slicer"])

@@ -103,3 +103,62 @@ def test_the_other_paths_plan_on_the_mesh_too(kind):
     assert lo - 5e-4 <= p.taught.tilt_angle.min() and p.taught.tilt_angle.max() <= hi + 5e-4
     z_W = np.array([X.rotation().col(2) for X in p.X_WT_all])
     assert np.all(z_W[:, 2] < -0.99)      # the tool points down at the part placed normal-up
+
+
+def _inside(poly, xy):
+    from matplotlib.path import Path
+
+    return Path(poly).contains_points(xy, radius=1e-9) | Path(poly).contains_points(
+        xy, radius=-1e-9)
+
+
+def _on_boundary(poly, p):
+    a, b = poly, np.roll(poly, -1, axis=0)
+    t = np.clip(np.sum((p - a) * (b - a), axis=1) / np.sum((b - a) ** 2, axis=1), 0, 1)
+    return np.min(np.linalg.norm(a + t[:, None] * (b - a) - p, axis=1))
+
+
+def test_cuts_clipped_to_a_polygon_start_and_end_on_its_boundary():
+    tri = np.array([[0.0, 0.0], [0.2, 0.0], [0.0, 0.3]])
+    p = plane_slicer_path(Plane(), PATCH, spacing=0.02, step=0.025, polygon=tri)
+    assert np.all(_inside(tri, p.xy))
+    for t in p.runs("track"):
+        assert _on_boundary(tri, t[0]) < 1e-9 and _on_boundary(tri, t[-1]) < 1e-9
+    # Along y the triangle spans 300 mm: 15 cuts, the one at y = 10 mm 193.3 mm long.
+    assert p.meta["n_tracks"] == 15
+    np.testing.assert_allclose(p.meta["arc_lengths"][0], 0.2 * (1 - 0.01 / 0.3), rtol=1e-9)
+
+
+def test_a_concave_polygon_gives_a_track_per_piece_of_a_cut():
+    # A U shape: cuts through its two arms (y > 0.1) cross it twice.
+    u = np.array([[0, 0], [0.2, 0], [0.2, 0.3], [0.14, 0.3], [0.14, 0.1], [0.06, 0.1],
+                  [0.06, 0.3], [0, 0.3]], dtype=float)
+    p = plane_slicer_path(Plane(), PATCH, spacing=0.02, step=0.025, polygon=u)
+    assert np.all(_inside(u, p.xy))
+    ys = np.array([t[0, 1] for t in p.runs("track")])
+    # 5 cuts below y = 0.1 (whole width), 10 above it in two pieces each: 25 tracks.
+    assert p.meta["n_tracks"] == 25
+    assert np.sum(ys < 0.1) == 5 and np.sum(ys > 0.1) == 20
+
+
+def test_a_polygon_patch_on_the_mesh_is_ground_by_the_slicer():
+    # The shipped scan, its patch given as a quadrilateral in the mesh frame (mm).
+    quad = [[800, 220, 84], [960, 200, 85], [960, 470, 100], [820, 480, 100]]
+    keys = ["workpiece.patch_point_mm=[]", "workpiece.patch_size_mm=[]",
+            f"workpiece.patch_polygon_mm={quad}"]
+    with pytest.raises(ValueError, match="patch_polygon_mm is ground by path.kind: slicer"):
+        load_scenario("blade-mesh", keys)
+    plan = plan_job(load_scenario("blade-mesh", keys + ["path.kind=slicer"]))
+    poly = plan.surface.polygon
+    assert poly.shape == (4, 2) and np.all(_inside(poly, plan.path.xy))
+    # The polygon's corners, mapped back to the mesh frame, are the given ones in x and y
+    # (their z is wherever the plane of the patch is, not the surface).
+    p_M = plan.surface.to_mesh_frame(np.column_stack([poly, np.zeros(4)]))
+    n = plan.surface.X_MP[:3, 2]
+    q = 1e-3 * np.asarray(quad, dtype=float)
+    # Each given corner lies on the line through its mapped point along the plane normal.
+    d = q - p_M
+    np.testing.assert_allclose(np.linalg.norm(d - np.outer(d @ n, n), axis=1), 0.0, atol=1e-9)
+    x0, y0, w, h = plan.patch
+    assert np.all(poly >= [x0 - 1e-9, y0 - 1e-9]) and np.all(poly <= [x0 + w + 1e-9,
+                                                                        y0 + h + 1e-9])

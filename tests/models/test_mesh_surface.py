@@ -295,3 +295,20 @@ def test_bad_patch_arguments_name_the_argument():
     with pytest.raises(ValueError, match=r"mesh: not a triangle mesh or empty: faces of shape "
                        r"\(4, 4\)"):
         MeshPatchSurface(V, np.zeros((4, 4), int), **PATCH)
+
+
+def test_polygon_patch_is_its_bounding_rectangle_on_the_fitted_plane():
+    V, F = _plane()
+    tri = np.array([[-0.05, -0.04, 0.0], [0.07, -0.04, 0.0], [-0.05, 0.06, 0.0]])
+    m = MeshPatchSurface(V, F, patch_normal=[0, 0, 1], patch_polygon=tri)
+    # The plane's fit frame is the mesh frame moved to the rectangle's centre (0.01, 0.01).
+    np.testing.assert_allclose(m.X_MP[:3, 3], [0.01, 0.01, 0.0], atol=1e-12)
+    np.testing.assert_allclose(m.polygon, tri[:, :2] - 0.01, atol=1e-12)
+    assert m.patch == pytest.approx((-0.06, -0.05, 0.12, 0.1))
+    with pytest.raises(ValueError, match="give the patch as patch_point and patch_size, or "
+                       "as patch_polygon"):
+        MeshPatchSurface(V, F, patch_normal=[0, 0, 1], patch_polygon=tri, **{
+            k: PATCH[k] for k in ("patch_point", "patch_size")})
+    with pytest.raises(ValueError, match="patch_polygon has no area"):
+        MeshPatchSurface(V, F, patch_normal=[0, 0, 1],
+                         patch_polygon=[[0, 0, 0], [0.1, 0, 0], [0.2, 0, 0]])
