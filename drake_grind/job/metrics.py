@@ -203,7 +203,7 @@ def job_metrics(r: JobResult, wall_time_s: float | None) -> dict:
     impact = ((np.arange(r.t.size) >= i0) & (r.t < t0) if i0 is not None
               else np.zeros(r.t.size, bool))
     m["impact_peak_N"] = float(r.force[impact].max()) if impact.any() else None
-    fit = getattr(r.plan.surface, "residual_summary", None)
+    fit = getattr(getattr(r.plan, "surface", None), "residual_summary", None)
     if fit is not None:  # a mesh workpiece: how well the spline fits the mesh under the patch
         m.update({f"mesh_{k}": v for k, v in fit().items()})
     m.update(safety_metrics(r.t, r.force, r.position, r.status, run_status=r.run_status,
