@@ -25,7 +25,8 @@ import time
 import numpy as np
 
 from drake_grind.job.planning import plan_job
-from drake_grind.models.mesh_surface import BLADE_MESH_URL, MeshPatchSurface, load_mesh
+from drake_grind.models.mesh_files import BLADE_MESH_URL, load_mesh
+from drake_grind.models.mesh_surface import MeshPatchSurface
 from drake_grind.models.workpiece import BladeSurface
 from drake_grind.scenarios import load_scenario
 from drake_grind.validation import check_model_file

@@ -826,7 +826,7 @@ class ArmScenario:
 # --------------------------------------------------------------------------------------
 
 WORKPIECE_KINDS = ("blade", "grid", "plate", "mesh")
-#: File types of ``workpiece.mesh_file`` (read by trimesh, models.mesh_surface).
+#: File types of ``workpiece.mesh_file`` (read by trimesh, models.mesh_files).
 MESH_SUFFIXES = (".stl", ".obj", ".ply")
 PATH_KINDS = ("zigzag", "spiral", "hilbert", "slicer")
 

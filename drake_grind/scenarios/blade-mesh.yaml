@@ -1,6 +1,6 @@
 # The paper's experiment (Section 5) on a scanned part: the blade patch of blade-patch,
 # exported as a triangle mesh in mm with 20 um of scanner-like noise
-# (urdf/workpieces/blade_patch.stl, written by `python -m drake_grind.models.mesh_surface`),
+# (urdf/workpieces/blade_patch.stl, written by `python -m drake_grind.models.mesh_files`),
 # the 200 x 300 mm patch given in the mesh's frame by its centre point, normal and width
 # direction, fitted by a least-squares bicubic spline (models.mesh_surface). Everything else
 # is blade-patch's: the zigzag at 16 N through the arm, the same disturbances.

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from drake_grind.job.run import run_job
-from drake_grind.models.mesh_surface import grid_mesh, save_mesh
+from drake_grind.models.mesh_files import grid_mesh, save_mesh
 from drake_grind.models.workpiece import BladeSurface, Plane
 from drake_grind.scenarios import ScenarioError, load_scenario
 

@@ -3,14 +3,14 @@
 import numpy as np
 import pytest
 
-from drake_grind.models.mesh_surface import (
+from drake_grind.models.mesh_files import (
     BLADE_MESH_URL,
-    MeshPatchSurface,
     blade_patch_mesh,
     grid_mesh,
     load_mesh,
     save_mesh,
 )
+from drake_grind.models.mesh_surface import MeshPatchSurface
 from drake_grind.models.workpiece import (
     BladeSurface,
     Cylinder,
