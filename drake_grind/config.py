@@ -17,6 +17,7 @@ from drake_grind.validation import (
     check_choice,
     check_finite,
     check_int_range,
+    check_model_file,
     check_name,
     check_nonnegative,
     check_positive,
@@ -681,8 +682,20 @@ class SurfaceConfig:
 
 @dc.dataclass
 class RobotArmConfig:
-    """The robot: its interface rate, joint servos and tracking limit (every cell and job)."""
+    """The robot: its model, where it stands, its interface rate, joint servos and tracking
+    limit (every cell and job)."""
 
+    # The arm: a URDF or SDF (a path or package://drake_grind/...) with six actuated revolute
+    # joints; its joint limits are read from it. Default the project's KR 16; the project
+    # also ships a UR10e-class arm, package://drake_grind/ur10e/ur10e.urdf.
+    model: str = "package://drake_grind/kr16/kr16.urdf"
+    base_frame: str = "base_link"  # the arm's frame welded to the floor
+    flange_frame: str = "flange"  # the tool flange (+z out of it): the F/T sensor mounts here
+    # Pose of base_frame in the cell: x, y, z (m) and roll, pitch, yaw (deg).
+    base_pose: list[float] = dc.field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    # Home configuration, deg (6): where the inverse kinematics starts from (it picks the
+    # arm's elbow and wrist configuration); empty: the KR 16's home (required for another arm).
+    start_joint_deg: list[float] = dc.field(default_factory=list)
     interface_period: float = 0.004  # robot-interface cycle (KUKA RSI 4 ms), s
     plant_time_step: float = 0.001  # MultibodyPlant discrete step, s
     max_correction_per_cycle_mm: float = 0.05  # largest TCP target step per cycle, mm (12.5 mm/s)
@@ -693,6 +706,25 @@ class RobotArmConfig:
     tracking_error_limit_mm: float = 5.0  # |TCP target - DiffIK pose| that aborts the run, mm
 
     def validate(self, prefix: str = "arm", controller_period: float | None = None) -> None:
+        check_model_file(f"{prefix}.model", self.model, (".urdf", ".sdf"))
+        for key in ("base_frame", "flange_frame"):
+            if not getattr(self, key):
+                raise ValueError(f"{prefix}.{key} must name a frame of the arm model")
+        if len(self.base_pose) != 6:
+            raise ValueError(f"{prefix}.base_pose must be [x, y, z (m), roll, pitch, yaw "
+                             f"(deg)], got {len(self.base_pose)} entries")
+        for i, v in enumerate(self.base_pose):
+            check_finite(f"{prefix}.base_pose[{i}]", v)
+        if self.start_joint_deg:
+            if len(self.start_joint_deg) != 6:
+                raise ValueError(f"{prefix}.start_joint_deg must have 6 entries (deg), got "
+                                 f"{len(self.start_joint_deg)}")
+            for i, v in enumerate(self.start_joint_deg):
+                check_range(f"{prefix}.start_joint_deg[{i}]", v, -720.0, 720.0, "deg")
+        elif self.model != RobotArmConfig.model:
+            raise ValueError(f"{prefix}.start_joint_deg must be given (6 joint angles, deg) "
+                             f"for an arm other than the KR 16 ({prefix}.model = "
+                             f"{self.model!r}): the inverse kinematics starts there")
         check_range(f"{prefix}.interface_period", self.interface_period, 0.0, 0.1, "s",
                     low_inclusive=False)
         check_range(f"{prefix}.plant_time_step", self.plant_time_step, 0.0, 0.01, "s",
@@ -798,16 +830,34 @@ class ArmScenario:
 # The grinding job (blade patch, scan path, dynamic trajectory, material removal).
 # --------------------------------------------------------------------------------------
 
-WORKPIECE_KINDS = ("blade", "grid", "plate")
-PATH_KINDS = ("zigzag", "spiral", "hilbert")
+WORKPIECE_KINDS = ("blade", "grid", "plate", "mesh")
+#: File types of ``workpiece.mesh_file`` (read by trimesh, models.mesh_files).
+MESH_SUFFIXES = (".stl", ".obj", ".ply")
+PATH_KINDS = ("zigzag", "spiral", "hilbert", "slicer")
 
 
 @dc.dataclass
 class WorkpieceConfig:
     """The workpiece surface and where its patch sits in front of the robot."""
 
-    kind: str = "blade"  # "blade" (parametric, the paper's envelope) | "grid" | "plate"
+    kind: str = "blade"  # "blade" (parametric, the paper's envelope) | "grid" | "plate" | "mesh"
     grid_file: str = ""  # kind "grid": CSV/NPY height grid of z over x, y in mm
+    # kind "mesh": a triangle mesh (STL, OBJ, PLY; a path or package://drake_grind/...) of the
+    # part, its unit ("m" or "mm"), and the patch to grind given in the mesh's frame: a point
+    # on the surface at the patch centre (mm), the outward normal there (out of the material),
+    # the direction of the patch's width (empty: the mesh's x axis) and its size [width,
+    # height] (mm). The patch is fitted by a least-squares bicubic spline with knots every
+    # mesh_knot_spacing_mm (models.mesh_surface).
+    mesh_file: str = ""
+    mesh_units: str = "m"
+    patch_point_mm: list[float] = dc.field(default_factory=list)
+    patch_normal: list[float] = dc.field(default_factory=list)
+    patch_x_axis: list[float] = dc.field(default_factory=list)
+    patch_size_mm: list[float] = dc.field(default_factory=list)
+    # Or, instead of patch_point_mm and patch_size_mm, the patch's boundary: points [x, y, z]
+    # in the mesh frame (mm, in order, near the surface); ground by path.kind: slicer.
+    patch_polygon_mm: list[list[float]] = dc.field(default_factory=list)
+    mesh_knot_spacing_mm: float = 50.0  # spline knot spacing, mm (2/3 of the wheel)
     # Patch (x0, y0, width, height) on the surface, mm; empty: the blade's paper patch.
     patch_mm: list[float] = dc.field(default_factory=list)
     # Where the patch centre's surface point lies in the robot base frame, m.
@@ -820,6 +870,14 @@ class WorkpieceConfig:
         check_choice(f"{prefix}.kind", self.kind, WORKPIECE_KINDS)
         if self.kind == "grid" and not self.grid_file:
             raise ValueError(f"{prefix}.grid_file must name a CSV/NPY file for kind: grid")
+        if self.kind == "mesh":
+            self._validate_mesh(prefix)
+        else:
+            for key in ("mesh_file", "patch_point_mm", "patch_normal", "patch_x_axis",
+                        "patch_size_mm", "patch_polygon_mm"):
+                if getattr(self, key):
+                    raise ValueError(f"{prefix}.{key} is only used by kind: mesh (kind is "
+                                     f"{self.kind!r})")
         if self.patch_mm and len(self.patch_mm) != 4:
             raise ValueError(f"{prefix}.patch_mm must be [x0, y0, width, height] in mm, "
                              f"got {len(self.patch_mm)} entries")
@@ -833,16 +891,55 @@ class WorkpieceConfig:
         check_nonnegative(f"{prefix}.b_e", self.b_e, "N s/m")
         check_range(f"{prefix}.mu", self.mu, 0.0, 1.0)
 
+    def _validate_mesh(self, prefix: str) -> None:
+        check_model_file(f"{prefix}.mesh_file", self.mesh_file, MESH_SUFFIXES)
+        check_choice(f"{prefix}.mesh_units", self.mesh_units, ("m", "mm"))
+        if self.patch_mm:
+            raise ValueError(f"{prefix}.patch_mm is for the analytic and grid surfaces; a mesh "
+                             f"patch is patch_point_mm, patch_normal and patch_size_mm")
+        if self.patch_polygon_mm:
+            if self.patch_point_mm or self.patch_size_mm:
+                raise ValueError(f"{prefix}.patch_polygon_mm replaces patch_point_mm and "
+                                 f"patch_size_mm: give one or the other")
+            if len(self.patch_polygon_mm) < 3:
+                raise ValueError(f"{prefix}.patch_polygon_mm needs 3 or more points, got "
+                                 f"{len(self.patch_polygon_mm)}")
+            for i, p in enumerate(self.patch_polygon_mm):
+                _check_vec3(f"{prefix}.patch_polygon_mm[{i}]", p)
+        else:
+            _check_vec3(f"{prefix}.patch_point_mm", self.patch_point_mm)
+        for key in ("patch_normal", "patch_x_axis"):
+            v = getattr(self, key)
+            if key == "patch_x_axis" and not v:
+                continue
+            _check_vec3(f"{prefix}.{key}", v)
+            if not math.hypot(*v) > 1e-9:
+                raise ValueError(f"{prefix}.{key} must be a non-zero direction, got {v}")
+        if len(self.patch_size_mm) != 2 and not self.patch_polygon_mm:
+            raise ValueError(f"{prefix}.patch_size_mm must be [width, height] in mm, got "
+                             f"{len(self.patch_size_mm)} entries")
+        for i, v in enumerate(self.patch_size_mm):
+            check_positive(f"{prefix}.patch_size_mm[{i}]", v, "mm")
+        check_range(f"{prefix}.mesh_knot_spacing_mm", self.mesh_knot_spacing_mm, 5.0, 500.0,
+                    "mm")
+
+    def mesh_path(self):
+        """The mesh file as a ``Path`` (a ``package://drake_grind/`` URL resolved)."""
+        return check_model_file("workpiece.mesh_file", self.mesh_file, MESH_SUFFIXES)
+
 
 @dc.dataclass
 class PathConfig:
     """The scan path over the patch and how the TCP moves along it."""
 
-    kind: str = "zigzag"  # "zigzag" | "spiral" | "hilbert"
+    # "zigzag" | "spiral" | "hilbert" | "slicer" (noether's plane slicer: parallel cuts of
+    # the surface at track_spacing_mm, each resampled every grinding_step_mm along the surface)
+    kind: str = "zigzag"
     track_spacing_mm: float = 20.0  # between tracks (paper: 20 mm)
     grinding_step_mm: float = 25.0  # between taught points along a track (paper: 25 mm)
     feed_step_mm: float = 20.0  # between taught points of the move to the next track (20 mm)
     hilbert_order: int = 3  # order of the Hilbert curve (kind hilbert)
+    slicer_angle_deg: float = 0.0  # kind slicer: direction of the cuts from the patch's x, deg
     # TCP speed along the path, m/s (the paper: 20 passes of ~3 m in 672 s; our zigzag's
     # taught path over the blade patch is 3.63 m)
     feed_speed: float = 0.09
@@ -862,6 +959,7 @@ class PathConfig:
         check_positive(f"{prefix}.grinding_step_mm", self.grinding_step_mm, "mm")
         check_positive(f"{prefix}.feed_step_mm", self.feed_step_mm, "mm")
         check_int_range(f"{prefix}.hilbert_order", self.hilbert_order, 1, 8)
+        check_range(f"{prefix}.slicer_angle_deg", self.slicer_angle_deg, -90.0, 90.0, "deg")
         check_range(f"{prefix}.feed_speed", self.feed_speed, 0.0, 1.0, "m/s",
                     low_inclusive=False)
         check_range(f"{prefix}.turnaround_acceleration", self.turnaround_acceleration, 0.0,
@@ -976,6 +1074,10 @@ class JobScenario:
         self.arm.validate(controller_period=self.controller.period)
         self.workpiece.validate()
         self.path.validate()
+        if self.workpiece.kind == "mesh" and self.workpiece.patch_polygon_mm and \
+                self.path.kind != "slicer":
+            raise ValueError(f"workpiece.patch_polygon_mm is ground by path.kind: slicer (the "
+                             f"{self.path.kind} covers a rectangle), got {self.path.kind!r}")
         self.disturbances.validate()
         self.removal.validate()
         d, res = self.disturbances, self.removal.resolution_mm
