@@ -12,8 +12,11 @@ import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
+from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS
 from drake_grind.config import JobScenario
 from drake_grind.job.paths import hilbert_path, spiral_path, tcp_poses, zigzag_path
+from drake_grind.job.slicer import plane_slicer_path
+from drake_grind.models.mesh_surface import MeshPatchSurface
 from drake_grind.models.workpiece import BladeSurface, HeightGridSurface, Plane
 
 __all__ = ["JobPlan", "plan_job"]
@@ -55,6 +58,16 @@ def _build_surface(scenario: JobScenario):
         (x0, x1), (y0, y1) = surface.x_range, surface.y_range
         default_patch = (x0 + 0.05 * (x1 - x0), y0 + 0.05 * (y1 - y0),
                          0.9 * (x1 - x0), 0.9 * (y1 - y0))
+    elif wp.kind == "mesh":
+        where = ({"patch_polygon": 1e-3 * np.asarray(wp.patch_polygon_mm)}
+                 if wp.patch_polygon_mm else
+                 {"patch_point": 1e-3 * np.asarray(wp.patch_point_mm),
+                  "patch_size": 1e-3 * np.asarray(wp.patch_size_mm)})
+        surface = MeshPatchSurface.load(
+            wp.mesh_path(), units=wp.mesh_units, patch_normal=wp.patch_normal,
+            patch_x_axis=wp.patch_x_axis or None, knot_spacing=1e-3 * wp.mesh_knot_spacing_mm,
+            margin=WHEEL_OUTER_RADIUS, wheel_diameter=2.0 * WHEEL_OUTER_RADIUS, **where)
+        default_patch = surface.patch
     else:
         surface = Plane(x_range=(-0.5, 0.5), y_range=(-0.5, 0.5))
         default_patch = (-0.1, -0.15, 0.2, 0.3)
@@ -69,8 +82,14 @@ def _build_surface(scenario: JobScenario):
     return surface, patch
 
 
-def _make_path(scenario: JobScenario, patch):
+def _make_path(scenario: JobScenario, surface, patch):
     pc = scenario.path
+    if pc.kind == "slicer":
+        return plane_slicer_path(surface, patch, spacing=1e-3 * pc.track_spacing_mm,
+                                 step=1e-3 * pc.grinding_step_mm,
+                                 angle_deg=pc.slicer_angle_deg,
+                                 feed_step=1e-3 * pc.feed_step_mm,
+                                 polygon=getattr(surface, "polygon", None))
     if pc.kind == "zigzag":
         return zigzag_path(patch, track_spacing=1e-3 * pc.track_spacing_mm,
                            grinding_step=1e-3 * pc.grinding_step_mm,
@@ -107,7 +126,7 @@ def plan_job(scenario: JobScenario) -> JobPlan:
     """
     scenario.validate()
     surface, patch = _build_surface(scenario)
-    path = _make_path(scenario, patch)
+    path = _make_path(scenario, surface, patch)
     X_WP, p_c = _placement(surface, patch, scenario.workpiece.patch_centre_xyz)
     taught = tcp_poses(surface, path, tilt_margin_deg=scenario.path.tilt_margin_deg, X_WP=X_WP)
     forward = list(taught.X_WT)
