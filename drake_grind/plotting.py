@@ -417,8 +417,9 @@ def plot_job_path(surface, *, patch, path_xy, nx: int = 200, ny: int = 136, fig=
     xm, ym = zm["x"] * 1e3, zm["y"] * 1e3
     with np.errstate(divide="ignore"):
         r_mm = 1.0 / np.maximum(zm["abs_curvature_per_mm"], 1e-12)
-    r_mm = np.minimum(r_mm, 1e5)  # a flat region: beyond the scale
-    norm = LogNorm(vmin=max(r_mm.min(), 1.0), vmax=r_mm.max())
+    r_mm = np.minimum(r_mm, 1e5)  # a flat region: beyond the scale (100 m)
+    lo = max(float(r_mm.min()), 1.0)
+    norm = LogNorm(vmin=lo, vmax=max(float(r_mm.max()), 10.0 * lo))  # a plate: one colour
     levels = np.geomspace(norm.vmin, norm.vmax, 25)
     bounds = sorted({1.0 / b for zone in CURVATURE_ZONES_PER_MM.values() for b in zone})
     inside = [b for b in bounds if r_mm.min() < b < r_mm.max()]

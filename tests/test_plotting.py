@@ -87,6 +87,12 @@ def test_job_path_shows_the_radius_in_mm_with_labelled_zone_bounds():
     np.testing.assert_allclose(ax_z.lines[1].get_xydata(), 1e3 * path, rtol=1e-12)
     np.testing.assert_allclose(ax_z.get_xlim(), (470 - 4.8, 530 + 4.8), rtol=1e-12)
     assert fig.axes[2].get_ylabel() == "radius of curvature (mm)"
+    # a plate has no curvature: one colour at the 100 m end of the scale, no zone bound
+    from drake_grind.models.workpiece import Plane
+    flat = plot_job_path(Plane(), patch=(-0.03, -0.02, 0.06, 0.04), path_xy=path - 0.5,
+                         nx=20, ny=20)
+    assert not [t for t in flat.axes[0].texts if t.get_text().startswith("R = ")]
+    assert flat.axes[2].get_ylabel() == "radius of curvature (mm)"
     with pytest.raises(ValueError, match=r"path_xy must be \(N, 2\) with N >= 2"):
         plot_job_path(b, patch=(0.47, 0.32, 0.06, 0.04), path_xy=[[0.5, 0.3]])
 
