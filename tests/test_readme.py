@@ -45,6 +45,16 @@ LINES = _example_lines()
 COMMANDS = [c for c, _ in LINES]
 #: The documented shortening of the ``run`` examples (README, "Command line").
 SMALL_PATCH = ["--set", "workpiece.patch_mm=[800,300,60,40]", "--set", "compensation.mode=model"]
+#: The same for a mesh workpiece, whose patch is given by its centre and size.
+SMALL_MESH_PATCH = ["--set", "workpiece.patch_size_mm=[60,40]", "--set",
+                    "compensation.mode=model"]
+
+
+def _small(argv):
+    """The shortening of a ``run`` line, by the kind of its scenario's workpiece."""
+    named = argv[1] if len(argv) > 1 and not argv[1].startswith("-") else "blade-patch"
+    mesh = load_scenario(named).workpiece.kind == "mesh"
+    return SMALL_MESH_PATCH if mesh else SMALL_PATCH
 
 
 def test_the_readme_has_examples():
@@ -104,7 +114,7 @@ def test_example_commands_reach_their_stated_exit_status(line, comment, tmp_path
     if any("grid_file=my_blade.csv" in a for a in argv):
         _write_my_blade(tmp_path)
     if argv[0] == "run":
-        argv += SMALL_PATCH
+        argv += _small(argv)
     if "--resume" in argv:  # resumes the sweep the line without it starts
         assert main([a for a in argv if a != "--resume"] + ["-q"]) == 0
     assert main(argv + ["-q"]) == _expected_exit(comment), line
