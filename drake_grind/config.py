@@ -323,9 +323,10 @@ class RobotLoopConfig:
 # --------------------------------------------------------------------------------------
 
 APPROACH_MODES = ("guarded", "controller")
-FAULT_KINDS = ("spike", "dropout", "stale", "saturation", "bias_drift", "contact_loss",
-               "stiffness_step", "estimator")
-SENSOR_FAULTS = ("spike", "dropout", "stale", "saturation", "bias_drift")
+FAULT_KINDS = ("spike", "dropout", "stale", "saturation", "bias_drift", "zeros", "nan",
+               "noise", "contact_loss", "stiffness_step", "estimator")
+SENSOR_FAULTS = ("spike", "dropout", "stale", "saturation", "bias_drift", "zeros", "nan",
+                 "noise")
 
 
 @dc.dataclass
@@ -346,6 +347,19 @@ class ApproachConfig:
     retract: bool = False  # retract along the normal when the program ends
     retract_speed: float = 0.025  # m/s
     retract_distance: float = 0.01  # m, from where the tool is when it starts retracting
+    # Two-stage touch-down (guarded): at `speed` to `standoff` before the taught surface,
+    # then at `final_speed`; after contact the supervisor presses on at `final_speed`
+    # (slowing as the force nears its target) until the force reaches
+    # touchdown_fraction * f_d, then hands over (0: hand over at contact).
+    standoff: float = 0.001  # m before the taught surface where the slow stage starts
+    final_speed: float = 0.002  # m/s, the slow final approach and the touch-down
+    touchdown_fraction: float = 0.9  # of f_d, where the force controller takes over
+    reapproach_speed: float = 0.001  # m/s, beyond where the surface was last seen
+    # Contact: the measured force above max(contact_force, noise_sigmas * sigma) (sigma:
+    # the sensor's configured noise) for contact_confirm_samples periods with the tool
+    # held; a detection that does not last returns to approaching.
+    noise_sigmas: float = 5.0
+    contact_confirm_samples: int = 5
 
     def validate(self, prefix: str = "approach") -> None:
         check_choice(f"{prefix}.mode", self.mode, APPROACH_MODES)
@@ -357,6 +371,15 @@ class ApproachConfig:
                     low_inclusive=False)
         check_range(f"{prefix}.retract_distance", self.retract_distance, 0.0, 0.5, "m",
                     low_inclusive=False)
+        check_range(f"{prefix}.standoff", self.standoff, 0.0, 0.1, "m")
+        check_range(f"{prefix}.final_speed", self.final_speed, 0.0, self.speed, "m/s",
+                    low_inclusive=False)
+        check_range(f"{prefix}.touchdown_fraction", self.touchdown_fraction, 0.0, 1.0)
+        check_range(f"{prefix}.reapproach_speed", self.reapproach_speed, 0.0, self.speed,
+                    "m/s", low_inclusive=False)
+        check_range(f"{prefix}.noise_sigmas", self.noise_sigmas, 0.0, 100.0)
+        check_int_range(f"{prefix}.contact_confirm_samples", self.contact_confirm_samples,
+                        1, 1000)
 
 
 @dc.dataclass
@@ -384,6 +407,9 @@ class SafetyConfig:
     sensor_timeout: float = 0.05  # invalid or stale longer than this: stop, s
     max_command_step: float = 0.001  # largest change of the command in one period, m
     max_command_offset: float = 0.02  # largest |command - measured position|, m
+    # A run ends "completed" only if it was in contact (true force > 0) for at least
+    # 1 - max_out_of_contact_fraction of its grinding time, else "incomplete: <why>".
+    max_out_of_contact_fraction: float = 0.1
 
     def validate(self, prefix: str = "safety") -> None:
         check_range(f"{prefix}.force_limit", self.force_limit, 0.0, 1.0e4, "N",
@@ -402,6 +428,8 @@ class SafetyConfig:
                     low_inclusive=False)
         check_range(f"{prefix}.max_command_offset", self.max_command_offset, 0.0, 1.0, "m",
                     low_inclusive=False)
+        check_range(f"{prefix}.max_out_of_contact_fraction",
+                    self.max_out_of_contact_fraction, 0.0, 1.0)
 
 
 @dc.dataclass
@@ -416,6 +444,11 @@ class FaultConfig:
     - ``saturation``: the force range drops to ``range_N`` per axis;
     - ``bias_drift``: the normal force bias grows at ``rate_N_per_s``, and is re-tared at
       the end of the fault;
+    - ``zeros``: the sensor reads zero on every channel, new samples still arriving (a
+      dead gauge amplifier);
+    - ``nan``: the sensor reads NaN on every channel, new samples still arriving;
+    - ``noise``: Gaussian noise of standard deviation ``force_N`` is added to the normal
+      force reading;
     - ``contact_loss``: the surface moves ``distance`` away along the normal at ``speed``
       (0: at once), stays there until ``start + duration`` and comes back at ``speed``;
     - ``stiffness_step``: the surface stiffness is multiplied by ``factor`` (``duration``
@@ -446,6 +479,9 @@ class FaultConfig:
                              "estimator only)")
         if self.kind == "spike":
             check_finite(f"{prefix}.force_N", self.force_N)
+        elif self.kind == "noise":
+            check_range(f"{prefix}.force_N", self.force_N, 0.0, 100.0, "N (the noise's "
+                        "standard deviation)", low_inclusive=False)
         elif self.kind == "saturation":
             check_positive(f"{prefix}.range_N", self.range_N, "N")
         elif self.kind == "bias_drift":
@@ -510,9 +546,31 @@ def _check_sensor_rate(sensor, controller, safety) -> None:
                          f"({safety.stale_samples}) would take it for stale; sample faster")
 
 
-def _validate_faults(faults, prefix: str = "faults") -> None:
+def _validate_faults(faults, duration: float | None = None, prefix: str = "faults") -> None:
+    """Each fault, then the schedule against the run: a fault must start before the run
+    ends (``duration``, s; None: not known at load, checked at build), and two faults of
+    one kind must not overlap in time."""
     for i, f in enumerate(faults):
         f.validate(f"{prefix}[{i}]")
+    if duration is not None:
+        check_fault_schedule(faults, duration, prefix)
+    for i, a in enumerate(faults):
+        for j in range(i):
+            b = faults[j]
+            if a.kind == b.kind and a.kind != "estimator" and a.start < b.end \
+                    and b.start < a.end:
+                raise ValueError(f"{prefix}[{i}] ({a.kind}, {a.start:g} s to {a.end:g} s) "
+                                 f"overlaps {prefix}[{j}] ({b.start:g} s to {b.end:g} s): "
+                                 "one fault of a kind at a time")
+
+
+def check_fault_schedule(faults, end: float, prefix: str = "faults",
+                         what: str = "duration") -> None:
+    """Every fault must start before the run ends at ``end`` (s)."""
+    for i, f in enumerate(faults):
+        if f.kind != "estimator" and f.start >= end:
+            raise ValueError(f"{prefix}[{i}].start = {f.start:g} s is after the run's end "
+                             f"({what} {end:g} s)")
 
 
 @dc.dataclass
@@ -568,7 +626,7 @@ class LineScenario:
         self.sensor.validate()
         self.approach.validate()
         self.safety.validate()
-        _validate_faults(self.faults)
+        _validate_faults(self.faults, self.duration)
 
 
 # --------------------------------------------------------------------------------------
@@ -782,7 +840,7 @@ class ArmScenario:
         self.sweep.validate()
         self.approach.validate()
         self.safety.validate()
-        _validate_faults(self.faults)
+        _validate_faults(self.faults, self.duration)
         if self.sweep.enabled and self.surface.kind != "concave_cylinder":
             raise ValueError("sweep.enabled needs surface.kind: concave_cylinder "
                              f"(got {self.surface.kind!r})")

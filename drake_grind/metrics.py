@@ -8,7 +8,8 @@ import numpy as np
 
 __all__ = ["settling_time", "first_contact_index", "line_metrics", "approach_speed",
            "approach_speed_max", "window_force_error", "safety_events", "safety_metrics",
-           "line_metrics_columns", "approach_speed_max_columns", "count_below"]
+           "line_metrics_columns", "approach_speed_max_columns", "count_below",
+           "contact_metrics", "program_contact_metrics"]
 
 
 def first_contact_index(force: np.ndarray, threshold: float = 0.0) -> int | None:
@@ -217,6 +218,66 @@ def safety_metrics(t, force, position, status, *, run_status: str, final=None) -
     v = approach_speed_max(t, position, force)
     return {"status": run_status, "safety_events": len(events), "safety_event_log": events,
             "approach_speed_max_mm_per_s": None if v is None else 1e3 * v}
+
+
+def contact_metrics(t, force, *, f_d: float, force_limit: float, impact_peak,
+                    grinding: tuple[float, float] | None, max_out_fraction: float,
+                    run_status: str) -> dict:
+    """Whether the run did its work, and the true force against the tool's rating.
+
+    ``grinding = (t0, t1)`` is the grinding time (s) the contact is judged over (None: no
+    contact was reached). Keys: ``true_force_peak_N`` (the largest true force of the whole
+    run), ``time_above_force_limit_s`` (samples above ``force_limit`` times the sample
+    period), ``impact_overshoot_pct`` (``100 (impact_peak - f_d) / f_d``, at least 0;
+    None without contact), ``contact_time_fraction`` (share of the grinding samples with a
+    true force > 0), ``out_of_contact_samples``, and ``status``: a ``completed`` run that
+    never reached contact, or was out of contact for more than ``max_out_fraction`` of
+    its grinding time, becomes ``incomplete: <why>``; any other status is kept.
+
+    Examples
+    --------
+    >>> m = contact_metrics([0, 1, 2, 3], [0.0, 5.0, 0.0, 5.5], f_d=5.0, force_limit=22.0,
+    ...                     impact_peak=5.5, grinding=(1.0, 4.0), max_out_fraction=0.5,
+    ...                     run_status="completed")
+    >>> round(m["contact_time_fraction"], 3), m["out_of_contact_samples"], m["status"]
+    (0.667, 1, 'completed')
+    """
+    t = np.asarray(t, dtype=float)
+    f = np.asarray(force, dtype=float)
+    dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    finite = f[np.isfinite(f)]
+    m = {"true_force_peak_N": float(finite.max()) if finite.size else None,
+         "time_above_force_limit_s": float(np.count_nonzero(finite > force_limit) * dt),
+         "impact_overshoot_pct": (None if impact_peak is None else
+                                  max(0.0, 100.0 * (impact_peak - f_d) / abs(f_d))),
+         "contact_time_fraction": None, "out_of_contact_samples": None,
+         "status": run_status}
+    if grinding is None:
+        if run_status == "completed":
+            m["status"] = "incomplete: never reached contact"
+        return m
+    sel = (t >= grinding[0]) & (t < grinding[1])
+    n = int(np.count_nonzero(sel))
+    out = int(np.count_nonzero(~(f[sel] > 0.0)))
+    m["out_of_contact_samples"] = out
+    m["contact_time_fraction"] = (n - out) / n if n else None
+    if run_status == "completed" and n and out / n > max_out_fraction:
+        m["status"] = (f"incomplete: out of contact {100.0 * out / n:.0f} % of the grinding "
+                       f"time (at most {100.0 * max_out_fraction:.0f} %, "
+                       "safety.max_out_of_contact_fraction)")
+    return m
+
+
+def program_contact_metrics(scenario, t, force, metrics: dict) -> dict:
+    """:func:`~drake_grind.metrics.contact_metrics` of a 1-D or arm run: its grinding time
+    is from first contact to the program's end (``duration``)."""
+    t0 = metrics.get("t_first_contact_s")
+    return contact_metrics(
+        t, force, f_d=scenario.controller.f_d, force_limit=scenario.safety.force_limit,
+        impact_peak=metrics.get("impact_peak_N") if t0 is not None else None,
+        grinding=None if t0 is None else (t0, scenario.duration),
+        max_out_fraction=scenario.safety.max_out_of_contact_fraction,
+        run_status=metrics.get("status", "completed"))
 
 
 # --------------------------------------------------------------------------------------

@@ -273,7 +273,7 @@ def MakeGrindingCell(scenario: ArmScenario, controller=None, meshcat: Meshcat | 
                     environment=env, target=target, initial_position=0.0, meshcat=meshcat,
                     logging=logging, identification=identification,
                     identification_progress=identification_progress,
-                    controller=controller, open_loop=open_loop)
+                    controller=controller, open_loop=open_loop, surface_hint=-depth0)
 
 
 def _wheel_points_W(X_WT: RigidTransform) -> np.ndarray:
@@ -305,7 +305,7 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
              log_signals: dict | None = None, replay_period: float = 0.02,
              before_build=None, program_end: float | None = None,
              identification_progress=None, controller=None,
-             open_loop: bool = False) -> GrindingCell:
+             open_loop: bool = False, surface_hint: float | None = None) -> GrindingCell:
     """Add the sensor, compensation, controller and robot interface, and wire the cell.
 
     Shared by :func:`MakeGrindingCell` and the grinding job. ``environment`` is an
@@ -326,7 +326,9 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     it makes the guarded approach, watches the force and the sensor, and retracts at
     ``program_end`` (s; default the scenario's ``duration``) if ``approach.retract``.
     ``initial_position`` (m along the tool axis from ``X_WT0``) is where the tool is at
-    t = 0: the controller's first command and the robot interface's initial correction.
+    t = 0: the controller's first command and the robot interface's initial correction;
+    ``surface_hint`` (m, same axis) is where the surface is taught, for the two-stage
+    touch-down (None: the whole approach at ``approach.speed``).
 
     ``controller`` (a System honouring :mod:`drake_grind.systems.force_controller`'s
     contract; default the scenario's ``controller.kind``) is added as ``controller``;
@@ -391,7 +393,9 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
             scenario.safety, scenario.approach, period=scenario.controller.period,
             initial_position=initial_position,
             program_end=math.inf if end is None else float(end),
-            value_stale_check=scenario.sensor.force_noise_std_N > 0.0))
+            value_stale_check=scenario.sensor.force_noise_std_N > 0.0,
+            noise_std=scenario.sensor.force_noise_std_N, f_d=scenario.controller.f_d,
+            surface_hint=surface_hint))
     elif scenario.approach.mode == "guarded":
         raise ValueError("approach.mode 'guarded' needs the safety supervisor "
                          "(safety.enabled: true); use approach.mode: controller without it")

@@ -18,7 +18,8 @@ from drake_grind.cell.grinding_cell import (
 from drake_grind.cell.identification import identification_report
 from drake_grind.cell.replay import draw_replay_overlay, save_replay
 from drake_grind.config import ArmScenario
-from drake_grind.metrics import first_contact_index, line_metrics, safety_metrics
+from drake_grind.metrics import (first_contact_index, line_metrics, program_contact_metrics,
+                                 safety_metrics)
 from drake_grind.running import (
     END_TIME_SLACK,
     advance_keeping_partial,
@@ -109,6 +110,7 @@ def cell_metrics(r: CellResult, wall_time_s: float | None) -> dict:
                      step_times=sc.surface.step_times(), wall_time_s=wall_time_s)
     m.update(safety_metrics(r.t, r.force, r.position, r.status, run_status=r.run_status,
                             final=r.final_status))
+    m.update(program_contact_metrics(sc, r.t, r.force, m))
     err = np.linalg.norm(r.wrench_compensated[:, :3] - r.contact_force_S, axis=1)
     i0 = first_contact_index(r.force)
     free = err[:i0] if i0 is not None else err

@@ -4,6 +4,8 @@ the material removal and the trajectory manager, wired into the grinding cell.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.geometry import Box
 from pydrake.math import RigidTransform, RotationMatrix
@@ -11,7 +13,7 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_grind.cell.grinding_cell import WireCell, solve_start_configuration
 from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS, add_arm_plant
-from drake_grind.config import JobScenario, SurfaceConfig
+from drake_grind.config import JobScenario, SurfaceConfig, check_fault_schedule
 from drake_grind.job.planning import JobPlan, plan_job
 from drake_grind.models.penetration import WorkpieceGeometry, wheel_depth
 from drake_grind.models.removal_map import MillingMarks, RemovalMap
@@ -139,6 +141,9 @@ def MakeGrindingJob(scenario: JobScenario, controller=None, meshcat=None, *,
         period=ctrl.period, k_nominal=scenario.path.k_nominal,
         compensate=scenario.path.compensate_next,
         contact_force_threshold=ctrl.adaptation.contact_force_threshold)
+    # a fault after the program's end would never fire (known only once planned)
+    check_fault_schedule(scenario.faults, target.timing.end_time,
+                         what="the planned program end,")
     removal = None
     if scenario.removal.enabled:
         removal = builder.AddNamedSystem("removal", MaterialRemoval(
@@ -155,17 +160,28 @@ def MakeGrindingJob(scenario: JobScenario, controller=None, meshcat=None, *,
                     before_build=_connect_removal(removal),
                     program_end=target.timing.end_time,
                     identification_progress=identification_progress,
-                    controller=controller, open_loop=open_loop)
+                    controller=controller, open_loop=open_loop,
+                    surface_hint=0.0)  # the first taught point
     return cell, plan
 
 
 def motion_start_time(scenario: JobScenario) -> float:
-    """When the TCP starts along the path, s: the guarded approach over the stand-off
-    (``path.approach_mm`` at ``approach.speed``; none when the controller approaches
-    itself) plus the dwell ``path.dwell`` at the first taught point."""
+    """When the TCP starts along the path, s: the guarded approach (none when the
+    controller approaches itself) plus the dwell ``path.dwell`` at the first taught point.
+
+    The approach is planned on the nominal part: ``path.approach_mm - approach.standoff``
+    at ``approach.speed``, the stand-off at ``approach.final_speed``, and the touch-down
+    to ``f_t = approach.touchdown_fraction f_d`` into ``path.k_nominal``: its speed
+    ``final_speed max(0.25, 1 - f / f_t)`` takes ``(ln 4 + 1) f_t / (k_nominal
+    final_speed)``."""
     t = scenario.path.dwell
-    if scenario.safety.enabled and scenario.approach.mode == "guarded":
-        t += 1e-3 * scenario.path.approach_mm / scenario.approach.speed
+    ap = scenario.approach
+    if scenario.safety.enabled and ap.mode == "guarded":
+        d = 1e-3 * scenario.path.approach_mm
+        slow = min(ap.standoff, d)
+        f_t = ap.touchdown_fraction * scenario.controller.f_d
+        t += ((d - slow) / ap.speed + slow / ap.final_speed
+              + (math.log(4.0) + 1.0) * f_t / (scenario.path.k_nominal * ap.final_speed))
     return t
 
 

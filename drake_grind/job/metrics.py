@@ -9,7 +9,7 @@ import numpy as np
 
 from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS
 from drake_grind.job.paths import ScanPath
-from drake_grind.metrics import first_contact_index, safety_metrics
+from drake_grind.metrics import contact_metrics, first_contact_index, safety_metrics
 from drake_grind.models.removal import grinding_efficiency_cm2_per_s
 from drake_grind.models.removal_map import PAPER_PASSES
 
@@ -201,6 +201,11 @@ def job_metrics(r: JobResult, wall_time_s: float | None) -> dict:
     m["impact_peak_N"] = float(r.force[impact].max()) if impact.any() else None
     m.update(safety_metrics(r.t, r.force, r.position, r.status, run_status=r.run_status,
                             final=getattr(r, "final_status", None)))
+    # the work: in contact along the path, from the start of the motion to its end
+    m.update(contact_metrics(
+        r.t, r.force, f_d=f_d, force_limit=sc.safety.force_limit,
+        impact_peak=m["impact_peak_N"], grinding=None if i0 is None else (t0, path_end),
+        max_out_fraction=sc.safety.max_out_of_contact_fraction, run_status=m["status"]))
     if wall_time_s:
         m["wall_time_s"] = float(wall_time_s)
         m["real_time_factor"] = float(r.t[-1] / wall_time_s) if r.t.size else None

@@ -126,7 +126,7 @@ def MakeLineLoop(scenario: LineScenario, controller=None, *, open_loop: bool = F
         sensor_sys = builder.AddNamedSystem(
             "sensor", ForceSensor(scenario.sensor, period=period, faults=faults))
         builder.Connect(force, sensor_sys.get_force_true_input_port())
-        if scenario.sensor.force_noise_std_N > 0.0:
+        if scenario.sensor.force_noise_std_N > 0.0 or any(f.kind == "noise" for f in faults):
             noise = builder.AddNamedSystem(
                 "sensor_noise", RandomSource(RandomDistribution.kGaussian, 1, period))
             builder.Connect(noise.get_output_port(), sensor_sys.get_noise_input_port())
@@ -137,7 +137,9 @@ def MakeLineLoop(scenario: LineScenario, controller=None, *, open_loop: bool = F
         sup = builder.AddNamedSystem("supervisor", SafetySupervisor(
             scenario.safety, scenario.approach, period=period,
             initial_position=scenario.robot.x0, program_end=scenario.duration,
-            value_stale_check=use_sensor and scenario.sensor.force_noise_std_N > 0.0))
+            value_stale_check=use_sensor and scenario.sensor.force_noise_std_N > 0.0,
+            noise_std=scenario.sensor.force_noise_std_N if use_sensor else 0.0,
+            f_d=scenario.controller.f_d, surface_hint=scenario.environment.x_e))
         systems["supervisor"] = sup
         builder.Connect(force, sup.get_force_measured_input_port())
         if use_sensor:

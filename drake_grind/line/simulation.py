@@ -11,7 +11,7 @@ from pydrake.systems.analysis import Simulator
 
 from drake_grind.config import LineScenario
 from drake_grind.line.loop import MakeLineLoop
-from drake_grind.metrics import line_metrics, safety_metrics
+from drake_grind.metrics import line_metrics, program_contact_metrics, safety_metrics
 from drake_grind.running import (
     END_TIME_SLACK,
     advance_keeping_partial,
@@ -132,6 +132,7 @@ def simulate_line(scenario: LineScenario, *, progress: Callable[[float], None] |
     metrics.update(safety_metrics(t_log, force, data["position"][0], status,
                                   run_status=outcome.status,
                                   final=final_supervisor_status(diagram, context)))
+    metrics.update(program_contact_metrics(scenario, t_log, force, metrics))
     metrics["completed"] = completed
     return LineResult(
         scenario=scenario, t=t_log, force=force,

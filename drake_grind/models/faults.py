@@ -79,11 +79,14 @@ class SensorFaultState:
     force_range_N: float | None = None  # lowered force range (saturation), N
     stale: bool = False  # the sensor repeats its last sample (reading and counter frozen)
     dropout: bool = False  # the sensor sends nothing (reading zero, counter stalled)
+    zeros: bool = False  # the sensor reads zero, new samples arriving
+    nan: bool = False  # the sensor reads NaN, new samples arriving
+    noise_std_N: float = 0.0  # extra Gaussian noise on the normal force reading, N
 
     @property
     def any(self) -> bool:
         return (self.normal_offset_N != 0.0 or self.force_range_N is not None or self.stale
-                or self.dropout)
+                or self.dropout or self.zeros or self.nan or self.noise_std_N > 0.0)
 
 
 _NO_FAULT = SensorFaultState()
@@ -92,6 +95,8 @@ _NO_FAULT = SensorFaultState()
 def sensor_fault_state(faults, t: float) -> SensorFaultState:
     """The combined effect of the active sensor faults at ``t`` (float)."""
     offset, rng, stale, dropout = 0.0, None, False, False
+    zeros = nan = False
+    noise = 0.0
     hit = False
     for f in faults:
         if not (f.start <= t < f.end):
@@ -107,9 +112,15 @@ def sensor_fault_state(faults, t: float) -> SensorFaultState:
             stale = True
         elif f.kind == "dropout":
             dropout = True
+        elif f.kind == "zeros":
+            zeros = True
+        elif f.kind == "nan":
+            nan = True
+        elif f.kind == "noise":
+            noise = (noise**2 + f.force_N**2) ** 0.5
     if not hit:
         return _NO_FAULT
-    return SensorFaultState(offset, rng, stale, dropout)
+    return SensorFaultState(offset, rng, stale, dropout, zeros, nan, noise)
 
 
 def apply_estimator_faults(controller: ControllerConfig, faults) -> ControllerConfig:

@@ -36,7 +36,8 @@ class ForceSensor(LeafSystem):
 
     Faults (:class:`~drake_grind.config.FaultConfig`): ``stale`` repeats the last reading
     and freezes the sample counter; ``dropout`` reads 0 with the counter stalled;
-    ``saturation`` lowers the range. Every period ``T`` the update stores the reading
+    ``zeros`` / ``nan`` read 0 / NaN with new samples arriving; ``noise`` adds Gaussian
+    noise of its ``force_N``; ``saturation`` lowers the range. Every period ``T`` the update stores the reading
     and advances ``sample_counter`` (unless the sensor is stale or dropped out).
     State: ``[last reading, sample counter, saturated]``.
     """
@@ -95,9 +96,14 @@ class ForceSensor(LeafSystem):
             return float(s[0]), float(s[2]), False
         if fault is not None and fault.dropout:
             return 0.0, 0.0, False
+        if fault is not None and (fault.zeros or fault.nan):
+            return (math.nan if fault.nan else 0.0), 0.0, True
         raw = float(self._true_port.Eval(context)[0]) + self._bias
-        if self._std > 0.0:
-            raw += self._std * float(self._noise_port.Eval(context)[0])
+        std = self._std
+        if fault is not None and fault.noise_std_N > 0.0:
+            std = math.hypot(std, fault.noise_std_N)
+        if std > 0.0:
+            raw += std * float(self._noise_port.Eval(context)[0])
         rng = self._range
         if fault is not None:
             raw += fault.normal_offset_N

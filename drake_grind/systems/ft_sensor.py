@@ -64,7 +64,9 @@ class FTSensor(LeafSystem):
     Injected faults (``faults``, :class:`~drake_grind.config.FaultConfig`): ``spike``
     and ``bias_drift`` add to the normal force reading (``f_n = -F_z``, so ``F_z``
     decreases); ``saturation`` lowers the force range; ``stale`` repeats the last sample
-    (reading and counter frozen); ``dropout`` reads zero with the counter stalled.
+    (reading and counter frozen); ``dropout`` reads zero with the counter stalled;
+    ``zeros`` / ``nan`` read zero / NaN on every channel with new samples arriving;
+    ``noise`` adds Gaussian noise to the normal force.
 
     With ``imu_body_index`` (the tool body, whose frame is S) the sensor also
     samples, at the same instants, the acceleration of the point ``imu_point_S``
@@ -188,11 +190,16 @@ class FTSensor(LeafSystem):
         rng = self._range
         if fault is not None:
             raw[2] -= fault.normal_offset_N  # the normal force reading is -F_z
+            if fault.noise_std_N > 0.0:
+                raw[2] -= fault.noise_std_N * float(self._noise_port.Eval(context)[2])
+            if fault.zeros or fault.nan:  # a dead channel: new samples, no information
+                raw = [math.nan if fault.nan else 0.0] * 6
             if fault.force_range_N is not None:
                 cap = fault.force_range_N
                 rng = [r if r <= cap else cap for r in rng[:3]] + rng[3:]
         alpha = self._alpha
-        if alpha < 1.0:
+        dead = fault is not None and (fault.zeros or fault.nan)
+        if alpha < 1.0 and not dead:
             y_prev = context.get_discrete_state(self._filter).value().tolist()
             y = [y_prev[i] + alpha * (raw[i] - y_prev[i]) for i in range(6)]
         else:
@@ -210,7 +217,10 @@ class FTSensor(LeafSystem):
                 saturated = saturated or float(i + 1)
         write = discrete_state.get_mutable_value  # a group's values, as a numpy view
         write(self._wrench)[:] = out
-        write(self._filter)[:] = y
+        if dead:  # a dead channel leaves the filter's memory as it was
+            write(self._filter)[:] = context.get_discrete_state(self._filter).value()
+        else:
+            write(self._filter)[:] = y
         write(self._saturated)[0] = saturated
         write(self._counter)[0] = context.get_discrete_state().value(self._counter)[0] + 1.0
         if self._imu is not None:

@@ -25,9 +25,10 @@ class Mode:
     STOPPING = 5  # a stop: retracting
     STOPPED = 6  # a stop: retracted, the run ends
     DONE = 7  # the program's retract is complete, the run ends
+    TOUCHDOWN = 8  # contact confirmed: the supervisor presses on slowly up to the hand-over
 
     NAMES = ("approach", "force", "reapproach", "hold", "retract", "stopping", "stopped",
-             "done")
+             "done", "touchdown")
 
 
 class Event:
@@ -49,11 +50,14 @@ class Event:
     PROGRAM_END = 14
     RETRACTED = 15
     JUMP_ACCEPTED = 16
+    FALSE_CONTACT = 17
+    HANDOVER = 18
+    SENSOR_STUCK = 19
 
 
 #: Message of each event; ``{v}`` is the event's value (SI).
 EVENT_MESSAGES = {
-    Event.CONTACT: "contact (measured {v:.3g} N): force control",
+    Event.CONTACT: "contact (measured {v:.3g} N)",
     Event.FORCE_LIMIT: "force limit exceeded: measured {v:.4g} N",
     Event.CONTACT_LOST: "contact lost (measured {v:.3g} N): re-approach",
     Event.SPIKE_REJECTED: "sensor spike rejected (jump of {v:.3g} N in one sample)",
@@ -69,12 +73,16 @@ EVENT_MESSAGES = {
     Event.PROGRAM_END: "program end: retract",
     Event.RETRACTED: "retracted",
     Event.JUMP_ACCEPTED: "reading jump persisted {v:.0f} samples: taken as real",
+    Event.FALSE_CONTACT: "contact not confirmed (measured {v:.3g} N): approach goes on",
+    Event.HANDOVER: "touch-down at {v:.3g} N: force control",
+    Event.SENSOR_STUCK: "sensor stuck: reads {v:.4g} N (unchanging, or not what the "
+                        "tool's position implies)",
 }
 
 #: Events that stop the run (retract, then end with ``stopped: <reason>``).
 STOP_EVENTS = frozenset({Event.FORCE_LIMIT, Event.SENSOR_LOST, Event.SATURATED,
                          Event.COMMAND_NONFINITE, Event.COMMAND_STEP, Event.COMMAND_OFFSET,
-                         Event.NO_CONTACT})
+                         Event.NO_CONTACT, Event.SENSOR_STUCK})
 
 
 #: The channel a sensor's ``saturated`` output names while clipped: the 6-axis F/T sensor's
@@ -96,8 +104,10 @@ def describe_event(code: int, value: float) -> str:
 # Indices of the main state group.
 (_MODE, _XCMD, _FGOOD, _FPREV, _REJECT, _INVALID, _STALE, _LOW, _EVENTS, _CODE, _VALUE,
  _STOP, _CONTACT, _SEQ, _TRAVEL, _TARGET, _EXPECT, _XCPREV, _STOPVALUE, _FRAW,
- _XMEAS) = range(21)
-_N_STATE = 21
+ _XMEAS, _CONFIRM, _XSURF, _KEST, _XC1, _FC1, _GLITCH) = range(27)
+_N_STATE = 27
+#: Smallest speed factor of the touch-down (it slows as the force nears its target).
+TOUCHDOWN_MIN_FACTOR = 0.25
 
 
 class SafetySupervisor(LeafSystem):
@@ -123,34 +133,57 @@ class SafetySupervisor(LeafSystem):
     computed from the state and one input each, so the supervisor adds no delay:
     ``force_filtered`` from ``force_measured`` (the sample the controller is about to
     use), ``position_command`` from the controller's ``position_command`` (a bad command
-    never reaches the robot)::
+    never reaches the robot). With ``f_c = max(contact_force, noise_sigmas sigma)`` (the
+    contact threshold; ``sigma`` the sensor's configured noise, N) and
+    ``f_l = max(contact_loss_force, (noise_sigmas - 2) sigma)`` (the loss threshold)::
 
         force:   non-finite, or changed without a new sample (a dropout)
-                                      -> the last good sample; hold
-                 sample counter (or, with value_stale_check, the reading) unchanged for
-                 stale_samples periods -> stale; hold
-                 |f - f_good| > spike_step, f <= force_limit, in force control
-                                      -> the last good sample, up to max_reject_samples
+                                      -> the last good sample; hold (sensor_timeout / T
+                                         samples, then stop: sensor lost)
+                 sample counter unchanged for stale_samples periods -> stale; hold
+                 reading bit-identical for stale_samples periods while new samples
+                 arrive (value_stale_check: a sensor with noise never repeats)
+                                      -> hold; at sensor_timeout stop: sensor stuck
+                 |f - f_good| > spike_step, f <= force_limit, in touch-down or force
+                 control                 -> the last good sample, up to max_reject_samples
+                 saturated flag, or f > force_limit after a jump > spike_step
+                                      -> the last good sample, once (a glitch); the
+                                         next sample still so -> stop
                  saturated flag       -> stop
-                 f > force_limit      -> stop (on the raw valid reading, in every mode)
+                 f > force_limit      -> stop (on the raw valid reading, in every mode);
+                                         the reason is "sensor stuck" when the position
+                                         implies less than half of it,
+                                         k_s (x - x_s) < f / 2 - spike_step
         command: in force control, non-finite, |x_c - x_c_prev| > max_command_step or
                  |x_c - x| > max_command_offset -> the last command is held, then stop
-        modes:   approach (guarded): x_out += v_approach T until f > contact_force
-                                     (stop after max_travel), then force control
-                 force: x_out = x_c; f < contact_loss_force for contact_loss_time while
-                        contact is expected -> re-approach at v_approach
+        modes:   approach (guarded): x_out += v T, v = speed until standoff before the
+                     taught surface (``surface_hint``), then final_speed; f > f_c holds
+                     the tool; f > f_c for contact_confirm_samples periods -> contact
+                     (f <= f_c before: a false contact, the approach goes on); stop
+                     after max_travel
+                 touch-down: x_out += final_speed max(0.25, 1 - f / f_t) T until
+                     f >= f_t = touchdown_fraction f_d, then force control (without
+                     ``f_d``: force control at contact)
+                 force: x_out = x_c; f < f_l for contact_loss_time while contact is
+                        expected -> re-approach
+                 re-approach: back to x_s, where the surface was last seen (at
+                        retract_speed), then on at reapproach_speed (speed while more
+                        than standoff before it); contact as in the approach
                  hold: x_out held, the controller disengaged; back when the sensor is
                        valid, stop after sensor_timeout
                  retract / stopping: x_out -= v_retract T over retract_distance, then the
                        run ends (the update returns ReachedTermination)
 
+    ``x_s = x - f / k_s`` while in contact, with ``k_s`` the secant stiffness of the
+    first touch-down, ``(f - f_1) / (x - x_1)`` from the confirmed contact
+    ``(x_1, f_1)`` to the first sample with ``f >= 2 f_1 + 1 N`` (``x_s = x`` before).
     A stop is decided at the update that reads the offending sample; from then on the
-    command retracts (within one control period of the limit being crossed).
-    ``engaged`` (1 in force control, else 0) tells the controller whether it drives the
-    tool; while it does not, it tracks the tool (bumpless transfer) with its estimator
-    frozen. ``status`` is ``[mode, events, last event code, last event value, stop code,
-    in contact]`` (:class:`Mode`, :class:`Event`); logging it gives every event with its
-    time (:func:`describe_event`).
+    command retracts (within one control period of the limit being crossed, two for a
+    jump above the limit). ``engaged`` (1 in force control, else 0) tells the controller
+    whether it drives the tool; while it does not, it tracks the tool (bumpless transfer)
+    with its estimator frozen. ``status`` is ``[mode, events, last event code, last event
+    value, stop code, in contact]`` (:class:`Mode`, :class:`Event`); logging it gives
+    every event with its time (:func:`describe_event`).
 
     Parameters
     ----------
@@ -163,13 +196,22 @@ class SafetySupervisor(LeafSystem):
     program_end : float
         When the program ends (the retract starts if ``approach.retract``), s.
     value_stale_check : bool
-        Also count a bit-identical reading as a repeated sample (only for a sensor with
-        noise, which never repeats a value).
+        Count a bit-identical reading while new samples arrive as a stuck sensor (only
+        for a sensor with noise, which never repeats a value).
+    noise_std : float
+        The sensor's configured noise ``sigma``, N (0: an ideal sensor).
+    f_d : float, optional
+        The desired force, N: the touch-down presses up to ``touchdown_fraction f_d``
+        before it hands over (None: hand over at contact).
+    surface_hint : float, optional
+        Where the surface is taught along the normal, m: the guarded approach is fast up
+        to ``standoff`` before it (None: at ``speed`` all the way).
     """
 
     def __init__(self, safety: SafetyConfig, approach: ApproachConfig, *, period: float,
                  initial_position: float = 0.0, program_end: float = math.inf,
-                 value_stale_check: bool = False):
+                 value_stale_check: bool = False, noise_std: float = 0.0,
+                 f_d: float | None = None, surface_hint: float | None = None):
         super().__init__()
         safety.validate()
         approach.validate()
@@ -178,6 +220,15 @@ class SafetySupervisor(LeafSystem):
         self._T = float(period)
         self._program_end = float(program_end)
         self._value_stale = bool(value_stale_check)
+        sigma = float(noise_std)
+        if not (math.isfinite(sigma) and sigma >= 0.0):
+            raise ValueError(f"noise_std must be >= 0 N, got {noise_std!r}")
+        self._f_contact = max(approach.contact_force, approach.noise_sigmas * sigma)
+        self._f_loss = max(safety.contact_loss_force, (approach.noise_sigmas - 2.0) * sigma)
+        self._f_target = (None if f_d is None or approach.touchdown_fraction <= 0.0
+                          else approach.touchdown_fraction * float(f_d))
+        self._slow_from = (math.inf if surface_hint is None
+                           else float(surface_hint) - approach.standoff)
         self._force_port = self.DeclareVectorInputPort("force_measured", 1)
         self._x_port = self.DeclareVectorInputPort("position_measured", 1)
         self._cmd_port = self.DeclareVectorInputPort("position_command", 1)
@@ -191,6 +242,7 @@ class SafetySupervisor(LeafSystem):
         s0[_XMEAS] = x0
         s0[_SEQ] = math.nan
         s0[_FPREV] = s0[_FRAW] = s0[_XCPREV] = math.nan  # nothing seen yet
+        s0[_XSURF] = math.nan
         self._main = self.DeclareDiscreteState(s0)
         self._engaged = self.DeclareDiscreteState(np.array([0.0 if guarded else 1.0]))
         self._status = self.DeclareDiscreteState(np.array([s0[_MODE], 0, 0, 0, 0, 0.0]))
@@ -241,6 +293,16 @@ class SafetySupervisor(LeafSystem):
     def approach(self) -> ApproachConfig:
         return self._approach
 
+    @property
+    def contact_threshold(self) -> float:
+        """``f_c``: the force that starts a contact confirmation, N."""
+        return self._f_contact
+
+    @property
+    def loss_threshold(self) -> float:
+        """``f_l``: the force below which contact is lost, N."""
+        return self._f_loss
+
     def mode(self, context) -> int:
         """The current :class:`Mode` in ``context`` (the supervisor's own context)."""
         return int(context.get_discrete_state(self._main).GetAtIndex(_MODE))
@@ -256,9 +318,11 @@ class SafetySupervisor(LeafSystem):
             else None
         return f, sat, seq
 
-    def _classify(self, s, f, seq):
-        """``(f_out, valid, finite, stale_count, reject)`` of a sample against state ``s``;
-        ``reject`` is the jump when the sample is held back as a spike, else None."""
+    def _classify(self, s, f, seq, sat=0.0):
+        """``(f_out, valid, finite, stale_count, reject, glitch, stuck)`` of a sample
+        against state ``s``; ``reject`` is the jump when the sample is held back (a spike,
+        or with ``glitch`` a jump beyond the limits), else None; ``stuck``: the reading
+        has not changed while new samples arrived."""
         sf = self._safety
         finite = math.isfinite(f)
         no_new_sample = seq is not None and seq == s[_SEQ]
@@ -268,16 +332,20 @@ class SafetySupervisor(LeafSystem):
             (math.isfinite(s[_FRAW]) and f != s[_FRAW]) or s[_INVALID] > 0)
         repeated = no_new_sample or (self._value_stale and finite and f == s[_FRAW])
         stale_count = s[_STALE] + 1 if repeated else 0.0
+        stuck = (not no_new_sample) and repeated and stale_count >= sf.stale_samples
         valid = finite and not corrupt and stale_count < sf.stale_samples
         if not valid:
-            return s[_FGOOD], False, finite and not corrupt, stale_count, None
-        if int(s[_MODE]) == Mode.FORCE and math.isfinite(s[_FPREV]):
-            # in force control only: elsewhere the controller does not use the force
+            return s[_FGOOD], False, finite and not corrupt, stale_count, None, False, stuck
+        if math.isfinite(s[_FPREV]):
             jump = f - s[_FPREV]
-            if (abs(jump) > sf.spike_step and f <= sf.force_limit
-                    and s[_REJECT] < sf.max_reject_samples):
-                return s[_FGOOD], True, True, stale_count, jump
-        return f, True, True, stale_count, None
+            if sat or (f > sf.force_limit and abs(jump) > sf.spike_step):
+                if s[_GLITCH] == 0:  # held once: a second such sample is acted on
+                    return s[_FGOOD], True, True, stale_count, jump, True, False
+            elif (int(s[_MODE]) in (Mode.FORCE, Mode.TOUCHDOWN) and abs(jump) > sf.spike_step
+                  and s[_REJECT] < sf.max_reject_samples):
+                # the controller (or the touch-down) uses the force: a spike is held
+                return s[_FGOOD], True, True, stale_count, jump, False, False
+        return f, True, True, stale_count, None, False, False
 
     def _emitted(self, s, x_c):
         """``(x_out, bad)``: the command emitted in state ``s`` for the controller's ``x_c``;
@@ -293,19 +361,38 @@ class SafetySupervisor(LeafSystem):
                 return s[_XCMD], (Event.COMMAND_OFFSET, x_c - s[_XMEAS])
             return x_c, None
         if mode in (Mode.APPROACH, Mode.REAPPROACH):
-            return s[_XCMD] + ap.speed * T, None
+            if s[_CONFIRM] > 0:  # a contact being confirmed: the tool is held
+                return s[_XCMD], None
+            if mode == Mode.APPROACH:
+                v = ap.speed if s[_XCMD] < self._slow_from else ap.final_speed
+                return s[_XCMD] + v * T, None
+            x_s = s[_XSURF]
+            if math.isfinite(x_s) and s[_XCMD] > x_s:  # back to where the surface was
+                return max(s[_XCMD] - ap.retract_speed * T, x_s), None
+            far = math.isfinite(x_s) and s[_XCMD] < x_s - ap.standoff
+            return s[_XCMD] + (ap.speed if far else ap.reapproach_speed) * T, None
+        if mode == Mode.TOUCHDOWN:
+            ft = self._f_target
+            factor = max(TOUCHDOWN_MIN_FACTOR, 1.0 - s[_FGOOD] / ft)
+            return s[_XCMD] + ap.final_speed * factor * T, None
         if mode in (Mode.RETRACT, Mode.STOPPING):
             return max(s[_XCMD] - ap.retract_speed * T, s[_TARGET]), None
         return s[_XCMD], None  # HOLD, STOPPED, DONE
 
     def _calc_force(self, context, output):
         s = context.get_discrete_state(self._main).value().tolist()  # floats index cheaply
-        f, _, seq = self._sample(context)
-        output.SetAtIndex(0, self._classify(s, f, seq)[0])
+        f, sat, seq = self._sample(context)
+        output.SetAtIndex(0, self._classify(s, f, seq, sat)[0])
 
     def _calc_command(self, context, output):
         s = context.get_discrete_state(self._main).value().tolist()
         output.SetAtIndex(0, self._emitted(s, float(self._cmd_port.Eval(context)[0]))[0])
+
+    def _implied_force(self, s, x) -> float:
+        """What the tool's position implies, ``k_s (x - x_s)``, N (inf if unknown)."""
+        if not (s[_KEST] > 0.0 and math.isfinite(s[_XSURF])):
+            return math.inf
+        return max(s[_KEST] * (x - s[_XSURF]), 0.0)
 
     # -- the update ----------------------------------------------------------------------
 
@@ -321,28 +408,34 @@ class SafetySupervisor(LeafSystem):
         # What the robot has been commanded since the last update.
         x_out, bad = self._emitted(s, x_c)
         mode = int(s[_MODE])
+        if mode in (Mode.APPROACH, Mode.REAPPROACH, Mode.TOUCHDOWN):
+            s[_TRAVEL] += max(x_out - s[_XCMD], 0.0)
         s[_XCMD] = x_out
         if mode == Mode.FORCE and bad is None:
             s[_XCPREV] = x_c
         elif mode != Mode.FORCE:
             s[_XCPREV] = x_c  # the controller tracks the tool: a step at hand-over is real
-        if mode in (Mode.APPROACH, Mode.REAPPROACH):
-            s[_TRAVEL] += ap.speed * T
 
         # The sensor's sample.
-        f_out, valid, finite, s[_STALE], jump = self._classify(s, f, seq)
+        f_out, valid, finite, s[_STALE], jump, held_glitch, stuck = \
+            self._classify(s, f, seq, sat)
         if seq is not None:
             s[_SEQ] = seq
         s[_FRAW] = f
+        after_glitch = s[_GLITCH] > 0.0
         if valid:
             s[_INVALID] = 0.0
             if jump is not None:
-                s[_REJECT] += 1
+                if held_glitch:
+                    s[_GLITCH] = 1.0
+                else:
+                    s[_REJECT] += 1
                 events.append((Event.SPIKE_REJECTED, jump))
             else:
                 if s[_REJECT] >= sf.max_reject_samples:
                     events.append((Event.JUMP_ACCEPTED, s[_REJECT]))
                 s[_REJECT] = 0.0
+                s[_GLITCH] = 0.0
                 s[_FGOOD] = s[_FPREV] = f
         else:
             s[_INVALID] += 1
@@ -362,20 +455,45 @@ class SafetySupervisor(LeafSystem):
                 return Mode.FORCE
             s[_XCMD] = x
             s[_TRAVEL] = 0.0
+            s[_CONFIRM] = 0.0
             return Mode.REAPPROACH
 
-        # Limits: every mode, on the raw reading (a clipped one says why it is wrong).
-        if sat:
+        def touched():
+            """A confirmed contact: touch-down, or force control without a target."""
+            s[_CONTACT] = s[_EXPECT] = 1.0
+            s[_LOW] = s[_CONFIRM] = 0.0
+            if s[_KEST] <= 0.0:
+                s[_XC1], s[_FC1] = x, f_out
+            if not math.isfinite(s[_XSURF]):
+                s[_XSURF] = x
+            events.append((Event.CONTACT, f_out))
+            if self._f_target is None or f_out >= self._f_target:
+                if self._f_target is not None:
+                    events.append((Event.HANDOVER, f_out))
+                return Mode.FORCE
+            return Mode.TOUCHDOWN
+
+        # Limits: every mode, on the raw reading (a clipped one says why it is wrong);
+        # a jump to beyond them is held once (a glitch), not acted on.
+        if held_glitch:
+            pass
+        elif sat:
             stop(Event.SATURATED, sat)
         elif valid and f > sf.force_limit:
-            stop(Event.FORCE_LIMIT, f)
+            if after_glitch and self._implied_force(s, x) < 0.5 * f - sf.spike_step:
+                stop(Event.SENSOR_STUCK, f)  # jumped, and the tool has not moved in
+            else:
+                stop(Event.FORCE_LIMIT, f)
         if bad is not None:
             stop(*bad)
 
-        contact_now = valid and f_out > ap.contact_force
-        if mode in (Mode.FORCE, Mode.APPROACH, Mode.REAPPROACH) and not valid:
+        contact_now = valid and f_out > self._f_contact
+        low_now = valid and f_out < self._f_loss
+        if mode in (Mode.FORCE, Mode.APPROACH, Mode.REAPPROACH, Mode.TOUCHDOWN) \
+                and not valid:
             if s[_INVALID] * T >= sf.sensor_timeout:
-                stop(Event.SENSOR_LOST, s[_INVALID] * T)
+                stop(*((Event.SENSOR_STUCK, f) if stuck else
+                       (Event.SENSOR_LOST, s[_INVALID] * T)))
             else:
                 mode = Mode.HOLD
                 events.append((Event.SENSOR_STALE, s[_STALE]) if finite
@@ -385,20 +503,39 @@ class SafetySupervisor(LeafSystem):
                 mode = resume()
                 events.append((Event.SENSOR_BACK, f))
             elif s[_INVALID] * T >= sf.sensor_timeout:
-                stop(Event.SENSOR_LOST, s[_INVALID] * T)
+                stop(*((Event.SENSOR_STUCK, f) if stuck else
+                       (Event.SENSOR_LOST, s[_INVALID] * T)))
         elif mode in (Mode.APPROACH, Mode.REAPPROACH):
             if contact_now:
-                mode = Mode.FORCE
-                s[_CONTACT] = s[_EXPECT] = 1.0
-                s[_LOW] = 0.0
-                events.append((Event.CONTACT, f_out))
-            elif s[_TRAVEL] >= ap.max_travel:
+                s[_CONFIRM] += 1
+                if s[_CONFIRM] >= ap.contact_confirm_samples:
+                    mode = touched()
+            elif s[_CONFIRM] > 0 and jump is None:
+                events.append((Event.FALSE_CONTACT, f_out))
+                s[_CONFIRM] = 0.0
+            if mode in (Mode.APPROACH, Mode.REAPPROACH) and s[_TRAVEL] >= ap.max_travel:
                 stop(Event.NO_CONTACT, s[_TRAVEL])
-        elif mode == Mode.FORCE:
-            if not s[_EXPECT] and contact_now:  # the controller's own approach made contact
-                s[_EXPECT] = s[_CONTACT] = 1.0
-                events.append((Event.CONTACT, f_out))
-            if s[_EXPECT] and valid and f_out < sf.contact_loss_force:
+        elif mode in (Mode.FORCE, Mode.TOUCHDOWN):
+            if mode == Mode.FORCE and not s[_EXPECT] and contact_now:
+                # the controller's own approach made contact
+                s[_CONFIRM] += 1
+                if s[_CONFIRM] >= ap.contact_confirm_samples:
+                    s[_EXPECT] = s[_CONTACT] = 1.0
+                    s[_CONFIRM] = 0.0
+                    if s[_KEST] <= 0.0:
+                        s[_XC1], s[_FC1] = x, f_out
+                    events.append((Event.CONTACT, f_out))
+            elif mode == Mode.FORCE and not s[_EXPECT]:
+                s[_CONFIRM] = 0.0
+            if s[_EXPECT] and valid and jump is None and f_out > self._f_loss:
+                # where the surface is seen (the stiffness from the first touch-down)
+                if s[_KEST] <= 0.0 and f_out >= 2.0 * s[_FC1] + 1.0 and x > s[_XC1]:
+                    s[_KEST] = (f_out - s[_FC1]) / (x - s[_XC1])
+                s[_XSURF] = x - f_out / s[_KEST] if s[_KEST] > 0.0 else x
+            if mode == Mode.TOUCHDOWN and valid and f_out >= self._f_target:
+                mode = Mode.FORCE
+                events.append((Event.HANDOVER, f_out))
+            if s[_EXPECT] and low_now:
                 s[_LOW] += 1
                 if s[_LOW] * T >= sf.contact_loss_time:
                     s[_CONTACT] = 0.0
@@ -413,7 +550,7 @@ class SafetySupervisor(LeafSystem):
                 events.append((Event.RETRACTED, x_out))
             else:
                 mode = Mode.STOPPED
-        if (mode in (Mode.FORCE, Mode.APPROACH, Mode.REAPPROACH, Mode.HOLD)
+        if (mode in (Mode.FORCE, Mode.APPROACH, Mode.REAPPROACH, Mode.HOLD, Mode.TOUCHDOWN)
                 and ap.retract and t >= self._program_end):
             mode = Mode.RETRACT
             s[_XCMD] = x
