@@ -104,8 +104,8 @@ def describe_event(code: int, value: float) -> str:
 # Indices of the main state group.
 (_MODE, _XCMD, _FGOOD, _FPREV, _REJECT, _INVALID, _STALE, _LOW, _EVENTS, _CODE, _VALUE,
  _STOP, _CONTACT, _SEQ, _TRAVEL, _TARGET, _EXPECT, _XCPREV, _STOPVALUE, _FRAW,
- _XMEAS, _CONFIRM, _XSURF, _KEST, _XC1, _FC1, _GLITCH) = range(27)
-_N_STATE = 27
+ _XMEAS, _CONFIRM, _XSURF, _KEST, _XC1, _FC1, _GLITCH, _BACK) = range(28)
+_N_STATE = 28
 #: Smallest speed factor of the touch-down (it slows as the force nears its target).
 TOUCHDOWN_MIN_FACTOR = 0.25
 
@@ -367,7 +367,7 @@ class SafetySupervisor(LeafSystem):
                 v = ap.speed if s[_XCMD] < self._slow_from else ap.final_speed
                 return s[_XCMD] + v * T, None
             x_s = s[_XSURF]
-            if math.isfinite(x_s) and s[_XCMD] > x_s:  # back to where the surface was
+            if s[_BACK] > 0:  # first back to where the surface was last seen
                 return max(s[_XCMD] - ap.retract_speed * T, x_s), None
             far = math.isfinite(x_s) and s[_XCMD] < x_s - ap.standoff
             return s[_XCMD] + (ap.speed if far else ap.reapproach_speed) * T, None
@@ -456,12 +456,13 @@ class SafetySupervisor(LeafSystem):
             s[_XCMD] = x
             s[_TRAVEL] = 0.0
             s[_CONFIRM] = 0.0
+            s[_BACK] = 1.0 if math.isfinite(s[_XSURF]) and x > s[_XSURF] else 0.0
             return Mode.REAPPROACH
 
         def touched():
             """A confirmed contact: touch-down, or force control without a target."""
             s[_CONTACT] = s[_EXPECT] = 1.0
-            s[_LOW] = s[_CONFIRM] = 0.0
+            s[_LOW] = s[_CONFIRM] = s[_BACK] = 0.0
             if s[_KEST] <= 0.0:
                 s[_XC1], s[_FC1] = x, f_out
             if not math.isfinite(s[_XSURF]):
@@ -506,6 +507,8 @@ class SafetySupervisor(LeafSystem):
                 stop(*((Event.SENSOR_STUCK, f) if stuck else
                        (Event.SENSOR_LOST, s[_INVALID] * T)))
         elif mode in (Mode.APPROACH, Mode.REAPPROACH):
+            if s[_BACK] > 0 and x_out <= s[_XSURF]:
+                s[_BACK] = 0.0
             if contact_now:
                 s[_CONFIRM] += 1
                 if s[_CONFIRM] >= ap.contact_confirm_samples:

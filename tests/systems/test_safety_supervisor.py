@@ -81,7 +81,11 @@ def test_force_limit_stops_within_one_period_and_retracts():
     d = Driver(sf, ap)
     _in_contact(d)
     assert d.command(0.0101) == pytest.approx(0.0101)  # force control passes the command
-    d.step(22.5, 0.010, 0.0101)  # the sample above the limit
+    for f in np.arange(7.5, 22.0, 2.5):  # a rise (2.5 N a sample: no spike, no glitch)
+        d.step(float(f), 0.010, 0.0101)
+    d.step(21.99, 0.010, 0.0101)  # just below the limit: nothing
+    assert d.mode == Mode.FORCE
+    d.step(22.01, 0.010, 0.0101)  # the sample just above the limit
     assert d.mode == Mode.STOPPING and d.status[4] == Event.FORCE_LIMIT
     assert d.engaged == 0.0
     # from the next period the command retracts from where the tool is, at retract_speed
@@ -112,11 +116,12 @@ def test_stop_ends_the_simulation_with_its_reason():
     assert sim.get_context().get_time() == pytest.approx(0.4, abs=2e-3)
 
 
-def test_contact_loss_reapproaches_at_the_approach_speed_then_force_control():
+def test_contact_loss_reapproaches_from_the_tool_at_the_slow_speed_then_force_control():
     sf, ap = SafetyConfig(contact_loss_force=0.3, contact_loss_time=0.02), \
-        ApproachConfig(mode="controller", speed=0.01)
+        ApproachConfig(mode="controller", speed=0.01, reapproach_speed=0.001,
+                       contact_confirm_samples=3)
     d = Driver(sf, ap)
-    _in_contact(d)
+    _in_contact(d)  # 5 N at a fixed position: no stiffness seen, x_s is the tool
     for f in (3.0, 1.0):  # the force falls away (a one-sample drop would be a spike)
         d.step(f, 0.010, 0.010)
     for _ in range(19):
@@ -125,11 +130,14 @@ def test_contact_loss_reapproaches_at_the_approach_speed_then_force_control():
     d.step(0.1, 0.010, 0.010)
     assert d.mode == Mode.REAPPROACH and d.engaged == 0.0 and d.status[5] == 0.0
     x1 = d.command(0.0)
-    assert x1 == pytest.approx(0.010 + ap.speed * T, abs=1e-12)
+    assert x1 == pytest.approx(0.010 + ap.reapproach_speed * T, abs=1e-12)
     d.step(0.0, x1, 0.0)
-    assert d.command(0.0) == pytest.approx(0.010 + 2 * ap.speed * T, abs=1e-12)
-    d.step(2.0, 0.0101, 0.0101)  # touching again
-    assert d.mode == Mode.FORCE and d.engaged == 1.0
+    assert d.command(0.0) == pytest.approx(0.010 + 2 * ap.reapproach_speed * T, abs=1e-12)
+    for _ in range(3):  # touching again, confirmed over 3 samples with the tool held
+        held = d.command(0.0)
+        d.step(2.0, 0.0101, 0.0101)
+    assert held == pytest.approx(0.010 + 2 * ap.reapproach_speed * T, abs=1e-12)
+    assert d.mode == Mode.FORCE and d.engaged == 1.0  # no f_d given: no touch-down
     assert d.events()[-2:] == [Event.CONTACT_LOST, Event.CONTACT]
 
 
@@ -180,7 +188,10 @@ def test_non_finite_reading_is_replaced_by_the_last_good_one():
 def test_saturation_flag_stops_and_says_why():
     d = Driver()
     _in_contact(d)
-    d.step(35.0, 0.010, 0.010, sat=5.0)  # tau_y clipped: saturated, not a force limit
+    # tau_y clipped: saturated, not a force limit; one such sample is held (a glitch)
+    assert d.step(35.0, 0.010, 0.010, sat=5.0) == pytest.approx(5.0)
+    assert d.mode == Mode.FORCE
+    d.step(35.0, 0.010, 0.010, sat=5.0)  # the second: stop
     assert d.mode == Mode.STOPPING and d.status[4] == Event.SATURATED
     # the event's value is the channel, named in the message
     assert d.status[3] == 5.0
@@ -224,7 +235,8 @@ def test_command_too_far_from_the_tool_stops():
 
 
 def test_guarded_approach_ramps_until_contact_or_stops_after_max_travel():
-    ap = ApproachConfig(mode="guarded", speed=0.01, contact_force=1.0, max_travel=0.005)
+    ap = ApproachConfig(mode="guarded", speed=0.01, contact_force=1.0, max_travel=0.005,
+                        contact_confirm_samples=1)
     d = Driver(approach=ap, x0=-0.01)
     assert d.mode == Mode.APPROACH and d.engaged == 0.0
     x = -0.01
