@@ -22,6 +22,9 @@ from drake_grind.metrics import first_contact_index, settling_time
 __all__ = ["FAULT_CLASSES", "FaultTrace", "fault_scenario", "default_fault_time", "fault_row",
            "run_fault_campaign", "fault_table", "plot_fault_campaign"]
 
+#: A noise fault lasts the whole run (its end is past any run's).
+NOISE_DURATION_S = 1.0e4
+
 #: The campaign's fault classes: name -> the fault (its ``start`` is set by the campaign).
 FAULT_CLASSES: dict[str, dict] = {
     "spike": dict(kind="spike", duration=0.005, force_N=1000.0),
@@ -35,6 +38,15 @@ FAULT_CLASSES: dict[str, dict] = {
     "estimator_gains": dict(kind="estimator", start=0.0, duration=0.0, factor=1.0e5),
     "estimator_k_e_hat0": dict(kind="estimator", start=0.0, duration=0.0, factor=1.0,
                                k_e_hat0=1.0),
+    # the second round: noise through the approach, the surface going and coming back
+    # towards the tool, a dead (zero) and a NaN channel, one-sample glitches both ways
+    "noise": dict(kind="noise", start=0.0, duration=NOISE_DURATION_S, force_N=0.5),
+    "surface_return": dict(kind="contact_loss", duration=0.7, distance=0.04, speed=0.0),
+    "zeros": dict(kind="zeros", duration=0.3),
+    "nan_sample": dict(kind="nan", duration=0.001),  # one sample at 1 kHz
+    "nan": dict(kind="nan", duration=0.3),
+    "glitch_up": dict(kind="spike", duration=0.001, force_N=1000.0),
+    "glitch_down": dict(kind="spike", duration=0.001, force_N=-1000.0),
 }
 
 
@@ -86,7 +98,8 @@ def fault_scenario(scenario, name: str, *, supervisor: bool, t_fault: float,
         env.k_e_steps, env.x_e_steps = [], []
         sc.safety.spike_step = min(sc.safety.spike_step, SafetyConfig().spike_step)
     if kind != "job":
-        end = fault.effect_end if math.isfinite(fault.end) else fault.start
+        end = (fault.effect_end if math.isfinite(fault.end) and fault.kind != "noise"
+               else fault.start)
         sc.duration = max(sc.duration, max(end, t_fault) + settle_s)
     sc.validate()
     return sc
@@ -121,7 +134,8 @@ def fault_row(name: str, sc, result) -> dict:
 
     Keys: ``fault``, ``supervisor``, ``peak_true_force_N`` (from the fault's start on),
     ``time_above_limit_s`` (true force above ``safety.force_limit``), ``nan`` (any
-    non-finite logged force or position), ``outcome`` (the run's status),
+    non-finite logged force or position), ``outcome`` (the run's status), ``reason``
+    (what follows ``stopped: `` or ``incomplete: `` in it; empty for a completed run),
     ``recovery_time_s`` (from the fault's end (a contact loss: the surface back in
     place), or for an estimator fault from first
     contact, until the true force stays within ``settle_band`` of F_d; None if it does
@@ -145,6 +159,7 @@ def fault_row(name: str, sc, result) -> dict:
         "time_above_limit_s": float(np.count_nonzero(force[after] > limit) * dt),
         "nan": bool(not finite.all()),
         "outcome": status,
+        "reason": status.split(": ", 1)[1] if ": " in status else "",
         "recovery_time_s": None,
         "force_limit_N": limit,
         "bound_N": None,
@@ -153,6 +168,8 @@ def fault_row(name: str, sc, result) -> dict:
         if fault.kind == "estimator":  # from the start: measured from first contact
             i0 = first_contact_index(force)
             end = None if i0 is None else float(t[i0])
+        elif fault.kind == "noise":  # for the whole run: nothing to recover from
+            end = None
         else:
             end = fault.effect_end if math.isfinite(fault.end) else None
         if end is not None:
@@ -252,8 +269,8 @@ def run_fault_campaign(scenario, classes=None, *, t_fault: float | None = None,
 def fault_table(rows: list[dict]) -> str:
     """The campaign's rows as a Markdown table."""
     head = ("| fault | supervisor | peak true force (N) | bound (N) | time > limit (s) | NaN | "
-            "outcome | recovery (s) |")
-    lines = [head, "|" + "---|" * 8]
+            "outcome | reason | recovery (s) |")
+    lines = [head, "|" + "---|" * 9]
     for r in rows:
         def f(k, spec=".3g", r=r):
             v = r.get(k)
@@ -262,7 +279,8 @@ def fault_table(rows: list[dict]) -> str:
         lines.append(f"| {r['fault']} | {'on' if r['supervisor'] else 'off'} | "
                      f"{f('peak_true_force_N')} | {f('bound_N')} | "
                      f"{f('time_above_limit_s')} | {'yes' if r['nan'] else 'no'} | "
-                     f"{r['outcome']} | {f('recovery_time_s')} |")
+                     f"{str(r['outcome']).split(':', 1)[0]} | {r.get('reason') or '-'} | "
+                     f"{f('recovery_time_s')} |")
     return "\n".join(lines)
 
 

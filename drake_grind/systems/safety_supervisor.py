@@ -151,9 +151,10 @@ class SafetySupervisor(LeafSystem):
                                          next sample still so -> stop
                  saturated flag       -> stop
                  f > force_limit      -> stop (on the raw valid reading, in every mode);
-                                         the reason is "sensor stuck" when the position
-                                         implies less than half of it,
-                                         k_s (x - x_s) < f / 2 - spike_step
+                                         the reason is "sensor stuck" when it came by a
+                                         jump, stays flat (within 3 sigma of the sample
+                                         before) and the position implies less than half
+                                         of it, k_s (x - x_s) < f / 2 - spike_step
         command: in force control, non-finite, |x_c - x_c_prev| > max_command_step or
                  |x_c - x| > max_command_offset -> the last command is held, then stop
         modes:   approach (guarded): x_out += v T, v = speed until standoff before the
@@ -223,6 +224,7 @@ class SafetySupervisor(LeafSystem):
         sigma = float(noise_std)
         if not (math.isfinite(sigma) and sigma >= 0.0):
             raise ValueError(f"noise_std must be >= 0 N, got {noise_std!r}")
+        self._sigma = sigma
         self._f_contact = max(approach.contact_force, approach.noise_sigmas * sigma)
         self._f_loss = max(safety.contact_loss_force, (approach.noise_sigmas - 2.0) * sigma)
         self._f_target = (None if f_d is None or approach.touchdown_fraction <= 0.0
@@ -421,6 +423,7 @@ class SafetySupervisor(LeafSystem):
             self._classify(s, f, seq, sat)
         if seq is not None:
             s[_SEQ] = seq
+        flat = abs(f - s[_FRAW]) <= max(3.0 * self._sigma, 1e-6 * abs(f))
         s[_FRAW] = f
         after_glitch = s[_GLITCH] > 0.0
         if valid:
@@ -481,8 +484,9 @@ class SafetySupervisor(LeafSystem):
         elif sat:
             stop(Event.SATURATED, sat)
         elif valid and f > sf.force_limit:
-            if after_glitch and self._implied_force(s, x) < 0.5 * f - sf.spike_step:
-                stop(Event.SENSOR_STUCK, f)  # jumped, and the tool has not moved in
+            if (after_glitch and flat
+                    and self._implied_force(s, x) < 0.5 * f - sf.spike_step):
+                stop(Event.SENSOR_STUCK, f)  # jumped, flat, and the tool has not moved in
             else:
                 stop(Event.FORCE_LIMIT, f)
         if bad is not None:

@@ -31,6 +31,16 @@ EXPECTED = {
     "stiffness_step": "stopped: force limit",
     "estimator_gains": "stopped: position command jumped",
     "estimator_k_e_hat0": "stopped: position command jumped",
+    "noise": "completed",
+    # the surface 40 mm away for 0.7 s of the 3.2 s run: the work was not done
+    "surface_return": "incomplete: out of contact",
+    # an ideal 1-D sensor reads exactly 0 N in free space too: a dead channel looks like a
+    # contact loss; the re-approach from the last-seen surface keeps the force low
+    "zeros": "completed",
+    "nan_sample": "completed",
+    "nan": "stopped: sensor lost",
+    "glitch_up": "completed",
+    "glitch_down": "completed",
 }
 
 
@@ -46,25 +56,29 @@ def test_with_the_supervisor_the_force_stays_under_the_limit_or_it_stops(name):
     limit = sc.safety.force_limit
     if name == "stiffness_step":
         # x1000 in contact: the force jumps to 1000 x 5 N at once; no controller prevents
-        # it. The peak is the physics bound, and the stop is decided at the first update
-        # that reads a sample above the limit (the sensor is ideal: the same instant).
+        # it. The peak is the physics bound, and the stop is decided at the second update
+        # that reads a sample above the limit (the first, a jump, is held as a glitch).
         np.testing.assert_allclose(row["peak_true_force_N"], row["bound_N"], rtol=1e-3)
         t_cross = r.t[np.flatnonzero(r.force > limit)[0]]
         t_stop = next(e["t_s"] for e in safety_events(r.t, r.status)
                       if e["event"] == Event.FORCE_LIMIT)
-        assert 0.0 <= t_stop - t_cross <= T + 1e-12
+        assert T - 1e-12 <= t_stop - t_cross <= 2 * T + 1e-12
         return
     assert row["peak_true_force_N"] <= limit
     assert row["time_above_limit_s"] == 0.0
-    if row["outcome"] == "completed":
+    if row["outcome"] == "completed" and name == "noise":  # all run long: nothing to
+        assert row["recovery_time_s"] is None  # recover from; the contact holds
+        assert r.metrics["contact_time_fraction"] == 1.0
+    elif row["outcome"] == "completed":
         assert row["recovery_time_s"] is not None and row["recovery_time_s"] < 0.5
 
 
 def test_without_the_supervisor_the_faults_do_what_the_issue_reports():
     # a +1000 N spike retracts the tool, and it stays in free space (the gate freezes
-    # the estimate): no recovery
+    # the estimate): no recovery, and the run says so (it did not grind)
     _, r, row = _run("spike", False)
-    assert row["outcome"] == "completed" and row["recovery_time_s"] is None
+    assert row["outcome"].startswith("incomplete: out of contact")
+    assert row["recovery_time_s"] is None
     assert r.force[-1] == 0.0
     # a clipped sensor: the controller presses on and the true force passes the limit
     _, _, row = _run("saturation", False)

@@ -268,9 +268,13 @@ def _pressed(d, k=10000.0):
     return x
 
 
-@pytest.mark.parametrize("pressed_to, code", [(5.0, Event.SENSOR_STUCK),
-                                             (21.0, Event.FORCE_LIMIT)])
-def test_a_jump_above_the_limit_the_position_does_not_imply_is_named_stuck(pressed_to, code):
+@pytest.mark.parametrize("pressed_to, second, code", [
+    (5.0, 35.5, Event.SENSOR_STUCK),  # flat, the position implies 5 N: stuck
+    (21.0, 35.5, Event.FORCE_LIMIT),  # the position implies 21 N: a real force
+    (5.0, 40.0, Event.FORCE_LIMIT),  # not flat (a stiffer part being pressed): real
+])
+def test_a_jump_above_the_limit_the_position_does_not_imply_is_named_stuck(pressed_to,
+                                                                           second, code):
     ap = _guarded(contact_confirm_samples=1)
     d = Driver(SafetyConfig(contact_loss_time=0.05), ap, x0=-0.0002, f_d=5.0)
     x2 = _pressed(d)
@@ -281,5 +285,5 @@ def test_a_jump_above_the_limit_the_position_does_not_imply_is_named_stuck(press
     # stuck sensor, at 21 N (implied 21 N) a force beyond the limit
     d.step(35.5, x2, x2)  # a jump: held once
     assert d.mode == Mode.FORCE
-    d.step(35.5, x2, x2)
+    d.step(second, x2, x2)
     assert d.mode == Mode.STOPPING and d.status[4] == code
