@@ -268,16 +268,17 @@ def contact_metrics(t, force, *, f_d: float, force_limit: float, impact_peak,
     return m
 
 
-def program_contact_metrics(scenario, t, force, metrics: dict) -> dict:
-    """:func:`~drake_grind.metrics.contact_metrics` of a 1-D or arm run: its grinding time
-    is from first contact to the program's end (``duration``)."""
+def program_contact_metrics(t, force, metrics: dict, *, f_d: float, force_limit: float,
+                            duration: float, max_out_fraction: float) -> dict:
+    """:func:`contact_metrics` of a 1-D or arm run, from its other ``metrics``
+    (``t_first_contact_s``, ``impact_peak_N``, ``status``): its grinding time is from
+    first contact to the program's end, ``duration`` (s)."""
     t0 = metrics.get("t_first_contact_s")
     return contact_metrics(
-        t, force, f_d=scenario.controller.f_d, force_limit=scenario.safety.force_limit,
+        t, force, f_d=f_d, force_limit=force_limit,
         impact_peak=metrics.get("impact_peak_N") if t0 is not None else None,
-        grinding=None if t0 is None else (t0, scenario.duration),
-        max_out_fraction=scenario.safety.max_out_of_contact_fraction,
-        run_status=metrics.get("status", "completed"))
+        grinding=None if t0 is None else (t0, duration),
+        max_out_fraction=max_out_fraction, run_status=metrics.get("status", "completed"))
 
 
 # --------------------------------------------------------------------------------------

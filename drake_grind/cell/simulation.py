@@ -110,7 +110,9 @@ def cell_metrics(r: CellResult, wall_time_s: float | None) -> dict:
                      step_times=sc.surface.step_times(), wall_time_s=wall_time_s)
     m.update(safety_metrics(r.t, r.force, r.position, r.status, run_status=r.run_status,
                             final=r.final_status))
-    m.update(program_contact_metrics(sc, r.t, r.force, m))
+    m.update(program_contact_metrics(
+        r.t, r.force, m, f_d=sc.controller.f_d, force_limit=sc.safety.force_limit,
+        duration=sc.duration, max_out_fraction=sc.safety.max_out_of_contact_fraction))
     err = np.linalg.norm(r.wrench_compensated[:, :3] - r.contact_force_S, axis=1)
     i0 = first_contact_index(r.force)
     free = err[:i0] if i0 is not None else err

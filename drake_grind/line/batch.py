@@ -44,7 +44,8 @@ from collections.abc import Callable
 import numpy as np
 
 from drake_grind.config import LineScenario
-from drake_grind.metrics import approach_speed_max_columns, line_metrics_columns
+from drake_grind.metrics import (approach_speed_max_columns, line_metrics_columns,
+                                 program_contact_metrics)
 from drake_grind.models.discretise import second_order_zoh
 from drake_grind.running import END_TIME_SLACK
 from drake_grind.scenario_keys import coerce_value, get_value, key_allows_none, key_type, set_value
@@ -241,6 +242,12 @@ def _unsupported(batch: LineBatch) -> str | None:
         if bad.size:
             return (f"{key} = {col[bad[0]]:g} in set {bad[0]}: the batch engine models an "
                     "ideal force sensor only (bias, noise and resolution 0)" + hint)
+    guarded = np.flatnonzero((batch.column("approach.mode") == "guarded")
+                             & batch.column("safety.enabled").astype(bool))
+    if guarded.size:
+        return (f"approach.mode = 'guarded' in set {guarded[0]}: the supervisor's two-stage "
+                "touch-down is not modelled by the batch engine (approach.mode: controller "
+                "is)" + hint)
     for i, k in enumerate(resolved_kinds(batch)):
         if k not in CONTROLLER_LAWS:
             return (f"controller.kind = {k!r} in set {i}: not modelled by the batch engine "
@@ -487,6 +494,9 @@ class _Supervisor:
         self.retract_T = f("approach.retract_speed") * self.T
         self.retract_distance = f("approach.retract_distance")
         self.program_end = f("duration")
+        self.reapproach_T = f("approach.reapproach_speed") * self.T
+        self.standoff = f("approach.standoff")
+        self.confirm_n = f("approach.contact_confirm_samples")
         m = x0.size
         zeros = np.zeros(m)
         self.mode = np.where(self.controller_approach, float(Mode.FORCE), float(Mode.APPROACH))
@@ -498,6 +508,12 @@ class _Supervisor:
         (self.reject, self.invalid, self.low, self.events, self.code, self.value, self.stop,
          self.contact, self.travel, self.target, self.expect,
          self.stopvalue) = (zeros.copy() for _ in range(12))
+        # the second round: contact confirmation, where the surface was last seen and the
+        # touch-down's secant stiffness, the glitch hold, the re-approach's way back
+        (self.confirm, self.kest, self.xc1, self.fc1, self.glitch,
+         self.back) = (zeros.copy() for _ in range(6))
+        self.xsurf = np.full(m, math.nan)
+        self.fraw = np.full(m, math.nan)
 
     def status(self) -> np.ndarray:
         """The ``status`` output ``[mode, events, code, value, stop code, in contact]``."""
@@ -532,38 +548,54 @@ class _Supervisor:
         if all_force:
             x_out = x_c if code is None else np.where(code != 0, self.xcmd, x_c)
             return x_out, code, value
-        moving = (mode == Mode.APPROACH) | (mode == Mode.REAPPROACH)
         backing = (mode == Mode.RETRACT) | (mode == Mode.STOPPING)
         back = self.xcmd - self.retract_T
         back = np.where(self.target > back, self.target, back)  # max(back, target)
         accepted = x_c if code is None else np.where(code != 0, self.xcmd, x_c)
-        x_out = np.where(force, accepted, np.where(moving, self.xcmd + self.speed_T,
-                                                   np.where(backing, back, self.xcmd)))
+        # the re-approach: held while confirming, back to the surface last seen, then on
+        # (at speed while more than the stand-off before it); the approach: at speed
+        to_surface = self.xcmd - self.retract_T
+        to_surface = np.where(self.xsurf > to_surface, self.xsurf, to_surface)
+        far = np.isfinite(self.xsurf) & (self.xcmd < self.xsurf - self.standoff)
+        on = self.xcmd + np.where(far, self.speed_T, self.reapproach_T)
+        re = np.where(self.confirm > 0, self.xcmd,
+                      np.where(self.back > 0, to_surface, on))
+        ap = np.where(self.confirm > 0, self.xcmd, self.xcmd + self.speed_T)
+        x_out = np.where(force, accepted,
+                         np.where(mode == Mode.REAPPROACH, re,
+                                  np.where(mode == Mode.APPROACH, ap,
+                                           np.where(backing, back, self.xcmd))))
         return x_out, code, value
 
     def classify(self, f):
-        """``(f_out, valid, spike)``: the force output and how the sample is taken
-        (``spike`` None when no sample is held back)."""
+        """``(f_out, valid, spike, glitch)``: the force output and how the sample is taken
+        (``spike`` None when no sample is held back; ``glitch`` the held jumps beyond the
+        limit, or None)."""
         valid = np.isfinite(f)
         all_valid = bool(valid.all())
         spike = np.abs(f - self.fprev) > self.spike_step  # False for a NaN (first) fprev
+        glitch = None
         if spike.any():
+            glitch = valid & spike & (f > self.force_limit) & (self.glitch == 0)
             spike &= (valid & (self.mode == Mode.FORCE) & (f <= self.force_limit)
                       & (self.reject < self.max_reject))
+            spike |= glitch
+            if not glitch.any():
+                glitch = None
         if not spike.any():
             spike = None
         if spike is None:
             f_out = f if all_valid else np.where(valid, f, self.fgood)
         else:
             f_out = np.where(valid & ~spike, f, self.fgood)
-        return f_out, valid, spike
+        return f_out, valid, spike, glitch
 
     def update(self, f, x, x_c, t, emitted, classified):
         """The periodic update; returns ``(logged, code, value, ended)``: the mask of sets
         that log an event this period (or None), its code and value, and the mask of
         sets the supervisor ends here (or None)."""
         x_out, bad_code, bad_value = emitted
-        f_out, valid, spike = classified
+        f_out, valid, spike, glitch = classified
         mode0 = self.mode
         mode = mode0.copy()
         all_valid = bool(valid.all())
@@ -588,24 +620,36 @@ class _Supervisor:
             back = mask & ~force
             self.xcmd[back] = x[back]
             self.travel[back] = 0.0
+            self.confirm[back] = 0.0
+            self.back[back] = np.where(np.isfinite(self.xsurf[back])
+                                       & (x[back] > self.xsurf[back]), 1.0, 0.0)
             mode[mask & force] = Mode.FORCE
             mode[back] = Mode.REAPPROACH
 
         in_force = mode0 == Mode.FORCE
+        if not in_force.all():
+            moving0 = (mode0 == Mode.APPROACH) | (mode0 == Mode.REAPPROACH)
+            ahead = x_out - self.xcmd
+            self.travel = np.where(moving0 & (ahead > 0), self.travel + ahead, self.travel)
         self.xcmd = x_out.copy()  # stop() and resume() write into it
         self.xcprev = (x_c if bad_code is None
                        else np.where(in_force & (bad_code != 0), self.xcprev, x_c))
-        if not in_force.all():
-            moving0 = (mode0 == Mode.APPROACH) | (mode0 == Mode.REAPPROACH)
-            self.travel = np.where(moving0, self.travel + self.speed_T, self.travel)
 
         # the sensor's sample
+        after_glitch = self.glitch > 0
+        flat = np.abs(f - self.fraw) <= 1e-6 * np.abs(f)  # sigma 0: the ideal sensor
+        self.fraw = f
         if spike is None:
             taken = valid
         else:
             taken = valid & ~spike
-            self.reject = np.where(spike, self.reject + 1, self.reject)
+            counted = spike if glitch is None else spike & ~glitch
+            self.reject = np.where(counted, self.reject + 1, self.reject)
+            if glitch is not None:
+                self.glitch = np.where(glitch, 1.0, self.glitch)
             event(spike, Event.SPIKE_REJECTED, f - self.fprev)
+        if self.glitch.any():
+            self.glitch = np.where(taken, 0.0, self.glitch)
         if self.reject.any():
             accepted = taken & (self.reject >= self.max_reject)
             if accepted.any():
@@ -620,8 +664,16 @@ class _Supervisor:
             self.fprev = np.where(taken, f, self.fprev)
             self.invalid = np.where(valid, 0.0, self.invalid + 1)
 
-        # limits, every mode, on the raw valid reading; then the command
-        stop(valid & (f > self.force_limit), Event.FORCE_LIMIT, f)
+        # limits, every mode, on the raw valid reading (a jump beyond them held once: a
+        # glitch; flat after one, and not what the position implies: a stuck sensor)
+        beyond = valid & (f > self.force_limit)
+        if glitch is not None:
+            beyond &= ~glitch
+        if beyond.any():
+            known = (self.kest > 0) & np.isfinite(self.xsurf)
+            implied = np.where(known, np.maximum(self.kest * (x - self.xsurf), 0.0), np.inf)
+            stuck = after_glitch & flat & (implied < 0.5 * f - self.spike_step)
+            stop(beyond, np.where(stuck, Event.SENSOR_STUCK, Event.FORCE_LIMIT), f)
         if bad_code is not None:
             stop(bad_code != 0, bad_code, bad_value)
 
@@ -649,22 +701,48 @@ class _Supervisor:
             resume(back)
             event(back, Event.SENSOR_BACK, f)
             stop(c2 & ~valid & (lost_time >= self.timeout), Event.SENSOR_LOST, lost_time)
+        contact_now = valid & (f_out > self.contact_force)
         if c3 is not None and c3.any():
-            touch = c3 & valid & (f_out > self.contact_force)
+            self.back = np.where(c3 & (self.back > 0) & (x_out <= self.xsurf), 0.0,
+                                 self.back)
+            above = c3 & contact_now
+            self.confirm = np.where(above, self.confirm + 1, self.confirm)
+            touch = above & (self.confirm >= self.confirm_n)
             mode[touch] = Mode.FORCE
             self.contact[touch] = 1.0
             self.expect[touch] = 1.0
-            self.low[touch] = 0.0
+            self.low[touch] = self.confirm[touch] = self.back[touch] = 0.0
+            first = touch & (self.kest <= 0)
+            self.xc1[first], self.fc1[first] = x[first], f_out[first]
+            unseen = touch & ~np.isfinite(self.xsurf)
+            self.xsurf[unseen] = x[unseen]
             event(touch, Event.CONTACT, f_out)
+            false = c3 & ~contact_now & (self.confirm > 0) & taken
+            event(false, Event.FALSE_CONTACT, f_out)
+            self.confirm[false] = 0.0
             stop(c3 & ~touch & (self.travel >= self.max_travel), Event.NO_CONTACT,
                  self.travel)
         if c4.any():
             unexpected = c4 & (self.expect == 0)
             if unexpected.any():
-                first = unexpected & valid & (f_out > self.contact_force)
+                above = unexpected & contact_now
+                self.confirm = np.where(above, self.confirm + 1,
+                                        np.where(unexpected, 0.0, self.confirm))
+                first = above & (self.confirm >= self.confirm_n)
                 self.expect[first] = 1.0
                 self.contact[first] = 1.0
+                self.confirm[first] = 0.0
+                new = first & (self.kest <= 0)
+                self.xc1[new], self.fc1[new] = x[new], f_out[new]
                 event(first, Event.CONTACT, f_out)
+            # where the surface is seen (the stiffness from the first contact's secant)
+            seen = c4 & (self.expect != 0) & taken & (f_out > self.loss_force)
+            if seen.any():
+                secant = (seen & (self.kest <= 0) & (f_out >= 2.0 * self.fc1 + 1.0)
+                          & (x > self.xc1))
+                self.kest = np.where(secant, (f_out - self.fc1) / (x - self.xc1), self.kest)
+                self.xsurf = np.where(seen, np.where(self.kest > 0, x - f_out / self.kest, x),
+                                      self.xsurf)
             low = c4 & (self.expect != 0) & valid & (f_out < self.loss_force)
             if low.any():
                 self.low = np.where(low, self.low + 1, np.where(c4, 0.0, self.low))
@@ -821,7 +899,9 @@ METRIC_KEYS = ("f_d_N", "samples", "t_end_s", "peak_force_N", "impact_peak_N",
                "peak_force_after_step_N", "settling_time_step_s", "force_error_rms_N",
                "steady_state_error_N", "k_e_hat_final_N_per_m", "x_e_hat_final_m",
                "wall_time_s", "real_time_factor", "status", "safety_events",
-               "safety_event_log", "approach_speed_max_mm_per_s", "completed")
+               "safety_event_log", "approach_speed_max_mm_per_s", "true_force_peak_N",
+               "time_above_force_limit_s", "impact_overshoot_pct", "contact_time_fraction",
+               "out_of_contact_samples", "completed")
 
 
 def simulate_line_batch(batch: LineBatch, *, traces: bool = False,
@@ -876,6 +956,7 @@ def simulate_line_batch(batch: LineBatch, *, traces: bool = False,
 
     cols: dict[str, np.ndarray] = {}
     status = np.empty(n_sets, dtype=object)
+    completed = np.zeros(n_sets, dtype=bool)
     logs = np.empty(n_sets, dtype=object)
     lengths = np.zeros(n_sets, dtype=np.int64)
     kept = {} if traces else None
@@ -896,6 +977,7 @@ def simulate_line_batch(batch: LineBatch, *, traces: bool = False,
                                         dtype=col.dtype if col.dtype.kind == "f" else object)
                 cols[key][idx] = col
             status[idx] = out["status"]
+            completed[idx] = out["completed"]
             logs[idx] = out["logs"]
             lengths[idx] = out["lengths"]
             if traces:
@@ -913,8 +995,8 @@ def simulate_line_batch(batch: LineBatch, *, traces: bool = False,
             columns[key] = logs
         elif key == "safety_events":
             columns[key] = np.array([len(x) for x in logs], dtype=np.int64)
-        elif key == "completed":
-            columns[key] = np.array([s == "completed" for s in status], dtype=bool)
+        elif key == "completed":  # the run reached its end (its work: ``status``)
+            columns[key] = completed
         else:
             columns[key] = _typed(cols[key])
     trace_arrays = None
@@ -1065,8 +1147,24 @@ def _run_chunk(batch, group: _Group, idx, n_log, n_upd, n_prog, t_final, traces)
     cols["approach_speed_max_mm_per_s"] = 1e3 * v_max
     status = np.where(end_reason == 2, fail_msg,
                       np.where(stop_reason == None, "completed", stop_reason))  # noqa: E711
+    completed = status == "completed"
+    # whether each set did its work (the same function as simulate_line's, set by set)
+    f_d, limit = p.f("controller.f_d"), p.f("safety.force_limit")
+    duration, max_out = p.f("duration"), p.f("safety.max_out_of_contact_fraction")
+    contact = [program_contact_metrics(
+        np.arange(length[j]) * T[j], force[j, :length[j]],
+        {"t_first_contact_s": None if np.isnan(cols["t_first_contact_s"][j])
+         else float(cols["t_first_contact_s"][j]),
+         "impact_peak_N": float(cols["impact_peak_N"][j]), "status": status[j]},
+        f_d=f_d[j], force_limit=limit[j], duration=duration[j],
+        max_out_fraction=max_out[j]) for j in range(m)]
+    status = np.array([c.pop("status") for c in contact], dtype=object)
+    for key in contact[0]:
+        cols[key] = np.array([np.nan if c[key] is None else c[key] for c in contact],
+                             dtype=float)
     logs = _event_logs(events, m, length, T, final_time)
-    out = {"columns": cols, "status": status, "logs": logs, "lengths": length}
+    out = {"columns": cols, "status": status, "logs": logs, "lengths": length,
+           "completed": completed}
     if traces:
         tr = {"t": np.arange(n_steps)[None, :] * T[:, None], "force": force,
               "position": position}

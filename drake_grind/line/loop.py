@@ -139,7 +139,9 @@ def MakeLineLoop(scenario: LineScenario, controller=None, *, open_loop: bool = F
             initial_position=scenario.robot.x0, program_end=scenario.duration,
             value_stale_check=use_sensor and scenario.sensor.force_noise_std_N > 0.0,
             noise_std=scenario.sensor.force_noise_std_N if use_sensor else 0.0,
-            f_d=scenario.controller.f_d, surface_hint=scenario.environment.x_e))
+            # the supervisor's touch-down only when it approaches (guarded)
+            f_d=scenario.controller.f_d if scenario.approach.mode == "guarded" else None,
+            surface_hint=scenario.environment.x_e))
         systems["supervisor"] = sup
         builder.Connect(force, sup.get_force_measured_input_port())
         if use_sensor:

@@ -132,7 +132,10 @@ def simulate_line(scenario: LineScenario, *, progress: Callable[[float], None] |
     metrics.update(safety_metrics(t_log, force, data["position"][0], status,
                                   run_status=outcome.status,
                                   final=final_supervisor_status(diagram, context)))
-    metrics.update(program_contact_metrics(scenario, t_log, force, metrics))
+    metrics.update(program_contact_metrics(
+        t_log, force, metrics, f_d=cfg.f_d, force_limit=scenario.safety.force_limit,
+        duration=scenario.duration,
+        max_out_fraction=scenario.safety.max_out_of_contact_fraction))
     metrics["completed"] = completed
     return LineResult(
         scenario=scenario, t=t_log, force=force,

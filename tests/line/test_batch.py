@@ -43,8 +43,12 @@ SETS = {
                                            "environment.x_e_steps[0].time": 0.6},
     "contact lost, re-approach": {"environment.x_e_steps[0].time": 0.5,
                                   "environment.x_e_steps[0].value": 0.014},
-    "guarded approach, retract at the end": {"approach.mode": "guarded",
-                                             "approach.retract": True, "duration": 1.6},
+    "retract at the end": {"approach.retract": True, "duration": 1.6},
+    "surface goes away: re-approach from where it was seen": {"environment.x_e_steps[0].time": 0.4,
+                                         "environment.x_e_steps[0].value": 0.05,
+                                         "duration": 1.0},
+    "one-sample glitch above the limit (stiff part)": {"environment.k_e": 2e6,
+                                                       "robot.x0": 0.0099},
     "static start, plain impedance": {"controller.initialisation": "static",
                                       "controller.adaptation.enabled": False},
     "ungated, damped contact, 0.5 ms": {"controller.adaptation.gate_on_contact": False,
@@ -139,13 +143,22 @@ def test_the_sets_reach_what_they_are_named_after(runs):
         "stopped: force limit")
     assert {4, 16} <= events["spike rejected, then taken as real"]  # rejected, accepted
     assert {3, 1} <= events["contact lost, re-approach"]
-    assert {14, 15} <= events["guarded approach, retract at the end"]
-    assert status["guarded approach, retract at the end"] == "completed"
+    assert {14, 15} <= events["retract at the end"]
+    assert status["retract at the end"] == "completed"
+    # the surface 40 mm away from 0.4 s: lost, re-approached from where it was last seen,
+    # and the run did not do its work
+    assert {3, 1} <= events["surface goes away: re-approach from where it was seen"]
+    assert status["surface goes away: re-approach from where it was seen"].startswith(
+        "incomplete: out of contact")
+    # 2e6 N/m: the impact rises by more than spike_step in one sample past the limit:
+    # held once (4), then the stop
+    glitch = "one-sample glitch above the limit (stiff part)"
+    assert 4 in events[glitch] and status[glitch].startswith("stopped: force limit")
     assert status["non-finite reading: hold, sensor lost"] == \
         "stopped: sensor lost (not valid for 0.05 s)"
     assert status["non-finite reading, no supervisor: failed"].startswith(
         "failed at t = 0.000 s: input 'force_measured' is inf")
-    assert result.lengths[list(SETS).index("guarded approach, retract at the end")] > 1601
+    assert result.lengths[list(SETS).index("retract at the end")] > 1601
 
 
 def test_heterogeneous_sets_equal_the_same_sets_alone(runs):
@@ -226,6 +239,9 @@ def test_bad_keys_and_values_are_one_clear_error(values, match):
                                                  r"modelled.*--engine drake"),
     ([], {"controller.kind": ["fixed", "rls"]}, r"controller.kind = 'rls' in set 1: not "
                                                 r"modelled by the batch engine"),
+    ([], {"approach.mode": ["controller", "guarded"]},
+     r"approach.mode = 'guarded' in set 1: the supervisor's two-stage touch-down is not "
+     r"modelled by the batch engine.*--engine drake"),
     (["controller.kind=pi-force"], {}, r"controller.kind = 'pi-force' in set 0"),
 ])
 def test_what_the_batch_does_not_model_is_refused(overrides, values, match):
