@@ -461,7 +461,7 @@ class FaultConfig:
     kind: str = "spike"  # one of FAULT_KINDS
     start: float = 1.5  # s
     duration: float = 0.005  # s (0: to the end of the run, stiffness_step only)
-    force_N: float = 1000.0  # spike: jump of the normal force reading, N
+    force_N: float = 1000.0  # spike: jump of the reading, N; noise: its standard deviation, N
     range_N: float = 10.0  # saturation: force range per axis during the fault, N
     rate_N_per_s: float = 20.0  # bias_drift: growth of the normal force bias, N/s
     distance: float = 0.005  # contact_loss: how far the surface moves away, m
@@ -480,8 +480,9 @@ class FaultConfig:
         if self.kind == "spike":
             check_finite(f"{prefix}.force_N", self.force_N)
         elif self.kind == "noise":
-            check_range(f"{prefix}.force_N", self.force_N, 0.0, 100.0, "N (the noise's "
-                        "standard deviation)", low_inclusive=False)
+            # the noise's standard deviation
+            check_range(f"{prefix}.force_N", self.force_N, 0.0, 100.0, "N",
+                        low_inclusive=False)
         elif self.kind == "saturation":
             check_positive(f"{prefix}.range_N", self.range_N, "N")
         elif self.kind == "bias_drift":
