@@ -212,12 +212,21 @@ def safety_metrics(t, force, position, status, *, run_status: str, final=None) -
     Keys: ``status`` (``completed`` or ``stopped: <reason>``, ...), ``safety_events``
     (how many), ``safety_event_log`` (each with its time and message),
     ``approach_speed_max_mm_per_s`` (the largest speed along the normal before first
-    contact).
+    contact), ``t_handover_s`` (when the force controller first took over from the
+    supervisor: the touch-down's end, or its first contact without one; None if never,
+    or if the controller approached by itself).
     """
+    from drake_grind.systems.safety_supervisor import Event
+
     events = safety_events(t, status, final) if status is not None else []
     v = approach_speed_max(t, position, force)
+    handover = next((e["t_s"] for e in events if e["event"] == Event.HANDOVER), None)
+    if handover is None and status is not None and len(status) \
+            and np.asarray(status)[0, 0] != 1:  # guarded, without a touch-down
+        handover = next((e["t_s"] for e in events if e["event"] == Event.CONTACT), None)
     return {"status": run_status, "safety_events": len(events), "safety_event_log": events,
-            "approach_speed_max_mm_per_s": None if v is None else 1e3 * v}
+            "approach_speed_max_mm_per_s": None if v is None else 1e3 * v,
+            "t_handover_s": handover}
 
 
 def contact_metrics(t, force, *, f_d: float, force_limit: float, impact_peak,
@@ -269,16 +278,28 @@ def contact_metrics(t, force, *, f_d: float, force_limit: float, impact_peak,
 
 
 def program_contact_metrics(t, force, metrics: dict, *, f_d: float, force_limit: float,
-                            duration: float, max_out_fraction: float) -> dict:
+                            duration: float, max_out_fraction: float,
+                            band: float | None = None, t_step: float | None = None) -> dict:
     """:func:`contact_metrics` of a 1-D or arm run, from its other ``metrics``
-    (``t_first_contact_s``, ``impact_peak_N``, ``status``): its grinding time is from
-    first contact to the program's end, ``duration`` (s)."""
+    (``t_first_contact_s``, ``impact_peak_N``, ``status``, ``t_handover_s``): its grinding
+    time is from first contact to the program's end, ``duration`` (s). With ``band``,
+    also ``settling_time_handover_s``: :func:`settling_time` from the hand-over to the
+    first step ``t_step`` (or the end); ``settling_time_contact_s`` is measured from
+    first contact, through the touch-down."""
     t0 = metrics.get("t_first_contact_s")
-    return contact_metrics(
+    m = contact_metrics(
         t, force, f_d=f_d, force_limit=force_limit,
         impact_peak=metrics.get("impact_peak_N") if t0 is not None else None,
         grinding=None if t0 is None else (t0, duration),
         max_out_fraction=max_out_fraction, run_status=metrics.get("status", "completed"))
+    if band is not None:
+        t_h = metrics.get("t_handover_s")
+        end = min(t_step, duration) if t_step is not None else duration
+        sel = np.asarray(t) <= duration
+        m["settling_time_handover_s"] = (
+            None if t_h is None or t_h >= end else
+            settling_time(np.asarray(t)[sel], np.asarray(force)[sel], f_d, band, t_h, t_step))
+    return m
 
 
 # --------------------------------------------------------------------------------------

@@ -112,7 +112,8 @@ def cell_metrics(r: CellResult, wall_time_s: float | None) -> dict:
                             final=r.final_status))
     m.update(program_contact_metrics(
         r.t, r.force, m, f_d=sc.controller.f_d, force_limit=sc.safety.force_limit,
-        duration=sc.duration, max_out_fraction=sc.safety.max_out_of_contact_fraction))
+        duration=sc.duration, max_out_fraction=sc.safety.max_out_of_contact_fraction,
+        band=sc.settle_band, t_step=min(sc.surface.step_times(), default=None)))
     err = np.linalg.norm(r.wrench_compensated[:, :3] - r.contact_force_S, axis=1)
     i0 = first_contact_index(r.force)
     free = err[:i0] if i0 is not None else err

@@ -899,7 +899,8 @@ METRIC_KEYS = ("f_d_N", "samples", "t_end_s", "peak_force_N", "impact_peak_N",
                "peak_force_after_step_N", "settling_time_step_s", "force_error_rms_N",
                "steady_state_error_N", "k_e_hat_final_N_per_m", "x_e_hat_final_m",
                "wall_time_s", "real_time_factor", "status", "safety_events",
-               "safety_event_log", "approach_speed_max_mm_per_s", "true_force_peak_N",
+               "safety_event_log", "approach_speed_max_mm_per_s", "t_handover_s",
+               "true_force_peak_N",
                "time_above_force_limit_s", "impact_overshoot_pct", "contact_time_fraction",
                "out_of_contact_samples", "completed")
 
@@ -1145,6 +1146,7 @@ def _run_chunk(batch, group: _Group, idx, n_log, n_upd, n_prog, t_final, traces)
                                 wall_time_s=np.full(m, wall))
     v_max = approach_speed_max_columns(position, force, length, T)
     cols["approach_speed_max_mm_per_s"] = 1e3 * v_max
+    cols["t_handover_s"] = np.full(m, np.nan)  # the controller approaches (no hand-over)
     status = np.where(end_reason == 2, fail_msg,
                       np.where(stop_reason == None, "completed", stop_reason))  # noqa: E711
     completed = status == "completed"

@@ -17,12 +17,17 @@ def test_guarded_approach_through_the_arm_at_the_approach_speed():
     r = simulate_cell(sc)
     m = r.metrics
     assert m["status"] == "completed"
-    # 10 mm stand-off at 10 mm/s: contact after 1 s, never faster than the interface allows
-    assert m["t_first_contact_s"] == pytest.approx(1.0, abs=0.02)
+    # 10 mm stand-off: 9 mm at 10 mm/s, the last 1 mm at 2 mm/s: contact after 1.4 s,
+    # never faster than the interface allows
+    assert m["t_first_contact_s"] == pytest.approx(0.9 + 0.5, abs=0.02)
     assert m["approach_speed_max_mm_per_s"] <= 12.5
     assert m["approach_speed_max_mm_per_s"] == pytest.approx(10.0, rel=0.15)
-    # the hand-over is bumpless: the impact stays within 10 % of F_d = 5 N
+    # the touch-down hands over at 0.9 F_d and the hand-over is bumpless: the impact
+    # stays within 10 % of F_d = 5 N
     assert m["impact_peak_N"] == pytest.approx(5.0, rel=0.10)
+    assert m["impact_overshoot_pct"] <= 10.0
+    assert m["t_handover_s"] > m["t_first_contact_s"]
+    assert m["contact_time_fraction"] == 1.0 and m["out_of_contact_samples"] == 0
     # no start-up transient of the compensated force in free space (noise-free sensor)
     before = r.t < m["t_first_contact_s"]
     assert np.abs(r.force_measured[before]).max() < 0.01
