@@ -139,7 +139,7 @@ def fault_row(name: str, sc, result) -> dict:
     ``recovery_time_s`` (from the fault's end (a contact loss: the surface back in
     place), or for an estimator fault from first
     contact, until the true force stays within ``settle_band`` of F_d; None if it does
-    not, or the run stopped), ``force_limit_N``,
+    not, or the run stopped or failed), ``force_limit_N``,
     and for a stiffness step ``bound_N``: what physics allows whatever the controller
     does, the factor times the force at the step (a step in contact).
     """
@@ -164,7 +164,7 @@ def fault_row(name: str, sc, result) -> dict:
         "force_limit_N": limit,
         "bound_N": None,
     }
-    if status == "completed":
+    if status == "completed" or status.startswith("incomplete"):  # it ran to its end
         if fault.kind == "estimator":  # from the start: measured from first contact
             i0 = first_contact_index(force)
             end = None if i0 is None else float(t[i0])

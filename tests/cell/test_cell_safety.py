@@ -13,7 +13,7 @@ ARM = ["compensation.mode=model", "surface.x_e_steps=[]"]
 
 
 def test_guarded_approach_through_the_arm_at_the_approach_speed():
-    sc = load_scenario("arm-position-step", ARM + ["duration=1.5"])
+    sc = load_scenario("arm-position-step", ARM + ["duration=2.0"])
     r = simulate_cell(sc)
     m = r.metrics
     assert m["status"] == "completed"
@@ -38,7 +38,10 @@ def test_contact_loss_through_the_arm_reapproaches_and_recovers():
     sc = fault_scenario(base, "contact_loss", supervisor=True, t_fault=1.5)
     r = simulate_cell(sc)
     row = fault_row("contact_loss", sc, r)
-    assert row["outcome"] == "completed" and not row["nan"]
+    # 2 mm away and back at 10 mm/s: out of contact 0.4 s of the 3.4 s after the touch-down
+    # (more than 10 %): the work was not all done, and the run says so
+    assert row["outcome"].startswith("incomplete: out of contact") and not row["nan"]
+    assert 0.85 < r.metrics["contact_time_fraction"] < 0.9
     assert row["peak_true_force_N"] <= 22.0
     assert row["recovery_time_s"] is not None and row["recovery_time_s"] < 1.0
     events = [e["event"] for e in safety_events(r.t, r.status)]

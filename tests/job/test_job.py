@@ -134,13 +134,17 @@ def test_adaptive_job_on_the_blade_holds_the_force_and_removes_material(small_jo
     assert 45.0 < m["residual_mark_height_um"] < 49.5
     assert r.residual_history_um[-1] < r.residual_history_um[0]
     # The approach and the impact are part of the run: from the 10 mm stand-off at the
-    # guarded 10 mm/s (never the interface's 12.5 mm/s, no lunge), contact after about
-    # 1 s, the impact peak reported and under the tool's 22 N.
+    # guarded 10 mm/s (never the interface's 12.5 mm/s, no lunge) to 1 mm before the
+    # taught point, then 2 mm/s: contact after about 1 s (the part sits 0.5 mm off), the
+    # touch-down to 0.9 F_d, the impact at most 10 % over F_d.
     assert m["status"] == "completed"
     assert m["approach_speed_max_mm_per_s"] <= 12.5
     assert m["approach_speed_max_mm_per_s"] == pytest.approx(10.0, rel=0.15)
     assert 0.8 < m["t_first_contact_s"] < 1.1
-    assert F_D < m["impact_peak_N"] < 22.0
+    assert m["t_first_contact_s"] < m["t_handover_s"] < r.motion_start_s
+    assert 0.9 * F_D < m["impact_peak_N"] < 1.1 * F_D
+    assert m["impact_overshoot_pct"] <= 10.0
+    assert m["contact_time_fraction"] == 1.0 and m["out_of_contact_samples"] == 0
     # No free-space transient of the compensated force: noise only (0.1 N std).
     before = r.t < m["t_first_contact_s"] - 0.05
     assert np.abs(r.force_measured[before]).max() < 0.6

@@ -51,6 +51,8 @@ def _job(passes=1, t_last=None, removal_map=None, history=(), turnaround_acceler
     # (The constructed passes reverse in a step: an infinite turnaround acceleration.)
     scenario = SimpleNamespace(controller=SimpleNamespace(f_d=F_D), passes=passes,
                                settle_band=0.02,
+                               safety=SimpleNamespace(force_limit=22.0,
+                                                      max_out_of_contact_fraction=0.1),
                                path=SimpleNamespace(feed_speed=FEED, turnaround_acceleration=
                                                     turnaround_acceleration))
     plan = SimpleNamespace(path=path, patch=PATCH,
@@ -226,3 +228,18 @@ def test_residual_marks_after_the_last_pass_or_at_the_end(t_last, passes_done):
         assert h < 49.0
         np.testing.assert_allclose(m["residual_mark_height_um"], h, rtol=1e-12)
     np.testing.assert_allclose(m["removed_volume_mm3"], 1e9 * rm.removed_volume, rtol=1e-12)
+
+
+@pytest.mark.parametrize("n_out, status", [(20, "completed"), (21, "incomplete")])
+def test_a_job_out_of_contact_for_more_than_a_tenth_of_its_path_is_incomplete(n_out, status):
+    # the path's 200 samples (1 s to 3 s); at most 10 % (20) out of contact
+    r = _job()
+    on_path = np.flatnonzero((r.t >= T0 - 1e-9) & (r.t < 3.0 - DT / 2))
+    r.force[on_path[50:50 + n_out]] = 0.0
+    m = job_metrics(r, None)
+    assert m["out_of_contact_samples"] == n_out
+    np.testing.assert_allclose(m["contact_time_fraction"], 1 - n_out / 200, rtol=1e-12)
+    assert m["status"].startswith(status)
+    # the impact, before the motion: 25 N over F_d = 16 N
+    np.testing.assert_allclose(m["impact_overshoot_pct"], 100 * (25.0 - F_D) / F_D,
+                               rtol=1e-12)

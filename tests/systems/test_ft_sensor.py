@@ -53,13 +53,17 @@ class _Reference:
         if self.std.any():
             raw = raw + self.std * noise
         rng = self.range
+        dead = False
         if fault is not None:
             raw[2] -= fault.normal_offset_N
             if fault.force_range_N is not None:
                 rng = rng.copy()
                 rng[:3] = np.minimum(rng[:3], fault.force_range_N)
+            dead = fault.zeros or fault.nan  # every channel, new samples arriving
+            if dead:
+                raw = np.full(6, np.nan if fault.nan else 0.0)
         y_prev = state[6:12]
-        y = y_prev + self.alpha * (raw - y_prev) if self.alpha < 1.0 else raw
+        y = y_prev + self.alpha * (raw - y_prev) if self.alpha < 1.0 and not dead else raw
         q = y
         if self.res.any():
             res = np.where(self.res > 0, self.res, 1.0)
@@ -75,7 +79,9 @@ class _Reference:
             a_S = R.T @ a_W
         else:
             a_S = (0.0, 0.0, 0.0)
-        return np.concatenate([out, y, [saturated], a_S, [state[16] + 1.0]])
+        # a dead channel leaves the filter's memory as it was
+        return np.concatenate([out, y_prev if dead else y, [saturated], a_S,
+                               [state[16] + 1.0]])
 
 
 def _inputs(rng, k, scale):
@@ -109,6 +115,8 @@ CASES = {
         FaultConfig(kind="stale", start=0.020, duration=0.003),
         FaultConfig(kind="dropout", start=0.026, duration=0.003),
         FaultConfig(kind="saturation", start=0.030, duration=0.004, range_N=500.0),
+        FaultConfig(kind="zeros", start=0.036, duration=0.003),
+        FaultConfig(kind="nan", start=0.041, duration=0.002),
     ]),
 }
 
@@ -125,7 +133,7 @@ def test_sensor_samples_equal_the_numpy_update_bit_for_bit(case, imu):
     rng = np.random.default_rng(7)
     state = np.zeros(17)
     scale = 30.0 if case == "saturating" else 10.0
-    for k in range(40):
+    for k in range(48):
         t = k * T
         ctx.SetTime(t)
         F, X, V, A, forces, poses, vels, accs = _inputs(rng, k, scale)
