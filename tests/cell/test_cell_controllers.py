@@ -13,8 +13,9 @@ from drake_grind.config import ControllerConfig
 from drake_grind.scenarios import load_scenario
 from drake_grind.systems.force_controller import ConnectController, MakeForceController
 
-# The guarded approach touches at 1.0 s; 0.6 s of force control after it.
-OVERRIDES = ["compensation.mode=model", "duration=1.6", "surface.x_e_steps=[]"]
+# The guarded approach touches at 1.4 s and hands over at about 1.76 s; 0.6 s of force
+# control after it.
+OVERRIDES = ["compensation.mode=model", "duration=2.4", "surface.x_e_steps=[]"]
 
 
 @pytest.fixture(scope="module")
@@ -36,8 +37,8 @@ def given(scenario):
 def test_a_given_controller_holds_f_d_through_the_arm(given, scenario):
     m = given.metrics
     assert m["status"] == "completed"
-    # 0.5 s after contact the true force is within 2 % of F_d
-    late = given.t >= m["t_first_contact_s"] + 0.5
+    # 0.5 s after the hand-over the true force is within 2 % of F_d
+    late = given.t >= m["t_handover_s"] + 0.5
     np.testing.assert_allclose(given.force[late], scenario.controller.f_d, rtol=0.02)
     assert np.isnan(given.k_e_hat).all()  # pi-force estimates nothing
 

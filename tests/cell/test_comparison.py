@@ -26,17 +26,20 @@ def test_a_sweep_has_no_1d_counterpart():
 
 
 def test_arm_approaches_at_the_guarded_speed_and_the_line_much_faster():
-    arm = load_scenario("arm-position-step", ["duration=1.4", "surface.x_e_steps=[]",
+    arm = load_scenario("arm-position-step", ["duration=1.6", "surface.x_e_steps=[]",
                                               "compensation.mode=model"])
     cmp = compare_with_line(arm)
     arm_row, line_row = cmp.rows["arm (true force)"], cmp.rows["1-D model"]
-    # the supervisor's guarded approach: 10 mm/s over the 10 mm stand-off
-    assert arm_row["approach_mm_per_s"] == pytest.approx(1e3 * arm.approach.speed, rel=0.02)
-    assert line_row["approach_mm_per_s"] > 10 * arm_row["approach_mm_per_s"]
-    assert arm_row["t_first_contact_s"] == pytest.approx(0.010 / arm.approach.speed, abs=0.01)
+    # the supervisor's two-stage guarded approach: 10 mm/s to 1 mm before the plate, then
+    # 2 mm/s: the speed at contact is the slow one
+    ap = arm.approach
+    assert arm_row["approach_mm_per_s"] == pytest.approx(1e3 * ap.final_speed, rel=0.05)
+    assert line_row["approach_mm_per_s"] > 50 * arm_row["approach_mm_per_s"]
+    t_touch = (0.010 - ap.standoff) / ap.speed + ap.standoff / ap.final_speed
+    assert arm_row["t_first_contact_s"] == pytest.approx(t_touch, abs=0.01)
 
     report = comparison_report(cmp)
-    assert report.splitlines()[0] == "duration 1.4 s"
+    assert report.splitlines()[0] == "duration 1.6 s"
     assert f"{arm_row['t_first_contact_s']:.4g}" in report
     lag = 1e6 * (cmp.arm.command[-1] - cmp.arm.position[-1])
     assert f"command - TCP along the tool axis {lag:+.2f} um" in report

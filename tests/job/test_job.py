@@ -232,8 +232,10 @@ def test_wheel_wear_slows_the_removal_by_the_volume_removed(small_job):
     np.testing.assert_allclose(rm.effective_k_p, rm.k_p * np.exp(-a * rm.removed_volume),
                                rtol=1e-12)
     v0 = rm0.removed_volume
-    # The wear takes 0.064 % off here; the law holds to 0.0035 %.
-    np.testing.assert_allclose(rm.removed_volume, np.log1p(a * v0) / a, rtol=2e-4)
+    # The law holds to 0.055 % here (0.0035 % before the two-stage touch-down: its 1.2 s
+    # of pressing at one spot, at a rising force, make the surface the wheel sees differ
+    # more between the two runs).
+    np.testing.assert_allclose(rm.removed_volume, np.log1p(a * v0) / a, rtol=1e-3)
     assert rm.removed_volume < v0 * (1 - 4e-4)
 
 
@@ -292,18 +294,20 @@ def test_job_interrupted_on_the_path_reports_what_it_did(monkeypatch, small_job)
 
     calls, original = {"n": 0}, Simulator.AdvanceTo
 
-    def ctrl_c_at_the_sixth(self, t):
+    def ctrl_c_at_the_eighth(self, t):
         calls["n"] += 1
-        if calls["n"] == 6:
+        if calls["n"] == 8:
             raise KeyboardInterrupt
         return original(self, t)
 
-    monkeypatch.setattr(Simulator, "AdvanceTo", ctrl_c_at_the_sixth)
+    monkeypatch.setattr(Simulator, "AdvanceTo", ctrl_c_at_the_eighth)
     r = run_job(load_scenario("blade-patch", SMALL), chunk_s=0.5)
     m, plan = r.metrics, small_job.metrics
-    np.testing.assert_allclose(r.t[-1], 2.5, atol=1e-9)
-    # 0.7 s along the path at 0.09 m/s; the whole plan is 222 mm in 2.47 s.
-    np.testing.assert_allclose(m["grinding_time_s"], 2.5 - r.motion_start_s, atol=1e-9)
+    np.testing.assert_allclose(r.t[-1], 4.0, atol=1e-9)
+    # 0.65 s along the path at 0.09 m/s (the motion starts at 3.35 s, after the two-stage
+    # touch-down and the dwell); the whole plan is 222 mm in 2.47 s.
+    assert 0.6 < 4.0 - r.motion_start_s < 0.7
+    np.testing.assert_allclose(m["grinding_time_s"], 4.0 - r.motion_start_s, atol=1e-9)
     np.testing.assert_allclose(m["path_length_m"], 0.09 * m["grinding_time_s"], rtol=1e-3)
     assert m["passes_completed"] == 0
     assert 1 < m["taught_points"] < plan["taught_points"]
