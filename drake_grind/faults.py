@@ -62,13 +62,14 @@ def _kind(scenario) -> str:
 
 def default_fault_time(scenario) -> float:
     """When the campaign injects its faults, s: once contact has settled (1-D 1.0 s, the
-    arm 1.5 s after its guarded approach, a job 1.0 s into the motion)."""
+    arm 2.0 s, after its two-stage guarded approach has handed over at about 1.76 s, a
+    job 1.0 s into the motion)."""
     kind = _kind(scenario)
     if kind == "job":
         from drake_grind.job.grinding_job import motion_start_time
 
         return motion_start_time(scenario) + 1.0
-    return 1.0 if kind == "line" else 1.5
+    return 1.0 if kind == "line" else 2.0
 
 
 def fault_scenario(scenario, name: str, *, supervisor: bool, t_fault: float,

@@ -49,7 +49,9 @@ class GravityCompensator(LeafSystem):
     workpiece). The compensation is the calc of ``wrench_compensated`` (cached by
     Drake) and ``normal_force`` reads that cached value, so it runs once per input
     change, in two Python callbacks. Inertia of the tool is neglected (static model,
-    as in the paper). A non-finite input raises ``ValueError`` naming the port and time.
+    as in the paper). A non-finite wrench sample (a sensor's NaN) passes through as NaN,
+    for the safety supervisor to hold on it; a non-finite sensor angle or acceleration
+    (the robot's own signals) raises ``ValueError`` naming the port and time.
     With ``model=None`` the reading passes through uncompensated (to show what
     compensation buys).
 
@@ -117,7 +119,7 @@ class GravityCompensator(LeafSystem):
         return vals
 
     def _calc_wrench(self, context, output):
-        w = self._read_input(self._wrench_port, context)
+        w = self._wrench_port.Eval(context).tolist()  # NaN passes: the supervisor holds
         a, b, c = self._read_input(self._abc_port, context)
         if self._model is None:
             output.get_mutable_value()[:] = w

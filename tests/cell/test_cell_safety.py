@@ -35,7 +35,7 @@ def test_guarded_approach_through_the_arm_at_the_approach_speed():
 
 def test_contact_loss_through_the_arm_reapproaches_and_recovers():
     base = load_scenario("arm-position-step", ARM)
-    sc = fault_scenario(base, "contact_loss", supervisor=True, t_fault=1.5)
+    sc = fault_scenario(base, "contact_loss", supervisor=True, t_fault=2.0)
     r = simulate_cell(sc)
     row = fault_row("contact_loss", sc, r)
     # 2 mm away and back at 10 mm/s: out of contact 0.4 s of the 3.4 s after the touch-down

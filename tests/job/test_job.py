@@ -294,13 +294,13 @@ def test_job_interrupted_on_the_path_reports_what_it_did(monkeypatch, small_job)
 
     calls, original = {"n": 0}, Simulator.AdvanceTo
 
-    def ctrl_c_at_the_eighth(self, t):
+    def ctrl_c_at_the_ninth(self, t):
         calls["n"] += 1
-        if calls["n"] == 8:
+        if calls["n"] == 9:
             raise KeyboardInterrupt
         return original(self, t)
 
-    monkeypatch.setattr(Simulator, "AdvanceTo", ctrl_c_at_the_eighth)
+    monkeypatch.setattr(Simulator, "AdvanceTo", ctrl_c_at_the_ninth)
     r = run_job(load_scenario("blade-patch", SMALL), chunk_s=0.5)
     m, plan = r.metrics, small_job.metrics
     np.testing.assert_allclose(r.t[-1], 4.0, atol=1e-9)

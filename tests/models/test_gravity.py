@@ -480,15 +480,22 @@ def test_compensator_computes_once_for_both_outputs():
     assert len(_CountingModel.calls) == 2
 
 
-@pytest.mark.parametrize("port, index", [("wrench_measured", 4), ("sensor_abc", 1)])
-def test_compensator_rejects_nan_input(port, index):
+def test_compensator_rejects_a_nan_sensor_angle():
     system = GravityCompensator(MODEL)
-    wrench, abc = np.zeros(6), np.zeros(3)
-    (wrench if port == "wrench_measured" else abc)[index] = np.nan
-    context = _fixed_context(system, wrench, abc)
+    abc = np.zeros(3)
+    abc[1] = np.nan
+    context = _fixed_context(system, np.zeros(6), abc)
     context.SetTime(0.25)
-    with pytest.raises(ValueError, match=rf"input '{port}'\[{index}\] is nan at t = 0.250000 s"):
+    with pytest.raises(ValueError, match=r"input 'sensor_abc'\[1\] is nan at t = 0.250000 s"):
         system.get_normal_force_output_port().Eval(context)
+
+
+def test_compensator_passes_a_nan_sensor_sample_on_for_the_supervisor_to_hold():
+    system = GravityCompensator(MODEL)
+    wrench = np.zeros(6)
+    wrench[2] = np.nan  # F_z: the normal force
+    context = _fixed_context(system, wrench, np.zeros(3))
+    assert np.isnan(system.get_normal_force_output_port().Eval(context)[0])
 
 
 @pytest.mark.parametrize("f_n", [0.0, 8.0])
