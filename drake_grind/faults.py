@@ -302,12 +302,14 @@ def plot_fault_campaign(runs: dict, *, window_s: float = 1.5):
             sc, r = runs[(name, on)]
             f = sc.faults[0]
             t0 = max(f.start - 0.2, 0.0)
-            sel = (r.t >= t0) & (r.t <= f.start + window_s)
+            # a fault for the whole run (noise): the whole run, the approach included
+            t1 = float(r.t[-1]) if f.kind == "noise" else f.start + window_s
+            sel = (r.t >= t0) & (r.t <= t1)
             ax.plot(r.t[sel], np.clip(r.force[sel], -5, 5 * sc.safety.force_limit), **style)
         ax.axhline(sc.safety.force_limit, color="k", ls="--", lw=0.8, label="force limit")
         ax.axhspan(sc.controller.f_d * (1 - sc.settle_band),
                    sc.controller.f_d * (1 + sc.settle_band), color="0.85", zorder=0)
-        ax.axvspan(f.start, f.start + (f.duration or 0.002), color="C1", alpha=0.15)
+        ax.axvspan(f.start, min(f.start + (f.duration or 0.002), t1), color="C1", alpha=0.15)
         ax.set_title(name)
         ax.set_ylabel("true force (N)")
         ax.set_ylim(-1, 2.0 * sc.safety.force_limit)
