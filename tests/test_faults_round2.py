@@ -112,10 +112,10 @@ def test_the_new_classes_are_in_the_campaign():
 def test_the_table_splits_the_outcome_and_its_reason():
     rows = [{"fault": "zeros", "supervisor": True, "peak_true_force_N": 5.2, "bound_N": None,
              "time_above_limit_s": 0.0, "nan": False,
-             "outcome": "stopped: sensor stuck: reads 35.5 N", "reason": "sensor stuck: "
-             "reads 35.5 N", "recovery_time_s": None}]
-    assert "| zeros | on | 5.2 | - | 0 | no | stopped | sensor stuck: reads 35.5 N | - |" \
-        in fault_table(rows)
+             "outcome": "stopped: sensor reading implausible: 35.5 N",
+             "reason": "sensor reading implausible: 35.5 N", "recovery_time_s": None}]
+    assert ("| zeros | on | 5.2 | - | 0 | no | stopped | sensor reading implausible: 35.5 N "
+            "| - |") in fault_table(rows)
 
 
 # -- whether the run did its work -----------------------------------------------------------

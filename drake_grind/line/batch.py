@@ -513,7 +513,6 @@ class _Supervisor:
         (self.confirm, self.kest, self.xc1, self.fc1, self.glitch,
          self.back) = (zeros.copy() for _ in range(6))
         self.xsurf = np.full(m, math.nan)
-        self.fraw = np.full(m, math.nan)
 
     def status(self) -> np.ndarray:
         """The ``status`` output ``[mode, events, code, value, stop code, in contact]``."""
@@ -637,8 +636,6 @@ class _Supervisor:
 
         # the sensor's sample
         after_glitch = self.glitch > 0
-        flat = np.abs(f - self.fraw) <= 1e-6 * np.abs(f)  # sigma 0: the ideal sensor
-        self.fraw = f
         if spike is None:
             taken = valid
         else:
@@ -665,15 +662,15 @@ class _Supervisor:
             self.invalid = np.where(valid, 0.0, self.invalid + 1)
 
         # limits, every mode, on the raw valid reading (a jump beyond them held once: a
-        # glitch; flat after one, and not what the position implies: a stuck sensor)
+        # glitch; after one, not what the position implies: an implausible reading)
         beyond = valid & (f > self.force_limit)
         if glitch is not None:
             beyond &= ~glitch
         if beyond.any():
             known = (self.kest > 0) & np.isfinite(self.xsurf)
             implied = np.where(known, np.maximum(self.kest * (x - self.xsurf), 0.0), np.inf)
-            stuck = after_glitch & flat & (implied < 0.5 * f - self.spike_step)
-            stop(beyond, np.where(stuck, Event.SENSOR_STUCK, Event.FORCE_LIMIT), f)
+            odd = after_glitch & (implied < 0.5 * f - self.spike_step)
+            stop(beyond, np.where(odd, Event.IMPLAUSIBLE, Event.FORCE_LIMIT), f)
         if bad_code is not None:
             stop(bad_code != 0, bad_code, bad_value)
 

@@ -53,6 +53,7 @@ class Event:
     FALSE_CONTACT = 17
     HANDOVER = 18
     SENSOR_STUCK = 19
+    IMPLAUSIBLE = 20
 
 
 #: Message of each event; ``{v}`` is the event's value (SI).
@@ -75,14 +76,17 @@ EVENT_MESSAGES = {
     Event.JUMP_ACCEPTED: "reading jump persisted {v:.0f} samples: taken as real",
     Event.FALSE_CONTACT: "contact not confirmed (measured {v:.3g} N): approach goes on",
     Event.HANDOVER: "touch-down at {v:.3g} N: force control",
-    Event.SENSOR_STUCK: "sensor stuck: reads {v:.4g} N (unchanging, or not what the "
-                        "tool's position implies)",
+    Event.SENSOR_STUCK: "sensor stuck: reads {v:.4g} N, unchanged while new samples "
+                        "arrive",
+    Event.IMPLAUSIBLE: "sensor reading implausible: {v:.4g} N, far above what the tool's "
+                       "position implies (a stuck or dead sensor, or the part moved or "
+                       "stiffened)",
 }
 
 #: Events that stop the run (retract, then end with ``stopped: <reason>``).
 STOP_EVENTS = frozenset({Event.FORCE_LIMIT, Event.SENSOR_LOST, Event.SATURATED,
                          Event.COMMAND_NONFINITE, Event.COMMAND_STEP, Event.COMMAND_OFFSET,
-                         Event.NO_CONTACT, Event.SENSOR_STUCK})
+                         Event.NO_CONTACT, Event.SENSOR_STUCK, Event.IMPLAUSIBLE})
 
 
 #: The channel a sensor's ``saturated`` output names while clipped: the 6-axis F/T sensor's
@@ -151,10 +155,9 @@ class SafetySupervisor(LeafSystem):
                                          next sample still so -> stop
                  saturated flag       -> stop
                  f > force_limit      -> stop (on the raw valid reading, in every mode);
-                                         the reason is "sensor stuck" when it came by a
-                                         jump, stays flat (within 3 sigma of the sample
-                                         before) and the position implies less than half
-                                         of it, k_s (x - x_s) < f / 2 - spike_step
+                                         the reason is "sensor reading implausible" when
+                                         it came by a jump and the position implies less
+                                         than half of it, k_s (x - x_s) < f / 2 - spike_step
         command: in force control, non-finite, |x_c - x_c_prev| > max_command_step or
                  |x_c - x| > max_command_offset -> the last command is held, then stop
         modes:   approach (guarded): x_out += v T, v = speed until standoff before the
@@ -423,7 +426,6 @@ class SafetySupervisor(LeafSystem):
             self._classify(s, f, seq, sat)
         if seq is not None:
             s[_SEQ] = seq
-        flat = abs(f - s[_FRAW]) <= max(3.0 * self._sigma, 1e-6 * abs(f))
         s[_FRAW] = f
         after_glitch = s[_GLITCH] > 0.0
         if valid:
@@ -484,9 +486,8 @@ class SafetySupervisor(LeafSystem):
         elif sat:
             stop(Event.SATURATED, sat)
         elif valid and f > sf.force_limit:
-            if (after_glitch and flat
-                    and self._implied_force(s, x) < 0.5 * f - sf.spike_step):
-                stop(Event.SENSOR_STUCK, f)  # jumped, flat, and the tool has not moved in
+            if after_glitch and self._implied_force(s, x) < 0.5 * f - sf.spike_step:
+                stop(Event.IMPLAUSIBLE, f)  # it jumped, and the tool has not moved in
             else:
                 stop(Event.FORCE_LIMIT, f)
         if bad is not None:

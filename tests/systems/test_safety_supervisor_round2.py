@@ -256,7 +256,8 @@ def test_an_unchanging_reading_with_new_samples_is_a_stuck_sensor(fresh, code):
             break
     assert d.mode == Mode.STOPPING and d.status[4] == code
     if code == Event.SENSOR_STUCK:
-        assert describe_event(code, 2.0).startswith("sensor stuck: reads 2 N")
+        assert describe_event(code, 2.0) == ("sensor stuck: reads 2 N, unchanged while new "
+                                             "samples arrive")
 
 
 def _pressed(d, k=10000.0):
@@ -268,22 +269,23 @@ def _pressed(d, k=10000.0):
     return x
 
 
-@pytest.mark.parametrize("pressed_to, second, code", [
-    (5.0, 35.5, Event.SENSOR_STUCK),  # flat, the position implies 5 N: stuck
-    (21.0, 35.5, Event.FORCE_LIMIT),  # the position implies 21 N: a real force
-    (5.0, 40.0, Event.FORCE_LIMIT),  # not flat (a stiffer part being pressed): real
+@pytest.mark.parametrize("pressed_to, code", [
+    (5.0, Event.IMPLAUSIBLE),  # the position implies 5 N < 35.5 / 2 - 3 = 14.75 N
+    (13.0, Event.IMPLAUSIBLE),  # 13 N: just below the boundary
+    (15.0, Event.FORCE_LIMIT),  # 15 N: just above it, a real force
+    (21.0, Event.FORCE_LIMIT),
 ])
-def test_a_jump_above_the_limit_the_position_does_not_imply_is_named_stuck(pressed_to,
-                                                                           second, code):
+def test_a_jump_above_the_limit_the_position_does_not_imply_is_implausible(pressed_to,
+                                                                           code):
     ap = _guarded(contact_confirm_samples=1)
     d = Driver(SafetyConfig(contact_loss_time=0.05), ap, x0=-0.0002, f_d=5.0)
     x2 = _pressed(d)
     for f in np.arange(7.0, pressed_to + 1e-9, 2.0):  # pressed on, readings consistent
         x2 = f / 10000.0
         d.step(float(f), x2, x2)
-    # the reading jumps to 35.5 N: with the tool at 5 N (implied 5 N < 35.5 / 2 - 3) a
-    # stuck sensor, at 21 N (implied 21 N) a force beyond the limit
+    # the reading jumps to 35.5 N: with the tool at 5 N (implied 5 N < 35.5 / 2 - 3) an
+    # implausible reading, at 21 N (implied 21 N) a force beyond the limit
     d.step(35.5, x2, x2)  # a jump: held once
     assert d.mode == Mode.FORCE
-    d.step(second, x2, x2)
+    d.step(35.5, x2, x2)
     assert d.mode == Mode.STOPPING and d.status[4] == code
