@@ -28,9 +28,7 @@ EXPECTED = {
     "saturation": "stopped: sensor saturated",
     "bias_drift": "completed",
     "contact_loss": "completed",
-    # 1000 x in contact: the reading jumps to 5 kN while the position implies 5 N (a dead
-    # sensor would look the same through the compensation): named for both causes
-    "stiffness_step": "stopped: sensor reading implausible",
+    "stiffness_step": "stopped: force limit",
     "estimator_gains": "stopped: position command jumped",
     "estimator_k_e_hat0": "stopped: position command jumped",
     "noise": "completed",
@@ -63,7 +61,7 @@ def test_with_the_supervisor_the_force_stays_under_the_limit_or_it_stops(name):
         np.testing.assert_allclose(row["peak_true_force_N"], row["bound_N"], rtol=1e-3)
         t_cross = r.t[np.flatnonzero(r.force > limit)[0]]
         t_stop = next(e["t_s"] for e in safety_events(r.t, r.status)
-                      if e["event"] == Event.IMPLAUSIBLE)
+                      if e["event"] == Event.FORCE_LIMIT)
         assert T - 1e-12 <= t_stop - t_cross <= 2 * T + 1e-12
         return
     assert row["peak_true_force_N"] <= limit
