@@ -669,7 +669,7 @@ class _Supervisor:
         if beyond.any():
             known = (self.kest > 0) & np.isfinite(self.xsurf)
             implied = np.where(known, np.maximum(self.kest * (x - self.xsurf), 0.0), np.inf)
-            odd = after_glitch & (implied < 0.5 * f - self.spike_step)
+            odd = after_glitch & (implied < 0.5 * f) & (f - implied > self.spike_step)
             stop(beyond, np.where(odd, Event.IMPLAUSIBLE, Event.FORCE_LIMIT), f)
         if bad_code is not None:
             stop(bad_code != 0, bad_code, bad_value)

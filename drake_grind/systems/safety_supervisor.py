@@ -157,7 +157,8 @@ class SafetySupervisor(LeafSystem):
                  f > force_limit      -> stop (on the raw valid reading, in every mode);
                                          the reason is "sensor reading implausible" when
                                          it came by a jump and the position implies less
-                                         than half of it, k_s (x - x_s) < f / 2 - spike_step
+                                         than half of it, f_i = k_s (x - x_s) < f / 2 and
+                                         f - f_i > spike_step
         command: in force control, non-finite, |x_c - x_c_prev| > max_command_step or
                  |x_c - x| > max_command_offset -> the last command is held, then stop
         modes:   approach (guarded): x_out += v T, v = speed until standoff before the
@@ -486,7 +487,8 @@ class SafetySupervisor(LeafSystem):
         elif sat:
             stop(Event.SATURATED, sat)
         elif valid and f > sf.force_limit:
-            if after_glitch and self._implied_force(s, x) < 0.5 * f - sf.spike_step:
+            implied = self._implied_force(s, x) if after_glitch else math.inf
+            if implied < 0.5 * f and f - implied > sf.spike_step:
                 stop(Event.IMPLAUSIBLE, f)  # it jumped, and the tool has not moved in
             else:
                 stop(Event.FORCE_LIMIT, f)

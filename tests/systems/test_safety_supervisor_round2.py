@@ -270,9 +270,9 @@ def _pressed(d, k=10000.0):
 
 
 @pytest.mark.parametrize("pressed_to, code", [
-    (5.0, Event.IMPLAUSIBLE),  # the position implies 5 N < 35.5 / 2 - 3 = 14.75 N
-    (13.0, Event.IMPLAUSIBLE),  # 13 N: just below the boundary
-    (15.0, Event.FORCE_LIMIT),  # 15 N: just above it, a real force
+    (5.0, Event.IMPLAUSIBLE),  # the position implies 5 N < 35.5 / 2 = 17.75 N
+    (17.0, Event.IMPLAUSIBLE),  # 17 N: just below the boundary
+    (19.0, Event.FORCE_LIMIT),  # 19 N: just above it, a real force
     (21.0, Event.FORCE_LIMIT),
 ])
 def test_a_jump_above_the_limit_the_position_does_not_imply_is_implausible(pressed_to,
@@ -283,8 +283,8 @@ def test_a_jump_above_the_limit_the_position_does_not_imply_is_implausible(press
     for f in np.arange(7.0, pressed_to + 1e-9, 2.0):  # pressed on, readings consistent
         x2 = f / 10000.0
         d.step(float(f), x2, x2)
-    # the reading jumps to 35.5 N: with the tool at 5 N (implied 5 N < 35.5 / 2 - 3) an
-    # implausible reading, at 21 N (implied 21 N) a force beyond the limit
+    # the reading jumps to 35.5 N: with the tool at 5 N (implied 5 N < 35.5 / 2) an
+    # implausible reading, at 19 N (implied 19 N) a force beyond the limit
     d.step(35.5, x2, x2)  # a jump: held once
     assert d.mode == Mode.FORCE
     d.step(35.5, x2, x2)
