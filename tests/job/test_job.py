@@ -134,13 +134,17 @@ def test_adaptive_job_on_the_blade_holds_the_force_and_removes_material(small_jo
     assert 45.0 < m["residual_mark_height_um"] < 49.5
     assert r.residual_history_um[-1] < r.residual_history_um[0]
     # The approach and the impact are part of the run: from the 10 mm stand-off at the
-    # guarded 10 mm/s (never the interface's 12.5 mm/s, no lunge), contact after about
-    # 1 s, the impact peak reported and under the tool's 22 N.
+    # guarded 10 mm/s (never the interface's 12.5 mm/s, no lunge) to 1 mm before the
+    # taught point, then 2 mm/s: contact after about 1 s (the part sits 0.5 mm off), the
+    # touch-down to 0.9 F_d, the impact at most 10 % over F_d.
     assert m["status"] == "completed"
     assert m["approach_speed_max_mm_per_s"] <= 12.5
     assert m["approach_speed_max_mm_per_s"] == pytest.approx(10.0, rel=0.15)
     assert 0.8 < m["t_first_contact_s"] < 1.1
-    assert F_D < m["impact_peak_N"] < 22.0
+    assert m["t_first_contact_s"] < m["t_handover_s"] < r.motion_start_s
+    assert 0.9 * F_D < m["impact_peak_N"] < 1.1 * F_D
+    assert m["impact_overshoot_pct"] <= 10.0
+    assert m["contact_time_fraction"] == 1.0 and m["out_of_contact_samples"] == 0
     # No free-space transient of the compensated force: noise only (0.1 N std).
     before = r.t < m["t_first_contact_s"] - 0.05
     assert np.abs(r.force_measured[before]).max() < 0.6
@@ -228,8 +232,10 @@ def test_wheel_wear_slows_the_removal_by_the_volume_removed(small_job):
     np.testing.assert_allclose(rm.effective_k_p, rm.k_p * np.exp(-a * rm.removed_volume),
                                rtol=1e-12)
     v0 = rm0.removed_volume
-    # The wear takes 0.064 % off here; the law holds to 0.0035 %.
-    np.testing.assert_allclose(rm.removed_volume, np.log1p(a * v0) / a, rtol=2e-4)
+    # The law holds to 0.055 % here (0.0035 % before the two-stage touch-down: its 1.2 s
+    # of pressing at one spot, at a rising force, make the surface the wheel sees differ
+    # more between the two runs).
+    np.testing.assert_allclose(rm.removed_volume, np.log1p(a * v0) / a, rtol=1e-3)
     assert rm.removed_volume < v0 * (1 - 4e-4)
 
 
@@ -288,18 +294,20 @@ def test_job_interrupted_on_the_path_reports_what_it_did(monkeypatch, small_job)
 
     calls, original = {"n": 0}, Simulator.AdvanceTo
 
-    def ctrl_c_at_the_sixth(self, t):
+    def ctrl_c_at_the_ninth(self, t):
         calls["n"] += 1
-        if calls["n"] == 6:
+        if calls["n"] == 9:
             raise KeyboardInterrupt
         return original(self, t)
 
-    monkeypatch.setattr(Simulator, "AdvanceTo", ctrl_c_at_the_sixth)
+    monkeypatch.setattr(Simulator, "AdvanceTo", ctrl_c_at_the_ninth)
     r = run_job(load_scenario("blade-patch", SMALL), chunk_s=0.5)
     m, plan = r.metrics, small_job.metrics
-    np.testing.assert_allclose(r.t[-1], 2.5, atol=1e-9)
-    # 0.7 s along the path at 0.09 m/s; the whole plan is 222 mm in 2.47 s.
-    np.testing.assert_allclose(m["grinding_time_s"], 2.5 - r.motion_start_s, atol=1e-9)
+    np.testing.assert_allclose(r.t[-1], 4.0, atol=1e-9)
+    # 0.65 s along the path at 0.09 m/s (the motion starts at 3.35 s, after the two-stage
+    # touch-down and the dwell); the whole plan is 222 mm in 2.47 s.
+    assert 0.6 < 4.0 - r.motion_start_s < 0.7
+    np.testing.assert_allclose(m["grinding_time_s"], 4.0 - r.motion_start_s, atol=1e-9)
     np.testing.assert_allclose(m["path_length_m"], 0.09 * m["grinding_time_s"], rtol=1e-3)
     assert m["passes_completed"] == 0
     assert 1 < m["taught_points"] < plan["taught_points"]
