@@ -840,10 +840,21 @@ class PathConfig:
     # TCP speed along the path, m/s (the paper: 20 passes of ~3 m in 672 s; our zigzag's
     # taught path over the blade patch is 3.63 m)
     feed_speed: float = 0.09
-    # Between passes the path reverses: the TCP decelerates to rest at the pass end and
-    # accelerates back at this rate, m/s^2 (a step reversal would swing the tool's inertia
-    # through the F/T sensor's torque range)
-    turnaround_acceleration: float = 0.5
+    # Corner zone, mm (KUKA C_DIS, ABB zonedata): the TCP leaves a segment this far before
+    # a taught corner and joins the next on a quintic blend (clipped at half of each
+    # adjacent segment); 0: no blending, the TCP stops at every corner
+    blend_zone_mm: float = 10.0
+    # Taught points of a pass (1 to n - 2) passed exactly, at rest (KUKA/ABB `fine`)
+    exact_stops: list[int] = dc.field(default_factory=list)
+    # The tool's acceleration limit along and across the path (the centripetal one in a
+    # blend, the ramps into and out of stops and pass reversals), m/s^2
+    max_acceleration: float = 2.0
+    max_jerk: float = 50.0  # the tool's jerk limit, m/s^3
+    joint_speed_fraction: float = 1.0  # of the arm's joint velocity limits (its URDF), 0 to 1
+    # Joint acceleration limits A1..A6, deg/s^2 (KUKA publishes none: estimates for a
+    # KR 16-class arm, the main axes slower than the wrist)
+    joint_acceleration_limits_deg: list[float] = dc.field(
+        default_factory=lambda: [200.0, 200.0, 200.0, 600.0, 600.0, 900.0])
     approach_mm: float = 10.0  # start this far above the first taught point, mm
     dwell: float = 0.8  # time at the first point after the approach (contact settles), s
     tilt_margin_deg: float = 0.0  # extra wheel tilt beyond theta_min, deg
@@ -858,8 +869,20 @@ class PathConfig:
         check_int_range(f"{prefix}.hilbert_order", self.hilbert_order, 1, 8)
         check_range(f"{prefix}.feed_speed", self.feed_speed, 0.0, 1.0, "m/s",
                     low_inclusive=False)
-        check_range(f"{prefix}.turnaround_acceleration", self.turnaround_acceleration, 0.0,
-                    20.0, "m/s^2", low_inclusive=False)
+        check_range(f"{prefix}.blend_zone_mm", self.blend_zone_mm, 0.0, 200.0, "mm")
+        for i, v in enumerate(self.exact_stops):
+            check_int_range(f"{prefix}.exact_stops[{i}]", v, 1, 100000)
+        check_range(f"{prefix}.max_acceleration", self.max_acceleration, 0.0, 50.0, "m/s^2",
+                    low_inclusive=False)
+        check_range(f"{prefix}.max_jerk", self.max_jerk, 0.0, 5000.0, "m/s^3",
+                    low_inclusive=False)
+        check_range(f"{prefix}.joint_speed_fraction", self.joint_speed_fraction, 0.0, 1.0,
+                    low_inclusive=False)
+        if len(self.joint_acceleration_limits_deg) != 6:
+            raise ValueError(f"{prefix}.joint_acceleration_limits_deg must have 6 entries "
+                             f"(A1..A6), got {len(self.joint_acceleration_limits_deg)}")
+        for i, v in enumerate(self.joint_acceleration_limits_deg):
+            check_positive(f"{prefix}.joint_acceleration_limits_deg[{i}]", v, "deg/s^2")
         check_range(f"{prefix}.approach_mm", self.approach_mm, 0.0, 100.0, "mm")
         check_nonnegative(f"{prefix}.dwell", self.dwell, "s")
         check_range(f"{prefix}.tilt_margin_deg", self.tilt_margin_deg, 0.0, 20.0, "deg")

@@ -300,3 +300,58 @@ def plot_residual_marks(residual_heights_um, *, target_um: float | None = None,
     ax.grid(True, alpha=0.3)
     ax.set_title(title)
     return fig
+
+
+def plot_path_speed(timing, *, title: str | None = None) -> Figure:
+    """The timed path's speed: along the path, and over the path in plan view.
+
+    Top: the planned speed against the distance along the path (mm/s over mm) with the
+    programmed feed speed, the blends' zones shaded; bottom: the TCP path seen from above
+    (x, y in the robot base, mm), coloured by the speed, the taught points and the exact
+    stops marked.
+
+    Parameters
+    ----------
+    timing : drake_grind.systems.trajectory_manager.PathTiming
+    title : str, optional
+    """
+    t = np.linspace(timing.start_time, timing.end_time, 8001)
+    s = timing.s_at(t)
+    v = 1e3 * timing.profile.speed(t)
+    p = 1e3 * timing.path.position(s)
+    v_p = 1e3 * timing.feed_speed
+    fig = Figure(figsize=(10, 8), layout="constrained")
+    ax_v, ax_p = fig.subplots(2, 1, height_ratios=[1, 1.6])
+    for pc in timing.path.pieces:
+        if pc.kind == "blend":
+            ax_v.axvspan(1e3 * pc.s0, 1e3 * pc.s1, color="C1", alpha=0.12, lw=0)
+    ax_v.plot(1e3 * s, v, color="C0", lw=1.0, label="planned speed")
+    ax_v.axhline(v_p, color="k", ls="--", lw=0.9, label=f"programmed {v_p:g} mm/s")
+    ax_v.axvspan(np.nan, np.nan, color="C1", alpha=0.12, label="corner blends")
+    ax_v.set_xlabel("distance along the path (mm)")
+    ax_v.set_ylabel("speed (mm/s)")
+    ax_v.set_ylim(0, 1.15 * max(v_p, float(v.max())))
+    ax_v.set_xlim(0, 1e3 * timing.length)
+    ax_v.legend(loc="upper center", bbox_to_anchor=(0.5, -0.25), ncol=3, fontsize=8,
+                frameon=False)
+    ax_v.grid(True, alpha=0.3)
+    sc = ax_p.scatter(p[:, 0], p[:, 1], c=v, s=2, cmap="viridis", vmin=0, vmax=v_p)
+    taught = 1e3 * timing.path.points
+    ax_p.plot(taught[:, 0], taught[:, 1], "+", color="0.5", ms=5, label="taught points")
+    stops = [i for i in timing.stops if 0 < i < len(taught) - 1]
+    if stops:
+        ax_p.plot(taught[stops, 0], taught[stops, 1], "s", mfc="none", color="C3", ms=7,
+                  label="exact stops")
+    ax_p.set_aspect("equal")
+    ax_p.set_xlabel("x (mm)")
+    ax_p.set_ylabel("y (mm)")
+    fig.colorbar(sc, ax=ax_p, label="speed (mm/s)", shrink=0.8)
+    ax_p.legend(loc="upper left", bbox_to_anchor=(1.25, 1.0), fontsize=8, frameon=False)
+    ax_p.grid(True, alpha=0.3)
+    m = getattr(timing, "moment_estimate", None)
+    default = (f"Planned speed: {1e3 * timing.length:.0f} mm in "
+               f"{timing.end_time - timing.start_time:.1f} s")
+    if m is not None:
+        default += f", tool moment planned ≤ {m.peak_Nm:.1f} N m"
+    fig.suptitle(title if title is not None else default)
+    return fig

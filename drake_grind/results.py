@@ -59,7 +59,7 @@ VECTOR_LABELS = {
 #: Every file or folder name a run may write into its folder.
 OUTPUT_NAMES = ("signals.npz", "signals.csv", "signals_detail.csv", "metrics.json",
                 "scenario.yaml", "response.png",
-                "force.png", "removal.png", "residual_marks.png", "path.png",
+                "force.png", "removal.png", "residual_marks.png", "path.png", "speed.png",
                 "taught_points.csv", "removal_map.npz", "replay.html", "diagram.dot",
                 "diagram.svg", "diagram_ports.txt", "faults.json", "faults.md", "faults.png",
                 "experiment.json", "experiment.txt", "summary.json", "pressure_table.md",
@@ -271,6 +271,8 @@ def _write_plots(result, out: Path, kind: str) -> list[Path]:
                 save(plot_residual_marks(result.residual_history_um), "residual_marks.png")
         save(plot_zones(result.plan.surface, patch=result.plan.patch,
                         path_xy=result.plan.path.xy), "path.png")
+        if getattr(result, "timing", None) is not None:
+            save(plotting.plot_path_speed(result.timing), "speed.png")
     return written
 
 

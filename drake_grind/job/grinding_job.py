@@ -13,6 +13,7 @@ from drake_grind.cell.grinding_cell import WireCell, solve_start_configuration
 from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS, add_arm_plant
 from drake_grind.config import JobScenario, SurfaceConfig
 from drake_grind.job.planning import JobPlan, plan_job
+from drake_grind.job.timing import plan_timing
 from drake_grind.models.penetration import WorkpieceGeometry, wheel_depth
 from drake_grind.models.removal_map import MillingMarks, RemovalMap
 from drake_grind.systems.environment_spring_3d import WorkpieceSpring3D
@@ -109,7 +110,9 @@ def MakeGrindingJob(scenario: JobScenario, controller=None, meshcat=None, *,
     down at ``approach.speed`` until contact, it dwells ``path.dwell`` seconds while the
     contact settles, the :class:`TrajectoryManager` moves it along all passes at
     ``path.feed_speed`` (from :func:`motion_start_time`), and at the path's end the
-    supervisor retracts it (``approach.retract``) and ends the run.
+    supervisor retracts it (``approach.retract``) and ends the run. The path is blended
+    and timed by :func:`drake_grind.job.timing.plan_timing`, which refuses (ValueError) a
+    path whose planned tool moment would saturate the F/T sensor.
     """
     plan = plan or plan_job(scenario)
     builder = DiagramBuilder()
@@ -132,11 +135,10 @@ def MakeGrindingJob(scenario: JobScenario, controller=None, meshcat=None, *,
     env = WorkpieceSpring3D(surface_cfg, geometry, arm_model.tool_body.index(), arm_model.X_ST,
                             WHEEL_OUTER_RADIUS, faults=scenario.faults)
     ctrl = scenario.controller
+    timing = plan_timing(scenario, plan, plant, arm_model, q0)
     target = TrajectoryManager(
-        plan.X_WT_all, arm_model.X_ST, arm_model.tool_body.index(),
-        feed_speed=scenario.path.feed_speed, start_time=motion_start_time(scenario),
-        stops=plan.pass_reversals, acceleration=scenario.path.turnaround_acceleration,
-        period=ctrl.period, k_nominal=scenario.path.k_nominal,
+        timing, arm_model.X_ST, arm_model.tool_body.index(), period=ctrl.period,
+        k_nominal=scenario.path.k_nominal,
         compensate=scenario.path.compensate_next,
         contact_force_threshold=ctrl.adaptation.contact_force_threshold)
     removal = None

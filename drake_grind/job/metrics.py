@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 
 from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS
+from drake_grind.job.path_metrics import path_metrics
 from drake_grind.job.paths import ScanPath
 from drake_grind.metrics import first_contact_index, safety_metrics
 from drake_grind.models.removal import grinding_efficiency_cm2_per_s
@@ -115,15 +116,20 @@ def job_metrics(r: JobResult, wall_time_s: float | None) -> dict:
     ``covered_area_cm2`` (patch area times ``path_coverage``) over ``grinding_time_s``
     (from the start of the motion to the end of the path, of the run or the supervisor's
     stop). To compare like for like with the paper: ``pass_time_s``, the time of one
-    pass at the feed speed, and ``efficiency_20_passes_cm2_per_s``, the same measure for
-    the paper's 20 passes of this path (a pass's covered area over 20 pass times and the
-    19 turnarounds between them, ``v / a`` each; None before a pass is complete).
+    pass on the timed path, and ``efficiency_20_passes_cm2_per_s``, the same measure for
+    the paper's 20 passes of this path (a pass's covered area over 20 pass times: a pass
+    runs from rest to rest, its reversal inside it; None before a pass is complete).
 
     Removal: ``initial_mark_height_um`` (before the job), ``residual_mark_height_um``
     (after the last pass; of a partial run, at its end), ``ground_area_cm2`` (the cells
     actually cut: with milling marks, at first only the cusps), ``removal_depth_mean_um``
     and ``removal_depth_std_um`` over those, ``removal_uniformity_cv``,
     ``overgrind_depth_um``, ``removed_volume_mm3``.
+
+    The motion: :func:`drake_grind.job.path_metrics.path_metrics` (the tool moment on the
+    sensor, the path's time, the speed's dips and their extra removal, the blends'
+    deviation) and ``cycle_time_s``, the whole run's simulated time (approach, dwell, path,
+    retract) when every pass was completed.
 
     Also ``real_time_factor``, ``t_first_contact_s`` and ``impact_peak_N`` (the largest
     true force from first contact until the motion starts), and the safety keys of
@@ -143,10 +149,11 @@ def job_metrics(r: JobResult, wall_time_s: float | None) -> dict:
     cum = np.linalg.norm(np.diff(np.asarray(r.taught_W, dtype=float), axis=0), axis=1)
     n_pass = int(r.plan.path.n_points)
     planned_cov = float(r.plan.path.coverage(WHEEL_OUTER_RADIUS, r.plan.patch))
-    pass_time = float(cum[:n_pass - 1].sum()) / sc.path.feed_speed
-    # Each reversal between passes adds v / a to the constant-speed time (PathTiming).
-    turnaround = sc.path.feed_speed / sc.path.turnaround_acceleration
-    path_end = t0 + float(cum.sum()) / sc.path.feed_speed + (sc.passes - 1) * turnaround
+    # The timed path: a pass runs from rest to rest (the reversals are stops), so 20
+    # passes take 20 pass times.
+    timing = r.timing
+    pass_time = float(timing.breaks[n_pass - 1] - timing.start_time)
+    path_end = float(timing.end_time)
     grinding_time_s = (0.0 if k_end is None
                        else max(0.0, min(float(r.t[k_end]), path_end) - t0))
     m = {"f_d_N": f_d, "passes": sc.passes, "passes_completed": done.passes_completed,
@@ -174,8 +181,7 @@ def job_metrics(r: JobResult, wall_time_s: float | None) -> dict:
     m["efficiency_cm2_per_s"] = (float(grinding_efficiency_cm2_per_s(covered, grinding_time_s))
                                  if grinding_time_s > 0 else None)
     m["efficiency_20_passes_cm2_per_s"] = (
-        float(grinding_efficiency_cm2_per_s(
-            w * h * planned_cov, PAPER_PASSES * pass_time + (PAPER_PASSES - 1) * turnaround))
+        float(grinding_efficiency_cm2_per_s(w * h * planned_cov, PAPER_PASSES * pass_time))
         if done.passes_completed >= 1 else None)
     rm = r.removal_map
     if rm is not None:
@@ -199,6 +205,16 @@ def job_metrics(r: JobResult, wall_time_s: float | None) -> dict:
     impact = ((np.arange(r.t.size) >= i0) & (r.t < t0) if i0 is not None
               else np.zeros(r.t.size, bool))
     m["impact_peak_N"] = float(r.force[impact].max()) if impact.any() else None
+    detail_t = getattr(r, "t_detail", None)
+    raw = getattr(r, "detail", {}).get("wrench_raw")
+    moving_d = None
+    if raw is not None and detail_t is not None and np.size(detail_t):
+        t_stop = float(r.t[k_end]) if k_end is not None else -np.inf
+        moving_d = (detail_t >= t0) & (detail_t <= min(path_end, t_stop))
+    m.update(path_metrics(timing, wrench_raw=raw, moving=moving_d,
+                          torque_range=sc.sensor.torque_range_Nm))
+    m["cycle_time_s"] = (float(r.t[-1]) if m.get("passes_completed") == sc.passes and r.t.size
+                         else None)
     m.update(safety_metrics(r.t, r.force, r.position, r.status, run_status=r.run_status,
                             final=getattr(r, "final_status", None)))
     if wall_time_s:

@@ -32,6 +32,7 @@ class JobPlan:
     taught: object  # paths.TaughtPath of one pass (nominal)
     X_WT_all: list  # taught poses of all passes (alternating direction)
     pass_lengths: list  # path length of each pass, m
+    exact_stops: list = dc.field(default_factory=list)  # indices into X_WT_all passed at rest
 
     @property
     def pass_reversals(self) -> list[int]:
@@ -111,11 +112,19 @@ def plan_job(scenario: JobScenario) -> JobPlan:
     X_WP, p_c = _placement(surface, patch, scenario.workpiece.patch_centre_xyz)
     taught = tcp_poses(surface, path, tilt_margin_deg=scenario.path.tilt_margin_deg, X_WP=X_WP)
     forward = list(taught.X_WT)
-    X_all, lengths = [], []
+    n = len(forward)
+    fine = scenario.path.exact_stops
+    bad = [i for i in fine if not 1 <= i <= n - 2]
+    if bad:
+        raise ValueError(f"path.exact_stops: taught point {bad[0]} is not an interior point "
+                         f"of the pass (1 to {n - 2})")
+    X_all, lengths, exact = [], [], []
     for k in range(scenario.passes):
         poses = forward if k % 2 == 0 else forward[::-1]
         if X_all:
             poses = poses[1:]  # the reversed pass starts where the previous one ended
+        offset = k * (n - 1)
+        exact += sorted(offset + (i if k % 2 == 0 else n - 1 - i) for i in fine)
         X_all += poses
         lengths.append(path.length)
     # The real part: tilted about the patch centre and offset along the patch normal.
@@ -125,4 +134,4 @@ def plan_job(scenario: JobScenario) -> JobPlan:
     X_err = RigidTransform(p_c) @ RigidTransform(R_err) @ RigidTransform(-p_c)
     X_err = RigidTransform([0.0, 0.0, 1e-3 * d.part_offset_mm]) @ X_err
     return JobPlan(surface=surface, patch=patch, X_WP=X_WP, X_WP_real=X_WP @ X_err, path=path,
-                   taught=taught, X_WT_all=X_all, pass_lengths=lengths)
+                   taught=taught, X_WT_all=X_all, pass_lengths=lengths, exact_stops=exact)

@@ -95,6 +95,7 @@ class JobResult:
     final_status: tuple | None = None  # (t, status row) after the last update
     t_detail: np.ndarray | None = None
     detail: dict = dc.field(default_factory=dict)
+    timing: object = None  # the timed path (systems.trajectory_manager.PathTiming)
     spool: object = dc.field(default=None, repr=False)  # holds the files of the signals
 
     def arrays(self) -> dict[str, np.ndarray]:
@@ -189,7 +190,8 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
         residual_history_um=history, pass_end_times=pass_ends, metrics={},
         completed=completed, error=error, status=a.get("status"), motion_start_s=t0,
         run_status=outcome.status, final_status=final_supervisor_status(cell.diagram, ctx),
-        t_detail=a.get("t_detail"), detail={n: a[n] for n in detail_names}, spool=spool)
+        t_detail=a.get("t_detail"), detail={n: a[n] for n in detail_names}, timing=timing,
+        spool=spool)
     result.metrics = job_metrics(result, wall)
     result.metrics["completed"] = completed
     if cell.identification is not None:

@@ -1,15 +1,21 @@
 """Dynamic trajectory planning over taught points (paper Section 4.3).
 
 The :class:`TrajectoryManager` holds the taught points (TCP poses on the
-nominal surface), moves the TCP along them at the feed speed, lets the force
+nominal surface), moves the TCP along their blended, time-parameterised path
+(:class:`PathTiming`: corners blended within a zone, the programmed speed wherever the
+tool's and the arm's limits allow), lets the force
 controller correct the current point along the tool axis, and compensates the
 NEXT taught point with the surface offset estimated so far::
 
     taught points     X_i                         (nominal surface, tool axis z_i into it)
-    nominal pose      X_n(t) = interp(X_i, X_{i+1}; s(t))      (feed speed along the path)
+    nominal pose      X_n(t) = X_blend(s(t))          (s(t): the speed profile along the path)
     controller input  x = (p_WT - p_n(t)) . z_n(t)             (0 on the nominal surface)
     compensation      c_{i+1} = x - f / k_nom                  measured when point i is passed
     reference_offset  c(t) ramps from c_i to c_{i+1} over the segment to point i+1
+
+Point ``i`` is passed where the blended path comes closest to it (the middle of its blend);
+the segment to point ``i+1`` runs from there to the middle of the next blend, and the
+ramp of the compensation follows the arc length along it, whatever the speed.
 
 ``x - f / k_nom`` is where the surface lies along the tool axis from the
 measured position and force and a nominal stiffness ``k_nom``: the real part's
@@ -28,174 +34,88 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import LeafSystem, ValueProducer
-from pydrake.trajectories import PiecewisePose
 
+from drake_grind.models.blending import BlendedPath
+from drake_grind.models.path_timing import SpeedProfile
 from drake_grind.systems._common import measure_tool
 
 __all__ = ["TrajectoryManager", "PathTiming"]
 
 
 class PathTiming:
-    """Arc-length timing of taught TCP poses at a feed speed, and the pose between.
+    """The timed TCP path: taught poses blended at their corners and run within the limits.
 
-    The TCP dwells at the first pose until ``start_time``, then moves at ``feed_speed``
-    along the path and stops at the last pose. Drake's ``PiecewisePose.MakeLinear``
-    interpolates between the poses (position linear, orientation slerp) in the path's
-    constant-speed time ``tau = start_time + s / feed_speed`` (``s`` the path length).
-
-    At the taught points listed in ``stops`` (a zigzag's pass reversals) the TCP comes to
-    rest and sets off again: it decelerates at ``acceleration`` over the last
-    ``v^2 / (2 a)`` of path before the point and accelerates over the same length after
-    it, so the speed is continuous and each stop adds ``v / a`` of time. Elsewhere the
-    speed is constant (the motion's start and end, and the path's corners, are steps).
-    ``breaks[i]`` is when pose ``i`` is passed.
+    The TCP dwells at the first pose until ``start_time``, then follows the
+    :class:`~drake_grind.models.blending.BlendedPath` of the poses (straight segments, a
+    quintic blend in each corner's zone, exact stops where asked) at the speed of a
+    :class:`~drake_grind.models.path_timing.SpeedProfile`: the programmed ``feed_speed``
+    wherever the tool's acceleration and jerk limits (and the caller's per-piece caps, the
+    arm's joint limits) allow, to rest at the stops (the path's ends, exact stops, a job's
+    pass reversals, any corner without a zone), and stops at the last pose.
+    ``breaks[i]`` is when taught point ``i`` is passed (the middle of its blend).
 
     Parameters
     ----------
     poses : sequence of RigidTransform
         Taught TCP poses ``X_WT_i`` (at least 2; consecutive positions distinct).
     feed_speed : float
-        Speed along the path, m/s.
+        Programmed speed along the path, m/s.
     start_time : float
         When the motion starts, s.
+    zone : float, optional
+        Every corner's blend zone, m (clipped at half of each adjacent segment; 0: no
+        blending, the TCP stops at every corner).
+    exact : sequence of int, optional
+        Interior taught points passed exactly, at rest (``fine``).
     stops : sequence of int, optional
-        Interior taught points (``0 < i < len(poses) - 1``) where the TCP stops.
-    acceleration : float, optional
-        The ramp into and out of a stop, m/s^2 (> 0; needed with ``stops``).
+        Further taught points where the TCP stops (a job's pass reversals; unblended).
+    max_acceleration, max_jerk : float
+        The tool's acceleration (m/s^2) and jerk (m/s^3) limits along and across the path.
+    caps : array_like, optional
+        A speed cap per piece of the blended path, m/s (the arm's joint limits).
     """
 
-    def __init__(self, poses, feed_speed: float, start_time: float, *, stops=(),
-                 acceleration: float | None = None):
-        poses = list(poses)
-        if len(poses) < 2:
-            raise ValueError(f"a path needs at least 2 taught points, got {len(poses)}")
-        p = np.array([X.translation() for X in poses])
-        seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
-        same = np.flatnonzero(seg <= 0.0)
-        if same.size:
-            i = int(same[0])
-            raise ValueError(f"taught points {i} and {i + 1} coincide "
-                             f"(p = {np.round(p[i], 6).tolist()} m); remove the repeated point")
-        self.cumulative = np.concatenate([[0.0], np.cumsum(seg)])
-        self.length = float(self.cumulative[-1])
-        self.feed_speed = v = float(feed_speed)
+    def __init__(self, poses, feed_speed: float, start_time: float, *, zone: float = 0.0,
+                 exact=(), stops=(), max_acceleration: float, max_jerk: float, caps=None):
+        self.path = BlendedPath(poses, zone, exact=exact)
+        self.profile = SpeedProfile(self.path, feed_speed, max_acceleration, max_jerk,
+                                    start_time, stops=stops, caps=caps)
+        self.feed_speed = float(feed_speed)
         self.start_time = float(start_time)
-        tau_breaks = self.start_time + self.cumulative / v
-        self._pose = PiecewisePose.MakeLinear(tau_breaks.tolist(), poses)
-        self._tau_end = float(tau_breaks[-1])
-        self.stops = sorted(int(i) for i in stops)
-        self._ramps = []  # (t_stop, tau_stop): the stop's time and its constant-speed time
-        if self.stops:
-            if acceleration is None or not acceleration > 0.0:
-                raise ValueError(f"path.turnaround_acceleration must be > 0 m/s^2 to stop "
-                                 f"at taught points, got {acceleration!r}")
-            n = len(poses)
-            if self.stops[0] <= 0 or self.stops[-1] >= n - 1 or \
-                    len(set(self.stops)) != len(self.stops):
-                raise ValueError(f"stops must be distinct interior taught points (1 to {n - 2}), "
-                                 f"got {self.stops}")
-            a = float(acceleration)
-            self.acceleration = a
-            ramp = v * v / (2.0 * a)  # path length of each ramp, m
-            edges = [0.0] + [float(self.cumulative[i]) for i in self.stops] + [self.length]
-            gaps = np.diff(edges)
-            if np.any(gaps < 2.0 * ramp - 1e-12):
-                k = int(np.argmin(gaps))
-                raise ValueError(
-                    f"a ramp of {1e3 * ramp:.1f} mm (v^2 / 2a at {v} m/s and "
-                    f"{a} m/s^2) into and out of each stop needs {2e3 * ramp:.1f} mm between "
-                    f"stops; there are {1e3 * gaps[k]:.1f} mm; raise "
-                    f"path.turnaround_acceleration")
-            self._ramp_tau = v / (2.0 * a)  # constant-speed time of a ramp's length
-            self._ramp_t = v / a  # real time of a ramp
-            for k, i in enumerate(self.stops):
-                tau_k = float(tau_breaks[i])
-                # A stop is reached half a stop's extra time (v / 2a) late, after the
-                # whole extra time v / a of the stops before it.
-                self._ramps.append((tau_k + k * self._ramp_t + self._ramp_tau, tau_k))
-            self._ramp_times = [t for t, _ in self._ramps]
-            self.breaks = np.array([self.time_at(tau) for tau in tau_breaks])
-        else:
-            self.acceleration = acceleration
-            self.breaks = tau_breaks
-        self.end_time = float(self.breaks[-1])
+        self.length = self.path.length
+        self.stops = self.profile.stop_points
+        self.cumulative = self.path.s_taught  # arc length at each taught point, m
+        self.breaks = np.asarray(self.profile.time_at(self.path.s_taught), dtype=float)
+        self.end_time = float(self.profile.end_time)
+        self._s_list = self.cumulative.tolist()
+        self._last = len(self._s_list) - 2
 
-    def time_at(self, tau: float) -> float:
-        """When the TCP is where constant speed from ``start_time`` puts it at ``tau``, s."""
-        r = self._ramp_tau if self._ramps else 0.0
-        for k, (t_k, tau_k) in enumerate(self._ramps):
-            if tau <= tau_k - r:
-                return float(tau) + k * self._ramp_t
-            if tau < tau_k + r:  # on the ramps around stop k
-                dt = (2.0 * abs(tau - tau_k) / self.acceleration * self.feed_speed) ** 0.5
-                return t_k - dt if tau < tau_k else t_k + dt
-        return float(tau) + len(self._ramps) * (self._ramp_t if self._ramps else 0.0)
-
-    def tau(self, t: float) -> float:
-        """The constant-speed time of the path's point at time ``t``: ``t`` without stops."""
-        if not self._ramps:
-            return t
-        k = bisect.bisect_right(self._ramp_times, t)  # stops already reached (t_k <= t)
-        dt_ramp = self._ramp_t
-        if k < len(self._ramps):  # approaching stop k?
-            t_k, tau_k = self._ramps[k]
-            if t > t_k - dt_ramp:
-                d = t_k - t
-                return tau_k - 0.5 * self.acceleration * d * d / self.feed_speed
-        if k > 0:  # leaving stop k - 1?
-            t_k, tau_k = self._ramps[k - 1]
-            if t < t_k + dt_ramp:
-                d = t - t_k
-                return tau_k + 0.5 * self.acceleration * d * d / self.feed_speed
-        return t - k * dt_ramp
-
-    def taus(self, times) -> np.ndarray:
-        """:meth:`tau` of an array of times."""
-        t = np.asarray(times, dtype=float)
-        if not self._ramps:
-            return t.copy()
-        t_k = np.array(self._ramp_times)
-        tau_k = np.array([tau for _, tau in self._ramps])
-        k = np.searchsorted(t_k, t, side="right")  # stops reached
-        out = t - k * self._ramp_t
-        a_over_v = 0.5 * self.acceleration / self.feed_speed
-        nxt = k < len(t_k)
-        kn = np.minimum(k, len(t_k) - 1)
-        d = t_k[kn] - t
-        approach = nxt & (d < self._ramp_t)
-        out = np.where(approach, tau_k[kn] - a_over_v * d * d, out)
-        kp = np.maximum(k - 1, 0)
-        d = t - t_k[kp]
-        leave = (k > 0) & (d < self._ramp_t)
-        return np.where(leave, tau_k[kp] + a_over_v * d * d, out)
+    def s_at(self, times) -> np.ndarray:
+        """Arc length along the blended path at ``times``, m."""
+        return self.profile.s(times)
 
     def progress_at(self, times) -> np.ndarray:
         """:meth:`progress` of an array of times."""
-        return np.clip((self.taus(times) - self.start_time) * self.feed_speed / self.length,
-                       0.0, 1.0)
+        return np.clip(self.profile.s(times) / self.length, 0.0, 1.0)
 
     def index_at(self, times) -> np.ndarray:
         """The segment index of :meth:`locate` of an array of times (as floats)."""
-        tau_breaks = self.start_time + self.cumulative / self.feed_speed
-        i = np.searchsorted(tau_breaks, self.taus(times), side="right") - 1
-        return np.clip(i, 0, len(tau_breaks) - 2).astype(float)
+        return self.path.taught_index(self.profile.s(times)).astype(float)
 
     def pose(self, t: float) -> RigidTransform:
-        """The interpolated TCP pose at time t."""
-        return self._pose.GetPose(self.tau(t))
+        """The TCP pose on the timed path at time t."""
+        return self.path.pose(self.profile.s_at(t))
 
     def locate(self, t: float) -> tuple[int, float]:
         """Segment index ``i`` (from point i to i+1) and the fraction along it at time t."""
-        tau = self.tau(t)
-        i = self._pose.get_segment_index(tau)
+        s = self.profile.s_at(t)
+        i = min(max(bisect.bisect_right(self._s_list, s) - 1, 0), self._last)
         s0, s1 = self.cumulative[i], self.cumulative[i + 1]
-        s = (tau - self.start_time) * self.feed_speed
         return i, min(max((s - s0) / (s1 - s0), 0.0), 1.0)
 
     def progress(self, t: float) -> float:
         """Fraction of the path length travelled at time t (0 to 1)."""
-        return min(max((self.tau(t) - self.start_time) * self.feed_speed / self.length, 0.0),
-                   1.0)
+        return min(max(self.profile.s_at(t) / self.length, 0.0), 1.0)
 
 
 class TrajectoryManager(LeafSystem):
@@ -231,22 +151,20 @@ class TrajectoryManager(LeafSystem):
     compensations are logged through the ``compensation`` port
     (``[c_i, c_{i+1}]``, m) and fed to the controller as ``reference_offset``.
 
-    ``stops`` and ``acceleration`` are :class:`PathTiming`'s: taught points where the TCP
-    comes to rest (a job's pass reversals) and the ramp into and out of them, m/s^2.
+    ``timing`` is the :class:`PathTiming` of the taught poses: the blended, time-parameterised
+    path the nominal pose follows.
     """
 
-    def __init__(self, X_WT_taught: list, X_ST: RigidTransform, tool_body_index, *,
-                 feed_speed: float, start_time: float, period: float, k_nominal: float,
-                 compensate: bool = True, contact_force_threshold: float = 0.5,
-                 approach: float = 0.0, stops=(), acceleration: float | None = None):
+    def __init__(self, timing: PathTiming, X_ST: RigidTransform, tool_body_index, *,
+                 period: float, k_nominal: float, compensate: bool = True,
+                 contact_force_threshold: float = 0.5, approach: float = 0.0):
         super().__init__()
-        self._X = list(X_WT_taught)
+        self._X = list(timing.path.poses)
         self._X_ST = X_ST
         self._body = int(tool_body_index)
-        self._timing = PathTiming(self._X, feed_speed, start_time, stops=stops,
-                                  acceleration=acceleration)
-        # Segment i ends at breaks[i + 1]; a little before it, the exact test runs (PathTiming's
-        # clock maps t to the path's time with a rounding error).
+        self._timing = timing
+        # Segment i ends at breaks[i + 1]; a little before it, the exact test runs (the
+        # profile's inverse, time_at, is a bisection with a rounding error).
         self._last_segment = len(self._X) - 2
         self._next_break = [b - 1e-9 for b in self._timing.breaks[1:].tolist()]
         self._k_nom = float(k_nominal)

@@ -11,6 +11,7 @@ from pydrake.math import RigidTransform
 from drake_grind.job.metrics import job_metrics
 from drake_grind.job.paths import ScanPath
 from drake_grind.models.removal_map import MillingMarks, RemovalMap
+from drake_grind.systems.trajectory_manager import PathTiming
 from drake_grind.systems.safety_supervisor import Event
 
 F_D = 16.0
@@ -19,9 +20,21 @@ PATCH = (0.0, 0.0, 0.2, 0.1)
 FEED = 0.1                 # m/s: a 0.2 m pass takes 2 s
 T0 = 1.0                   # motion start, s
 DT = 0.01
+# The timed path's limits: ramps so short that the constructed constant-speed signals
+# match it; each pass takes L / v plus one ramp's v / a + a / j (a pass runs rest to rest).
+ACC, JERK = 1e3, 1e8  # m/s^2, m/s^3 (FEED >= ACC^2 / JERK: the ramps reach ACC)
+RAMP = FEED / ACC + ACC / JERK
 
 
-def _job(passes=1, t_last=None, removal_map=None, history=(), turnaround_acceleration=math.inf):
+def _timing(taught_W, passes, acceleration):
+    """The timed path of the taught points: a pass reverses at rest."""
+    n = (len(taught_W) - 1) // passes + 1
+    return PathTiming([RigidTransform(p) for p in taught_W], FEED, T0, zone=0.01,
+                      stops=[(k + 1) * (n - 1) for k in range(passes - 1)],
+                      max_acceleration=acceleration, max_jerk=JERK)
+
+
+def _job(passes=1, t_last=None, removal_map=None, history=(), acceleration=ACC):
     """A straight pass along y = 50 mm across a 200 x 100 mm flat patch, taught every
     50 mm, at 0.1 m/s from t = 1 s; the passes alternate direction. The wheel (37.5 mm)
     covers the band |y - 50 mm| <= 37.5 mm: 75 % of the patch, 150 cm^2.
@@ -48,18 +61,17 @@ def _job(passes=1, t_last=None, removal_map=None, history=(), turnaround_acceler
     force[np.isclose(t, 0.6)] = 25.0
     force[np.isclose(t, 1.5)] = F_D + 1.0
     force[np.isclose(t, 2.0)] = F_D - 2.0
-    # (The constructed passes reverse in a step: an infinite turnaround acceleration.)
     scenario = SimpleNamespace(controller=SimpleNamespace(f_d=F_D), passes=passes,
-                               settle_band=0.02,
-                               path=SimpleNamespace(feed_speed=FEED, turnaround_acceleration=
-                                                    turnaround_acceleration))
+                               settle_band=0.02, path=SimpleNamespace(feed_speed=FEED),
+                               sensor=SimpleNamespace(torque_range_Nm=10.0))
     plan = SimpleNamespace(path=path, patch=PATCH,
                            X_WT_all=[RigidTransform(p) for p in taught_W])
     return SimpleNamespace(
         scenario=scenario, plan=plan, t=t, force=force, position=np.zeros(t.size),
         progress=progress, index=index, taught_W=taught_W, motion_start_s=T0,
         removal_map=removal_map, residual_history_um=list(history), status=None,
-        run_status="completed", final_status=None)
+        run_status="completed", final_status=None,
+        timing=_timing(taught_W, passes, acceleration))
 
 
 def _band_area(length):
@@ -94,25 +106,26 @@ def test_complete_job():
     assert m["path_coverage"] == m["path_coverage_planned"]
     # Efficiency: covered area (150 cm^2) over the 2 s of the pass; for 20 such passes
     # (the paper's measure) 150 cm^2 / 40 s.
-    np.testing.assert_allclose(m["grinding_time_s"], 2.0, rtol=1e-9)
-    np.testing.assert_allclose(m["pass_time_s"], 2.0, rtol=1e-12)
+    np.testing.assert_allclose(m["grinding_time_s"], 2.0 + RAMP, rtol=1e-9)
+    np.testing.assert_allclose(m["pass_time_s"], 2.0 + RAMP, rtol=1e-9)
     np.testing.assert_allclose(m["covered_area_cm2"], 1e4 * 0.2 * 0.1 * m["path_coverage"],
                                rtol=1e-12)
     np.testing.assert_allclose(m["covered_area_cm2"], 150.0, atol=1e2 * 2 * COV_ATOL)
-    np.testing.assert_allclose(m["efficiency_cm2_per_s"], m["covered_area_cm2"] / 2.0,
+    np.testing.assert_allclose(m["efficiency_cm2_per_s"], m["covered_area_cm2"] / (2.0 + RAMP),
                                rtol=1e-9)
     np.testing.assert_allclose(m["efficiency_20_passes_cm2_per_s"],
-                               m["covered_area_cm2"] / (20 * 2.0), rtol=1e-9)
+                               m["covered_area_cm2"] / (20 * (2.0 + RAMP)), rtol=1e-9)
     np.testing.assert_allclose(m["real_time_factor"], 3.5 / 2.0, rtol=1e-12)
 
 
-def test_twenty_passes_include_their_nineteen_turnarounds():
-    # At 0.5 m/s^2 each reversal takes v / a = 0.2 s: 20 passes take 40 s + 19 * 0.2 s.
-    m = job_metrics(_job(turnaround_acceleration=0.5), None)
+def test_twenty_passes_run_from_rest_to_rest():
+    # At 0.5 m/s^2 and 1e8 m/s^3 a ramp takes v / a + a / j = 0.2 s: a pass, rest to rest,
+    # 2.2 s; 20 passes 20 times that (the reversals are the passes' ramps).
+    m = job_metrics(_job(acceleration=0.5), None)
+    ramp = FEED / 0.5 + 0.5 / JERK
+    np.testing.assert_allclose(m["pass_time_s"], 2.0 + ramp, rtol=1e-9)
     np.testing.assert_allclose(m["efficiency_20_passes_cm2_per_s"],
-                               m["covered_area_cm2"] / (20 * 2.0 + 19 * 0.2), rtol=1e-9)
-    np.testing.assert_allclose(m["efficiency_cm2_per_s"], m["covered_area_cm2"] / 2.0,
-                               rtol=1e-9)                  # one pass: no turnaround
+                               m["covered_area_cm2"] / (20 * (2.0 + ramp)), rtol=1e-9)
 
 
 def test_contact_lost_while_moving_is_counted():
@@ -188,8 +201,8 @@ def test_two_pass_job_compares_like_for_like():
     assert (m["passes"], m["passes_completed"]) == (2, 2)
     assert m["taught_points"] == m["taught_points_planned"] == 9
     np.testing.assert_allclose(m["path_length_m"], 0.4, rtol=1e-12)
-    np.testing.assert_allclose(m["grinding_time_s"], 4.0, rtol=1e-9)
-    np.testing.assert_allclose(m["pass_time_s"], 2.0, rtol=1e-12)
+    np.testing.assert_allclose(m["grinding_time_s"], 2 * (2.0 + RAMP), rtol=1e-9)
+    np.testing.assert_allclose(m["pass_time_s"], 2.0 + RAMP, rtol=1e-9)
     # The second pass covers the same area again: half the efficiency of one pass; the
     # measure for 20 passes is the same for both.
     np.testing.assert_allclose(m["covered_area_cm2"], one["covered_area_cm2"], rtol=1e-12)
@@ -208,7 +221,7 @@ def test_two_pass_job_interrupted_in_its_second_pass():
     np.testing.assert_allclose(m["efficiency_cm2_per_s"], m["covered_area_cm2"] / 2.5,
                                rtol=1e-9)
     np.testing.assert_allclose(m["efficiency_20_passes_cm2_per_s"],
-                               m["covered_area_cm2"] / 40.0, rtol=1e-9)
+                               m["covered_area_cm2"] / (20 * (2.0 + RAMP)), rtol=1e-9)
 
 
 @pytest.mark.parametrize("t_last, passes_done", [(None, 1), (1.75, 0)])

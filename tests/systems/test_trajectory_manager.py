@@ -1,87 +1,72 @@
-"""PathTiming, the trajectory manager's clock along the taught points: constant feed speed,
-and the accelerated stops at a job's pass reversals."""
+"""PathTiming, the trajectory manager's clock along the taught points: the blended path at
+its speed profile, the dwell before and the hold after, where each taught point is passed,
+the pass reversals at rest."""
+import math
+
 import numpy as np
 import pytest
 from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_grind.systems.trajectory_manager import PathTiming
 
-V, A, T0 = 0.09, 0.5, 1.0  # m/s, m/s^2, s
+V, A, J, T0 = 0.09, 2.0, 50.0, 1.0  # m/s, m/s^2, m/s^3, s
+RAMP = V / A + A / J  # one S-curve ramp from rest to V, s (V >= A^2 / J)
 
 
 def _line(xs):
     return [RigidTransform([x, 0.0, 0.0]) for x in xs]
 
 
-def _x(timing, ts):
-    return np.array([timing.pose(t).translation()[0] for t in ts])
-
-
-def test_constant_speed_passes_each_point_at_its_arc_length_over_the_speed():
-    poses = [RigidTransform([0, 0, 0]), RigidTransform([0.03, 0.04, 0]),
-             RigidTransform(RotationMatrix.MakeZRotation(0.4), [0.03, 0.10, 0])]
-    timing = PathTiming(poses, V, T0)
-    np.testing.assert_allclose(timing.breaks, T0 + np.array([0.0, 0.05, 0.11]) / V,
-                               rtol=0, atol=1e-12)
-    t = T0 + 0.025 / V  # half-way along the first segment
-    np.testing.assert_allclose(timing.pose(t).translation(), [0.015, 0.02, 0], atol=1e-12)
-    assert timing.locate(t) == (0, pytest.approx(0.5, abs=1e-12))
-    assert timing.progress(t) == pytest.approx(0.025 / 0.11, abs=1e-12)
+def test_straight_path_passes_each_point_at_its_arc_length_over_the_speed():
+    R = RotationMatrix.MakeZRotation
+    poses = [RigidTransform([0, 0, 0]), RigidTransform([0.1, 0, 0]),
+             RigidTransform(R(0.4), [0.25, 0, 0])]
+    timing = PathTiming(poses, V, T0, zone=0.01, max_acceleration=A, max_jerk=J)
+    # The ramp out of rest covers V RAMP / 2 in RAMP: a point at s after it is passed at
+    # T0 + RAMP + (s - V RAMP / 2) / V = T0 + s / V + RAMP / 2.
+    np.testing.assert_allclose(timing.breaks, [T0, T0 + 0.1 / V + RAMP / 2,
+                                               T0 + 0.25 / V + RAMP], rtol=0, atol=1e-9)
+    assert timing.end_time == pytest.approx(T0 + 0.25 / V + RAMP, abs=1e-9)
+    t = T0 + 0.05 / V + RAMP / 2  # half-way along the first segment
+    np.testing.assert_allclose(timing.pose(t).translation(), [0.05, 0, 0], atol=1e-9)
+    i, frac = timing.locate(t)
+    assert i == 0 and frac == pytest.approx(0.5, abs=1e-8)
+    assert timing.progress(t) == pytest.approx(0.05 / 0.25, abs=1e-8)
     # the orientation slerps: half the 0.4 rad turn half-way along the second segment
-    t2 = T0 + 0.08 / V
-    R = timing.pose(t2).rotation()
-    assert R.ToAngleAxis().angle() == pytest.approx(0.2, abs=1e-12)
+    t2 = T0 + 0.175 / V + RAMP / 2
+    assert timing.pose(t2).rotation().ToAngleAxis().angle() == pytest.approx(0.2, abs=1e-8)
     # the dwell before and the hold after
     np.testing.assert_allclose(timing.pose(0.0).translation(), [0, 0, 0], atol=0)
-    np.testing.assert_allclose(timing.pose(99.0).translation(), [0.03, 0.10, 0], atol=1e-15)
+    np.testing.assert_allclose(timing.pose(99.0).translation(), [0.25, 0, 0], atol=1e-15)
+    # the array clocks agree with the scalar ones
+    ts = np.linspace(0.0, timing.end_time + 1, 101)
+    np.testing.assert_allclose(timing.progress_at(ts), [timing.progress(x) for x in ts],
+                               atol=1e-12)
+    np.testing.assert_array_equal(timing.index_at(ts), [timing.locate(x)[0] for x in ts])
 
 
-def test_a_stop_ramps_the_speed_to_zero_and_back_at_the_acceleration():
-    # Out 0.2 m and back: the TCP stops at point 2 (x = 0.2 m).
-    timing = PathTiming(_line([0.0, 0.1, 0.2, 0.1, 0.0]), V, T0, stops=[2], acceleration=A)
-    ramp_t, ramp_s = V / A, V * V / (2 * A)  # 0.18 s and 8.1 mm each side
+def test_a_corner_is_passed_at_the_middle_of_its_blend():
+    poses = [RigidTransform([0, 0, 0]), RigidTransform([0.1, 0, 0]),
+             RigidTransform([0.1, 0.1, 0])]
+    timing = PathTiming(poses, V, T0, zone=0.01, max_acceleration=A, max_jerk=J)
+    p = timing.pose(timing.breaks[1]).translation()
+    # 0.375 d sin 45 deg from the corner, on the bisector
+    np.testing.assert_allclose(np.linalg.norm(p - [0.1, 0, 0]),
+                               0.375 * 0.01 * math.sin(math.pi / 4), rtol=1e-6)
+    np.testing.assert_allclose(p[0] - 0.1, -p[1], atol=1e-9)
+    assert timing.locate(timing.breaks[1] - 1e-3)[0] == 0
+    assert timing.locate(timing.breaks[1] + 1e-3)[0] == 1
+
+
+def test_a_pass_reversal_is_at_rest():
+    # Out 0.2 m and back: the TCP stops at point 2 (x = 0.2 m) and at no other.
+    timing = PathTiming(_line([0.0, 0.1, 0.2, 0.1, 0.0]), V, T0, zone=0.01, stops=[2],
+                        max_acceleration=A, max_jerk=J)
+    assert timing.stops == [0, 2, 4]
     t_stop = timing.breaks[2]
-    # The stop comes v / 2a late (the deceleration ramp is slower than cruising) and the
-    # path ends v / a late: the stop's whole extra time.
-    assert t_stop == pytest.approx(T0 + 0.2 / V + ramp_t / 2, abs=1e-12)
-    assert timing.end_time == pytest.approx(T0 + 0.4 / V + ramp_t, abs=1e-12)
-    np.testing.assert_allclose(timing.breaks[[1, 3]],
-                               [T0 + 0.1 / V, T0 + 0.3 / V + ramp_t], atol=1e-12)
-    dt = 1e-4
-    ts = np.arange(T0 + 0.5, timing.end_time - 0.5, dt)
-    x = _x(timing, ts)
-    v = np.diff(x) / dt
-    acc = np.diff(v) / dt
-    # The speed is continuous: it never exceeds the feed speed, reaches 0 at the stop and
-    # changes at most at the ramp's acceleration (and exactly that on the ramps).
-    assert np.abs(v).max() == pytest.approx(V, rel=1e-9)
-    assert np.abs(acc).max() == pytest.approx(A, rel=1e-3)
-    assert np.abs(np.diff(v)).max() < 1.01 * A * dt
-    assert timing.pose(t_stop).translation()[0] == pytest.approx(0.2, abs=1e-15)
-    # ramp_t before the stop the TCP is ramp_s short of it, cruising at the feed speed
-    assert timing.pose(t_stop - ramp_t).translation()[0] == pytest.approx(0.2 - ramp_s,
-                                                                           abs=1e-12)
-    k = np.searchsorted(ts, t_stop - ramp_t - 0.01)
-    assert v[k] == pytest.approx(V, rel=1e-9)
-    # the clock and its inverse
-    for t in np.linspace(T0, timing.end_time, 37):
-        assert timing.time_at(timing.tau(t)) == pytest.approx(t, abs=1e-9)
+    assert t_stop == pytest.approx(T0 + 0.2 / V + RAMP, abs=1e-9)
+    assert timing.end_time == pytest.approx(T0 + 0.4 / V + 2 * RAMP, abs=1e-9)
+    np.testing.assert_allclose(timing.profile.speed(np.array([t_stop])), 0.0, atol=1e-9)
+    assert timing.pose(t_stop).translation()[0] == pytest.approx(0.2, abs=1e-12)
     assert timing.progress(t_stop) == pytest.approx(0.5, abs=1e-12)
     assert timing.locate(t_stop - 1e-3)[0] == 1 and timing.locate(t_stop + 1e-3)[0] == 2
-
-
-def test_without_stops_the_clock_is_the_identity():
-    timing = PathTiming(_line([0.0, 0.1, 0.2]), V, T0)
-    for t in (0.0, T0, 2.0, 5.0):
-        assert timing.tau(t) == t and timing.time_at(t) == t
-
-
-def test_stops_that_cannot_be_made_are_refused():
-    poses = _line([0.0, 0.1, 0.2, 0.1, 0.0])
-    with pytest.raises(ValueError, match="turnaround_acceleration must be > 0"):
-        PathTiming(poses, V, T0, stops=[2])
-    with pytest.raises(ValueError, match="interior taught points"):
-        PathTiming(poses, V, T0, stops=[4], acceleration=A)
-    # 2 mm between taught points cannot hold two 8.1 mm ramps
-    with pytest.raises(ValueError, match="8.1 mm.*raise path.turnaround_acceleration"):
-        PathTiming(_line([0.0, 0.002, 0.0]), V, T0, stops=[1], acceleration=A)
