@@ -112,13 +112,10 @@ class MomentEstimate(NamedTuple):
     peak_acceleration: float  # the planned peak TCP acceleration, m/s^2
 
 
-def planned_peak_acceleration(timing: PathTiming, dt: float = 1e-3) -> float:
-    """The largest TCP acceleration of the timed path, tangential and centripetal, m/s^2
-    (sampled at ``dt``, the second difference of the path's position)."""
-    t = np.arange(timing.start_time, timing.end_time + dt, dt)
-    p = timing.path.position(timing.s_at(t))
-    acc = np.diff(p, 2, axis=0) / dt**2
-    return float(np.linalg.norm(acc, axis=1).max()) if acc.size else 0.0
+def planned_peak_acceleration(timing: PathTiming) -> float:
+    """The largest TCP acceleration of the timed path, tangential or centripetal, m/s^2
+    (:meth:`~drake_grind.models.path_timing.SpeedProfile.peak_acceleration`)."""
+    return timing.profile.peak_acceleration()
 
 
 def tool_moment_estimate(peak_acceleration: float, tool_mass: float, tool_com_S, *,
@@ -139,14 +136,15 @@ def tool_moment_estimate(peak_acceleration: float, tool_mass: float, tool_com_S,
     return MomentEstimate(static + inertial, inertial, static, float(peak_acceleration))
 
 
-def _make_timing(scenario: JobScenario, plan, caps, feed_speed: float) -> PathTiming:
+def _make_timing(scenario: JobScenario, plan, caps, feed_speed: float,
+                 blended=None) -> PathTiming:
     from drake_grind.job.grinding_job import motion_start_time
 
     pc = scenario.path
     return PathTiming(plan.X_WT_all, feed_speed, motion_start_time(scenario),
                       zone=1e-3 * pc.blend_zone_mm, exact=plan.exact_stops,
                       stops=plan.pass_reversals, max_acceleration=pc.max_acceleration,
-                      max_jerk=pc.max_jerk, caps=caps)
+                      max_jerk=pc.max_jerk, caps=caps, blended=blended)
 
 
 def _pass_caps(scenario, plan, plant, arm_model, q_start) -> np.ndarray | None:
@@ -219,10 +217,14 @@ def plan_timing(scenario: JobScenario, plan, plant=None, arm_model=None,
         mid = 0.5 * (lo + hi)
         if mid <= 0.0:
             break
-        if estimate(_make_timing(scenario, plan, caps, mid)).peak_Nm < rng:
+        if estimate(_make_timing(scenario, plan, caps, mid, timing.path)).peak_Nm < rng:
             lo = mid
         else:
             hi = mid
+    lo = math.floor(1e3 * lo) / 1e3  # stated in mm/s, and checked: the estimate is not
+    while lo >= 1e-3 and estimate(_make_timing(scenario, plan, caps, lo,
+                                                timing.path)).peak_Nm >= rng:
+        lo -= 1e-3  # strictly monotonic in the feed (a short piece's plateau)
     if lo < 1e-3:
         a_ok = (rng - est.static_Nm) / (mass * abs(float(com[2])))
         raise ValueError(
@@ -232,7 +234,7 @@ def plan_timing(scenario: JobScenario, plan, plant=None, arm_model=None,
     raise ValueError(
         f"path.feed_speed = {v:g} m/s would take the F/T sensor to {est.peak_Nm:.1f} N m of "
         f"its {rng:g} N m range (tool inertia at {est.peak_acceleration:.1f} m/s^2 planned); "
-        f"feasible: path.feed_speed <= {math.floor(1e3 * lo) / 1e3:.3f} m/s "
+        f"feasible: path.feed_speed <= {lo:.3f} m/s "
         f"(or lower path.max_acceleration / path.max_jerk)")
 
 

@@ -128,6 +128,7 @@ class _Piece:
     u_list: list | None = None  # the tables and the control points as lists (for pose())
     du_list: list | None = None
     ctrl_list: list | None = None
+    cache: dict = dc.field(default_factory=dict)
 
 
 class BlendedPath:
@@ -323,7 +324,14 @@ class BlendedPath:
     def blend_derivative_bounds(self, pc: _Piece, samples: int = 400) -> tuple[float, float]:
         """``(max |d^2 p / ds^2|, max |d^3 p / ds^3|)`` over a blend, 1/m and 1/m^2: the
         curvature and its rate; at speed ``v`` the acceleration is ``v^2`` times the first
-        and the jerk ``v^3`` times the second."""
+        and the jerk ``v^3`` times the second (computed once a blend)."""
+        key = ("bounds", samples)
+        if key not in pc.cache:
+            pc.cache[key] = self._derivative_bounds(pc, samples)
+        return pc.cache[key]
+
+    @staticmethod
+    def _derivative_bounds(pc: _Piece, samples: int) -> tuple[float, float]:
         u = np.linspace(0.0, 1.0, samples + 1)
         d1 = _bezier(pc.ctrl, u, 1)
         d2 = _bezier(pc.ctrl, u, 2)

@@ -97,9 +97,11 @@ class SpeedProfile:
         pieces = path.pieces
         cap = np.full(len(pieces), v_p)
         reason = ["feed"] * len(pieces)
+        self._curvature = np.zeros(len(pieces))  # each blend's peak curvature, 1/m
         for k, pc in enumerate(pieces):
             if pc.kind == "blend":
                 k2, k3 = path.blend_derivative_bounds(pc)
+                self._curvature[k] = k2
                 for v, why in ((math.sqrt(a / k2) if k2 > 0 else math.inf, "acceleration"),
                                ((j / k3) ** (1.0 / 3.0) if k3 > 0 else math.inf, "jerk")):
                     if v < cap[k]:
@@ -231,6 +233,14 @@ class SpeedProfile:
         t0, s0, v, acc, jerk = self._knot_list[bisect.bisect_right(self._t_list, t) - 1]
         tau = t - t0
         return min(s0 + tau * (v + tau * (0.5 * acc + tau * jerk / 6.0)), self.path.length)
+
+    def peak_acceleration(self) -> float:
+        """The largest acceleration of the TCP along the profile, m/s^2: the ramps'
+        (tangential; the acceleration is piecewise linear in time, so its extremes are at
+        the knots) or a blend's centripetal ``w^2 kappa_max`` (the blends hold no ramp)."""
+        tangential = float(np.abs(self._a).max()) if self._a.size else 0.0
+        normal = float(np.max(self.plateau**2 * self._curvature, initial=0.0))
+        return max(tangential, normal)
 
     # -- evaluation ------------------------------------------------------------------
     def _at(self, times):

@@ -73,11 +73,15 @@ class PathTiming:
         The tool's acceleration (m/s^2) and jerk (m/s^3) limits along and across the path.
     caps : array_like, optional
         A speed cap per piece of the blended path, m/s (the arm's joint limits).
+    blended : BlendedPath, optional
+        The blended path of these poses, zone and exact stops, if already made (it does
+        not depend on the speed: a planner trying several feed speeds makes it once).
     """
 
     def __init__(self, poses, feed_speed: float, start_time: float, *, zone: float = 0.0,
-                 exact=(), stops=(), max_acceleration: float, max_jerk: float, caps=None):
-        self.path = BlendedPath(poses, zone, exact=exact)
+                 exact=(), stops=(), max_acceleration: float, max_jerk: float, caps=None,
+                 blended: BlendedPath | None = None):
+        self.path = blended if blended is not None else BlendedPath(poses, zone, exact=exact)
         self.profile = SpeedProfile(self.path, feed_speed, max_acceleration, max_jerk,
                                     start_time, stops=stops, caps=caps)
         self.feed_speed = float(feed_speed)
