@@ -11,8 +11,8 @@ from pydrake.math import RigidTransform
 from drake_grind.job.metrics import job_metrics
 from drake_grind.job.paths import ScanPath
 from drake_grind.models.removal_map import MillingMarks, RemovalMap
-from drake_grind.systems.trajectory_manager import PathTiming
 from drake_grind.systems.safety_supervisor import Event
+from drake_grind.systems.trajectory_manager import PathTiming
 
 F_D = 16.0
 R = 0.0375                 # the wheel's outer radius, m
