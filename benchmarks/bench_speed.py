@@ -223,16 +223,12 @@ def _fmt(x, spec=".1f"):
 
 def _twenty_pass_sim_s() -> float:
     """Simulated time of 20 passes over the full blade patch (this tree's planner)."""
-    from drake_grind.job.grinding_job import motion_start_time
     from drake_grind.job.planning import plan_job
+    from drake_grind.job.timing import plan_timing
     from drake_grind.scenarios import load_scenario
-    from drake_grind.systems.trajectory_manager import PathTiming
 
     sc = load_scenario("blade-patch", ["passes=20"])
-    plan = plan_job(sc)
-    timing = PathTiming(plan.X_WT_all, sc.path.feed_speed, motion_start_time(sc),
-                        stops=plan.pass_reversals,
-                        acceleration=sc.path.turnaround_acceleration)
+    timing = plan_timing(sc, plan_job(sc))
     ap = sc.approach
     return timing.end_time + 0.2 + (ap.retract_distance / ap.retract_speed
                                     if sc.safety.enabled and ap.retract else 0.0)

@@ -308,7 +308,8 @@ def plot_path_speed(timing, *, title: str | None = None) -> Figure:
     Top: the planned speed against the distance along the path (mm/s over mm) with the
     programmed feed speed, the blends' zones shaded; bottom: the TCP path seen from above
     (x, y in the robot base, mm), coloured by the speed, the taught points and the exact
-    stops marked.
+    stops marked. Only corners turning by more than 30 degrees are shaded (on a curved
+    part every taught point along a track is a gentle bend, blended too).
 
     Parameters
     ----------
@@ -322,12 +323,13 @@ def plot_path_speed(timing, *, title: str | None = None) -> Figure:
     v_p = 1e3 * timing.feed_speed
     fig = Figure(figsize=(10, 8), layout="constrained")
     ax_v, ax_p = fig.subplots(2, 1, height_ratios=[1, 1.6])
+    corner = np.radians(30.0)  # shade the corners, not the gentle bends along a track
     for pc in timing.path.pieces:
-        if pc.kind == "blend":
-            ax_v.axvspan(1e3 * pc.s0, 1e3 * pc.s1, color="C1", alpha=0.12, lw=0)
+        if pc.kind == "blend" and timing.path.turning_angle[pc.corner] > corner:
+            ax_v.axvspan(1e3 * pc.s0, 1e3 * pc.s1, color="C1", alpha=0.25, lw=0)
     ax_v.plot(1e3 * s, v, color="C0", lw=1.0, label="planned speed")
     ax_v.axhline(v_p, color="k", ls="--", lw=0.9, label=f"programmed {v_p:g} mm/s")
-    ax_v.axvspan(np.nan, np.nan, color="C1", alpha=0.12, label="corner blends")
+    ax_v.axvspan(np.nan, np.nan, color="C1", alpha=0.25, label="corner blends (> 30°)")
     ax_v.set_xlabel("distance along the path (mm)")
     ax_v.set_ylabel("speed (mm/s)")
     ax_v.set_ylim(0, 1.15 * max(v_p, float(v.max())))
@@ -342,11 +344,11 @@ def plot_path_speed(timing, *, title: str | None = None) -> Figure:
     if stops:
         ax_p.plot(taught[stops, 0], taught[stops, 1], "s", mfc="none", color="C3", ms=7,
                   label="exact stops")
-    ax_p.set_aspect("equal")
+    ax_p.set_aspect("equal", adjustable="datalim")
     ax_p.set_xlabel("x (mm)")
     ax_p.set_ylabel("y (mm)")
-    fig.colorbar(sc, ax=ax_p, label="speed (mm/s)", shrink=0.8)
-    ax_p.legend(loc="upper left", bbox_to_anchor=(1.25, 1.0), fontsize=8, frameon=False)
+    fig.colorbar(sc, ax=ax_p, label="speed (mm/s)", fraction=0.04, pad=0.01)
+    ax_p.legend(loc="upper right", fontsize=8)
     ax_p.grid(True, alpha=0.3)
     m = getattr(timing, "moment_estimate", None)
     default = (f"Planned speed: {1e3 * timing.length:.0f} mm in "

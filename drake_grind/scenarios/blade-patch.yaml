@@ -34,6 +34,9 @@ path:
   grinding_step_mm: 25.0
   feed_step_mm: 20.0
   feed_speed: 0.09                # m/s
+  blend_zone_mm: 10.0             # corner zone (KUKA C_DIS); clipped at half a segment
+  max_acceleration: 2.0           # m/s^2, the tool along and across the path
+  max_jerk: 50.0                  # m/s^3
   approach_mm: 10.0
   dwell: 0.8                      # s
   compensate_next: true

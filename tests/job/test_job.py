@@ -155,19 +155,29 @@ def test_job_passes_every_taught_point_at_the_feed_speed(small_job):
     ids, samples, _ = corrected_points(r)
     np.testing.assert_array_equal(ids, np.arange(len(r.plan.X_WT_all)))
     # The taught path in 3-D (over the blade's slope, longer than its 220 mm plan) at
-    # 0.09 m/s: the grinding time and the path length agree through the feed speed.
+    # 0.09 m/s, its corners blended: no limit binds, so the blended path runs at the feed
+    # speed between the ramp out of rest and the ramp into it, each v / a + a / j long
+    # (2 m/s^2, 50 m/s^3), i.e. in L / v + v / a + a / j.
     assert m["path_length_m"] > r.plan.path.length
-    np.testing.assert_allclose(m["grinding_time_s"], m["path_length_m"] / 0.09, rtol=1e-9)
+    assert m["speed_dips"] == 0 and m["grinding_speed_min_mm_per_s"] == 90.0
+    L = r.timing.length
+    assert L < m["path_length_planned_m"]           # the blends cut the corners
+    np.testing.assert_allclose(m["grinding_time_s"], L / 0.09 + 0.09 / 2.0 + 2.0 / 50.0,
+                               rtol=1e-9)
     np.testing.assert_allclose(r.t[samples[-1]] - r.motion_start_s, m["grinding_time_s"],
                                atol=1.5e-3)
     np.testing.assert_allclose(r.pass_end_times, [r.t[samples[-1]]], atol=1.5e-3)
     # Efficiency: the patch (60 x 40 mm, all covered) over that time; for 20 passes, over
-    # 20 such times and 19 reversals of v / a = 0.18 s.
+    # 20 such times (a pass runs from rest to rest).
     np.testing.assert_allclose(m["covered_area_cm2"], 24.0, rtol=1e-12)
     np.testing.assert_allclose(m["efficiency_cm2_per_s"], 24.0 / m["grinding_time_s"],
                                rtol=1e-9)
     np.testing.assert_allclose(m["efficiency_20_passes_cm2_per_s"],
-                               24.0 / (20 * m["grinding_time_s"] + 19 * 0.18), rtol=1e-9)
+                               24.0 / (20 * m["grinding_time_s"]), rtol=1e-9)
+    # The tool's moment on the sensor: the planned estimate and the reading (10 ms
+    # samples) well inside the 10 N m range (the corners' velocity steps took it to 8 N m).
+    assert m["tool_moment_peak_Nm"] < 0.5 * 10.0
+    assert m["tool_moment_planned_Nm"] < 0.5 * 10.0
 
 
 def test_two_pass_job(small_job):
@@ -184,23 +194,20 @@ def test_two_pass_job(small_job):
     np.testing.assert_allclose(h[:2], small_job.residual_history_um, rtol=1e-3)
     assert h[2] < h[1] - 0.5
     # Pass 1 ends half-way along the taught path; pass 2 runs it back to the start. Each
-    # takes the one-pass time and half the turnaround's v / a (decelerating or accelerating).
+    # runs from rest to rest: the one-pass time.
     t0 = r.motion_start_s
-    sc = r.scenario.path
-    turnaround = sc.feed_speed / sc.turnaround_acceleration
-    np.testing.assert_allclose(np.diff([t0, *r.pass_end_times]),
-                               one["grinding_time_s"] + turnaround / 2, rtol=1e-9)
+    np.testing.assert_allclose(np.diff([t0, *r.pass_end_times]), one["grinding_time_s"],
+                               rtol=1e-9)
     k1 = int(np.searchsorted(r.t, r.pass_end_times[0]))
     np.testing.assert_allclose(r.progress[k1], 0.5, atol=1e-3)
     k2 = int(np.searchsorted(r.t, r.pass_end_times[1]))
     np.testing.assert_allclose(r.progress[k2], 1.0, atol=1e-12)
     np.testing.assert_allclose(r.tcp_position[k2], r.taught_W[0], atol=3e-3)
-    # The same area twice in twice the time and a turnaround; the same for 20 passes.
+    # The same area twice in twice the time; the same for 20 passes.
     np.testing.assert_allclose(m["path_length_m"], 2 * one["path_length_m"], rtol=1e-9)
-    np.testing.assert_allclose(m["grinding_time_s"], 2 * one["grinding_time_s"] + turnaround,
-                               rtol=1e-9)
+    np.testing.assert_allclose(m["grinding_time_s"], 2 * one["grinding_time_s"], rtol=1e-9)
     np.testing.assert_allclose(m["efficiency_cm2_per_s"], one["covered_area_cm2"]
-                               / (2 * one["grinding_time_s"] + turnaround), rtol=1e-9)
+                               / (2 * one["grinding_time_s"]), rtol=1e-9)
     np.testing.assert_allclose(m["efficiency_20_passes_cm2_per_s"],
                                one["efficiency_20_passes_cm2_per_s"], rtol=1e-9)
 
@@ -215,7 +222,7 @@ def test_spiral_and_hilbert_jobs_hold_the_force_along_their_path(kind):
     assert abs(m["force_mean_N"] - F_D) < 0.5 and m["force_fluctuation_max_N"] < 3.0
     ids, _, _ = corrected_points(r)
     np.testing.assert_array_equal(ids, np.arange(r.plan.path.n_points))
-    np.testing.assert_allclose(m["grinding_time_s"], m["path_length_m"] / 0.09, rtol=1e-9)
+    np.testing.assert_allclose(m["grinding_time_s"], m["path_time_s"], rtol=1e-9)
     assert m["residual_mark_height_um"] < m["initial_mark_height_um"] - 1.0
 
 
@@ -298,9 +305,14 @@ def test_job_interrupted_on_the_path_reports_what_it_did(monkeypatch, small_job)
     r = run_job(load_scenario("blade-patch", SMALL), chunk_s=0.5)
     m, plan = r.metrics, small_job.metrics
     np.testing.assert_allclose(r.t[-1], 2.5, atol=1e-9)
-    # 0.7 s along the path at 0.09 m/s; the whole plan is 222 mm in 2.47 s.
+    # 0.7 s along the path: out of rest (a ramp of v / a + a / j, half of it lost) then at
+    # 0.09 m/s; the whole plan is 222 mm.
     np.testing.assert_allclose(m["grinding_time_s"], 2.5 - r.motion_start_s, atol=1e-9)
-    np.testing.assert_allclose(m["path_length_m"], 0.09 * m["grinding_time_s"], rtol=1e-3)
+    ramp = 0.09 / 2.0 + 2.0 / 50.0
+    np.testing.assert_allclose(r.timing.s_at(2.5), 0.09 * (m["grinding_time_s"] - ramp / 2),
+                               rtol=1e-9)
+    np.testing.assert_allclose(m["path_length_m"] / m["path_length_planned_m"],
+                               r.timing.s_at(2.5) / r.timing.length, rtol=1e-9)
     assert m["passes_completed"] == 0
     assert 1 < m["taught_points"] < plan["taught_points"]
     assert m["taught_points"] == int(r.index[-1]) + 1
