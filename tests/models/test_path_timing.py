@@ -93,10 +93,17 @@ def test_stops_are_at_rest_and_at_the_taught_point():
     np.testing.assert_allclose(prof.speed(np.array([t_stop])), 0.0, atol=1e-9)
     np.testing.assert_allclose(path.position(prof.s(np.array([t_stop]))), [pts[2]], atol=1e-9)
     np.testing.assert_allclose(prof.acceleration(np.array([t_stop])), 0.0, atol=1e-6)
-    # a pass reversal given as a stop; a blended corner cannot be one
+    # a reversal stops by itself; a straight-on point stops when asked; a blended corner
+    # cannot be a stop
     back = BlendedPath(_poses([(0, 0, 0), (0.1, 0, 0), (0.0, 0, 0)]), 0.01)
-    prof = SpeedProfile(back, 0.09, A, J, stops=[1])
+    prof = SpeedProfile(back, 0.09, A, J)
     np.testing.assert_allclose(prof.speed(np.array([prof.time_at(0.1)])), 0.0, atol=1e-9)
+    on = BlendedPath(_poses([(0, 0, 0), (0.1, 0, 0), (0.2, 0, 0)]), 0.01)
+    assert SpeedProfile(on, 0.09, A, J).stop_points == [0, 2]
+    prof = SpeedProfile(on, 0.09, A, J, stops=[1])
+    assert prof.stop_points == [0, 1, 2]
+    np.testing.assert_allclose(prof.speed(np.array([prof.time_at(0.1)])), 0.0, atol=1e-9)
+    np.testing.assert_allclose(prof.end_time, 0.2 / 0.09 + 2 * (0.09 / A + A / J), rtol=1e-9)
     with pytest.raises(ValueError, match="taught point 1 is blended"):
         SpeedProfile(path, 0.09, A, J, stops=[1])
 
