@@ -4,7 +4,7 @@ limits, and the check that the F/T sensor's torque range holds.
 :func:`plan_timing` is what a job runs: the taught poses of all passes blended
 (``path.blend_zone_mm``, ``path.exact_stops``), the pass reversals as stops, the speed
 profile within ``path.max_acceleration``, ``path.max_jerk`` and the arm's joint velocity and
-acceleration limits (:func:`joint_speed_caps`, from the joint path of one pass), and the
+acceleration limits (:func:`joint_limits`, from the joint path of one pass), and the
 planned tool moment (:func:`tool_moment_estimate`) against the sensor's range: a path that
 would saturate the sensor is refused here, with the feed speed at which it would not,
 instead of being stopped mid-job by the safety supervisor. :func:`timed_tcp_path` samples the
@@ -30,12 +30,14 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from drake_grind.config import JobScenario
 from drake_grind.systems.trajectory_manager import PathTiming
 
-__all__ = ["plan_timing", "joint_speed_caps", "tool_moment_estimate", "MomentEstimate",
+__all__ = ["plan_timing", "joint_limits", "JointLimits", "tool_moment_estimate", "MomentEstimate",
            "timed_tcp_path", "GRAVITY"]
 
 GRAVITY = 9.81  # m/s^2
-# Sample spacing of the joint path, m (blends get at least 8 samples).
+# Sample spacing of the joint path, m; a blend gets at least 8 samples, a corner's (turning
+# by more than 10 degrees) 48: its curvature peaks over a few mm.
 _JOINT_STEP = 0.002
+_BLEND_SAMPLES, _CORNER_SAMPLES, _CORNER = 8, 48, math.radians(10.0)
 
 
 def _joint_path(plant, arm_model, path, q_start, step: float = _JOINT_STEP):
@@ -45,7 +47,11 @@ def _joint_path(plant, arm_model, path, q_start, step: float = _JOINT_STEP):
     tcp, W = arm_model.tcp_frame, plant.world_frame()
     s_all = []
     for pc in path.pieces:
-        n = max(int(math.ceil((pc.s1 - pc.s0) / step)), 8 if pc.kind == "blend" else 1)
+        least = 1
+        if pc.kind == "blend":
+            least = (_CORNER_SAMPLES if path.turning_angle[pc.corner] > _CORNER
+                     else _BLEND_SAMPLES)
+        n = max(int(math.ceil((pc.s1 - pc.s0) / step)), least)
         s_all.append(np.linspace(pc.s0, pc.s1, n + 1)[:-1])
     s = np.concatenate(s_all + [[path.length]])
     q = np.array(q_start, dtype=float)
@@ -67,40 +73,60 @@ def _joint_path(plant, arm_model, path, q_start, step: float = _JOINT_STEP):
     return s, qs
 
 
-def joint_speed_caps(plant, arm_model, path, q_start, qd_max, qdd_max) -> np.ndarray:
-    """A speed cap per piece of ``path`` from the arm's joint limits, m/s.
+class JointLimits(NamedTuple):
+    """What the arm's joint limits allow along a path (see :func:`joint_limits`)."""
 
-    Along the joint path ``q(s)`` the joint speed is ``q'(s) v`` and, at constant speed,
-    the joint acceleration ``q''(s) v^2``: the cap of a piece is the least over its samples
-    and joints of ``qd_max / |q'|`` and ``sqrt(qdd_max / |q''|)`` (``q'``, ``q''`` by finite
-    differences of the sampled joint path). The ramps' share of the joint acceleration,
-    ``q' a``, is left to the tool's acceleration limit (``|q'| <= 1.5 rad/m`` on this arm's
-    workspace: 3 rad/s^2 at 2 m/s^2).
+    caps: np.ndarray  # a speed cap per piece of the path, m/s
+    max_acceleration: float  # the largest tool acceleration along the straight pieces, m/s^2
+
+
+def joint_limits(plant, arm_model, path, q_start, qd_max, qdd_max,
+                 feed_speed: float) -> JointLimits:
+    """The speed caps and the acceleration limit the arm's joint limits set along ``path``.
+
+    Along the joint path ``q(s)`` the joint speed is ``q'(s) v`` and the joint acceleration
+    ``q'(s) a + q''(s) v^2`` (``q'``, ``q''`` by finite differences of the sampled joint
+    path: every 2 mm, 48 samples in a corner's blend). The cap of a piece is the least over its samples and joints of
+    ``qd_max / |q'|`` and ``sqrt(qdd_max / |q''|)`` (a blend runs at constant speed,
+    ``a = 0``). The speed changes on the straight pieces, at most at the feed speed: there
+    ``a <= (qdd_max - |q''| v_feed^2) / |q'|``, whose least value is the acceleration limit.
 
     Parameters
     ----------
     plant, arm_model
         The cell's plant (finalised) and its arm handles.
     path : BlendedPath
-        One pass (the reversed passes have the same caps).
+        One pass (the reversed passes have the same limits).
     q_start : array_like
         Joint positions near the path's first pose, rad.
     qd_max, qdd_max : array_like (6,)
         Joint velocity (rad/s) and acceleration (rad/s^2) limits.
+    feed_speed : float
+        The programmed speed, m/s.
     """
     s, q = _joint_path(plant, arm_model, path, q_start)
     qd_max = np.asarray(qd_max, dtype=float)
     qdd_max = np.asarray(qdd_max, dtype=float)
-    dq = np.gradient(q, s, axis=0, edge_order=1)
-    ddq = np.gradient(dq, s, axis=0, edge_order=1)
-    with np.errstate(divide="ignore"):
-        v_speed = np.min(qd_max / np.abs(dq), axis=1)
-        v_acc = np.min(np.sqrt(qdd_max / np.abs(ddq)), axis=1)
-    v = np.minimum(v_speed, v_acc)
+    dq = np.abs(np.gradient(q, s, axis=0, edge_order=1))
+    # q'' by the three-point second difference on the uneven samples (a gradient of the
+    # gradient spreads over four samples and flattens a blend's peak)
+    h0, h1 = np.diff(s)[:-1, None], np.diff(s)[1:, None]
+    inner = 2.0 * (h0 * q[2:] - (h0 + h1) * q[1:-1] + h1 * q[:-2]) / (h0 * h1 * (h0 + h1))
+    ddq = np.abs(np.vstack([inner[:1], inner, inner[-1:]]))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v_speed = np.min(qd_max / dq, axis=1)
+        v_acc = np.min(np.sqrt(qdd_max / ddq), axis=1)
+        a_line = np.min((qdd_max - ddq * feed_speed**2) / dq, axis=1)
     piece = path.piece_index(np.minimum(s, path.length * (1 - 1e-15)))
     caps = np.full(len(path.pieces), np.inf)
-    np.minimum.at(caps, piece, v)
-    return caps
+    np.minimum.at(caps, piece, np.minimum(v_speed, v_acc))
+    # The straight pieces' samples whose differences do not reach into a blend.
+    same = np.zeros(piece.size, bool)
+    same[2:-2] = ((piece[2:-2] == piece[:-4]) & (piece[2:-2] == piece[1:-3])
+                  & (piece[2:-2] == piece[3:-1]) & (piece[2:-2] == piece[4:]))
+    on_line = same & np.array([path.pieces[k].kind == "line" for k in piece])
+    a_max = float(np.min(a_line[on_line], initial=np.inf))
+    return JointLimits(caps, max(a_max, 0.0))
 
 
 class MomentEstimate(NamedTuple):
@@ -136,20 +162,23 @@ def tool_moment_estimate(peak_acceleration: float, tool_mass: float, tool_com_S,
     return MomentEstimate(static + inertial, inertial, static, float(peak_acceleration))
 
 
-def _make_timing(scenario: JobScenario, plan, caps, feed_speed: float,
+def _make_timing(scenario: JobScenario, plan, joints, feed_speed: float,
                  blended=None) -> PathTiming:
     from drake_grind.job.grinding_job import motion_start_time
 
     pc = scenario.path
+    a_max, caps = pc.max_acceleration, None
+    if joints is not None:
+        a_max, caps = min(a_max, joints.max_acceleration), joints.caps
     return PathTiming(plan.X_WT_all, feed_speed, motion_start_time(scenario),
                       zone=1e-3 * pc.blend_zone_mm, exact=plan.exact_stops,
-                      stops=plan.pass_reversals, max_acceleration=pc.max_acceleration,
+                      stops=plan.pass_reversals, max_acceleration=a_max,
                       max_jerk=pc.max_jerk, caps=caps, blended=blended)
 
 
-def _pass_caps(scenario, plan, plant, arm_model, q_start) -> np.ndarray | None:
-    """The joint caps of one pass repeated over all passes' pieces (the reversed passes
-    run the same pieces backwards)."""
+def _pass_joint_limits(scenario, plan, plant, arm_model, q_start) -> JointLimits | None:
+    """The joint limits of one pass, its caps repeated over all passes' pieces (the
+    reversed passes run the same pieces backwards)."""
     if plant is None:
         return None
     from drake_grind.models.blending import BlendedPath
@@ -160,13 +189,13 @@ def _pass_caps(scenario, plan, plant, arm_model, q_start) -> np.ndarray | None:
                       exact=[i for i in plan.exact_stops if i < n_pass - 1])
     qd = pc.joint_speed_fraction * np.asarray(plant.GetVelocityUpperLimits())[:6]
     qdd = np.radians(pc.joint_acceleration_limits_deg)
-    caps1 = joint_speed_caps(plant, arm_model, one, q_start, qd, qdd)
+    one_pass = joint_limits(plant, arm_model, one, q_start, qd, qdd, pc.feed_speed)
     full = BlendedPath(plan.X_WT_all, 1e-3 * pc.blend_zone_mm, exact=plan.exact_stops)
     # Map each piece of all passes to the piece of pass 1 holding its middle point.
     mid_one = one.position(np.array([0.5 * (p.s0 + p.s1) for p in one.pieces]))
     mid_all = full.position(np.array([0.5 * (p.s0 + p.s1) for p in full.pieces]))
     nearest = [int(np.argmin(np.linalg.norm(mid_one - m, axis=1))) for m in mid_all]
-    return caps1[nearest]
+    return JointLimits(one_pass.caps[nearest], one_pass.max_acceleration)
 
 
 def plan_timing(scenario: JobScenario, plan, plant=None, arm_model=None,
@@ -180,7 +209,8 @@ def plan_timing(scenario: JobScenario, plan, plant=None, arm_model=None,
         :func:`drake_grind.job.planning.plan_job`'s.
     plant, arm_model, q_start : optional
         The cell's plant, arm handles and a configuration near the first taught pose: with
-        them the arm's joint limits cap the speed (:func:`joint_speed_caps`) and the tool's
+        them the arm's joint limits cap the speed and the acceleration (:func:`joint_limits`)
+        and the tool's
         mass and centre of mass come from the plant; without, only the tool's limits do and
         the tool is the paper's.
 
@@ -192,7 +222,12 @@ def plan_timing(scenario: JobScenario, plan, plant=None, arm_model=None,
         feed speed at which the estimate stays within the range (or the acceleration limit
         to lower, when no feed speed would do).
     """
-    caps = _pass_caps(scenario, plan, plant, arm_model, q_start)
+    joints = _pass_joint_limits(scenario, plan, plant, arm_model, q_start)
+    if joints is not None and joints.max_acceleration <= 0.0:
+        raise ValueError(
+            f"path.joint_acceleration_limits_deg {scenario.path.joint_acceleration_limits_deg} "
+            f"deg/s^2 do not allow path.feed_speed = {scenario.path.feed_speed:g} m/s along "
+            "the straight segments of this path; raise them or lower the feed speed")
     mass, com = _tool(arm_model)
     rng = scenario.sensor.torque_range_Nm
 
@@ -203,9 +238,10 @@ def plan_timing(scenario: JobScenario, plan, plant=None, arm_model=None,
                                     mu=scenario.workpiece.mu, f_d=scenario.controller.f_d)
 
     v = scenario.path.feed_speed
-    timing = _make_timing(scenario, plan, caps, v)
+    timing = _make_timing(scenario, plan, joints, v)
     est = estimate(timing)
     timing.moment_estimate = est
+    timing.joint_limits = joints
     if est.peak_Nm < rng:
         return timing
     if est.static_Nm >= rng:
@@ -217,12 +253,12 @@ def plan_timing(scenario: JobScenario, plan, plant=None, arm_model=None,
         mid = 0.5 * (lo + hi)
         if mid <= 0.0:
             break
-        if estimate(_make_timing(scenario, plan, caps, mid, timing.path)).peak_Nm < rng:
+        if estimate(_make_timing(scenario, plan, joints, mid, timing.path)).peak_Nm < rng:
             lo = mid
         else:
             hi = mid
     lo = math.floor(1e3 * lo) / 1e3  # stated in mm/s, and checked: the estimate is not
-    while lo >= 1e-3 and estimate(_make_timing(scenario, plan, caps, lo,
+    while lo >= 1e-3 and estimate(_make_timing(scenario, plan, joints, lo,
                                                 timing.path)).peak_Nm >= rng:
         lo -= 1e-3  # strictly monotonic in the feed (a short piece's plateau)
     if lo < 1e-3:

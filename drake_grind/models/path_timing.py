@@ -7,7 +7,7 @@ A robot controller runs its programmed speed where it can and slows where a limi
   programmed feed ``v_p``; in a blend also ``sqrt(a_max / kappa_max)`` (the centripetal
   acceleration ``v^2 kappa``) and ``(j_max / max|p'''(s)|)^(1/3)`` (its rate); and any cap
   the caller adds per piece (the arm's joint speed and acceleration limits, from the joint
-  path: :func:`drake_grind.job.timing.joint_speed_caps`). Stops (the path's ends, exact
+  path: :func:`drake_grind.job.timing.joint_limits`). Stops (the path's ends, exact
   stops, unblended corners, a job's pass reversals) have the cap 0.
 - Each piece runs at a **plateau** ``w_k <= cap_k``; between plateaus the speed changes by a
   jerk-limited S-curve (jerk ``+-j_max``, acceleration up to ``a_max``, starting and ending

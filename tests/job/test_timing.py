@@ -8,7 +8,7 @@ import pytest
 
 from drake_grind.job.planning import plan_job
 from drake_grind.job.timing import (
-    joint_speed_caps,
+    joint_limits,
     plan_timing,
     planned_peak_acceleration,
     timed_tcp_path,
@@ -96,7 +96,7 @@ def cell():
     return plant, arm, plan, q0
 
 
-def test_joint_caps_bound_the_joint_speed(cell):
+def test_joint_limits_bound_the_joint_speed_and_acceleration(cell):
     from drake_grind.job.timing import _joint_path  # noqa: PLC2701 (same folder)
     from drake_grind.models.blending import BlendedPath
     from drake_grind.models.path_timing import SpeedProfile
@@ -105,7 +105,7 @@ def test_joint_caps_bound_the_joint_speed(cell):
     path = BlendedPath(plan.X_WT_all, 0.01)
     qd_max = np.full(6, 0.05)              # rad/s: tight enough to bind at 0.09 m/s
     qdd_max = np.full(6, 100.0)            # rad/s^2: never binds
-    caps = joint_speed_caps(plant, arm, path, q0, qd_max, qdd_max)
+    caps = joint_limits(plant, arm, path, q0, qd_max, qdd_max, 0.09).caps
     assert caps.min() < 0.09
     prof = SpeedProfile(path, 0.09, 2.0, 50.0, caps=caps)
     bound = [k for k in range(len(caps)) if prof.cap_reason[k] == "joints"]
@@ -115,6 +115,22 @@ def test_joint_caps_bound_the_joint_speed(cell):
     dq = np.gradient(q, s, axis=0)
     w = prof.plateau[path.piece_index(np.minimum(s, path.length * (1 - 1e-15)))]
     assert np.abs(dq * w[:, None]).max() <= 0.05 * (1 + 1e-9)
+    # The joint accelerations: with 2.5 rad/s^2 the blends' q'' v^2 binds at 0.2 m/s (q'' up
+    # to ~400 rad/m^2 in a 90-degree blend), and the ramps' q' a sets the acceleration.
+    lim = joint_limits(plant, arm, path, q0, np.full(6, 10.0), np.full(6, 2.5), 0.2)
+    prof = SpeedProfile(path, 0.2, min(2.0, lim.max_acceleration), 50.0, caps=lim.caps)
+    assert lim.max_acceleration < 2.0 and min(lim.caps) < 0.2
+    # q'' = q'(s) s'' + q''(s) s'^2 where the joint path's samples are passed (q', q'' by
+    # three-point differences of the samples, as the limits take them).
+    h0, h1 = np.diff(s)[:-1], np.diff(s)[1:]
+    d2 = 2.0 * (h0[:, None] * q[2:] - (h0 + h1)[:, None] * q[1:-1] + h1[:, None] * q[:-2]) \
+        / (h0 * h1 * (h0 + h1))[:, None]
+    d1 = np.gradient(q, s, axis=0)[1:-1]
+    t_k = prof.time_at(s[1:-1])
+    qdd = (d1 * prof.acceleration(t_k)[:, None]
+           + d2 * prof.speed(t_k)[:, None] ** 2)
+    assert np.abs(qdd).max() <= 2.5 * (1 + 1e-6)
     # the unconstrained limits do not bind: the programmed speed everywhere
-    free = joint_speed_caps(plant, arm, path, q0, np.full(6, 2.7), np.full(6, 3.5))
-    assert free.min() > 0.09 and math.isfinite(free.min())
+    free = joint_limits(plant, arm, path, q0, np.full(6, 2.7), np.full(6, 35.0), 0.09)
+    assert free.caps.min() > 0.09 and math.isfinite(free.caps.min())
+    assert free.max_acceleration > 2.0
