@@ -88,8 +88,9 @@ def joint_limits(plant, arm_model, path, q_start, qd_max, qdd_max,
     ``q'(s) a + q''(s) v^2`` (``q'``, ``q''`` by finite differences of the sampled joint
     path: every 2 mm, 48 samples in a corner's blend). The cap of a piece is the least
     over its samples and joints of ``qd_max / |q'|`` and ``sqrt(qdd_max / |q''|)`` (a
-    blend runs at constant speed, ``a = 0``). The speed changes on the straight pieces, at most at the feed speed: there
-    ``a <= (qdd_max - |q''| v_feed^2) / |q'|``, whose least value is the acceleration limit.
+    blend runs at constant speed, ``a = 0``). The speed changes on the straight pieces, at
+    most at the feed speed: there ``a <= (qdd_max - |q''| v_feed^2) / |q'|``, whose least
+    value is the acceleration limit.
 
     Parameters
     ----------
