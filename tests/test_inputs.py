@@ -51,8 +51,13 @@ def test_bad_1d_inputs_name_the_field(overrides, match):
     (["removal.resolution_mm=0.4"],
      r"disturbances.mark_width_mm = 2.0 mm must be an even number of "
      r"removal.resolution_mm = 0.4 mm cells \(it is 5\)"),
-    (["path.turnaround_acceleration=0"],
-     r"path.turnaround_acceleration must be in \(0.0, 20.0\] m/s\^2, got 0"),
+    (["path.max_acceleration=0"],
+     r"path.max_acceleration must be in \(0.0, 50.0\] m/s\^2, got 0"),
+    (["path.blend_zone_mm=-1"], r"path.blend_zone_mm must be in \[0.0, 200.0\] mm, got -1"),
+    (["path.exact_stops=[0]"], r"path.exact_stops\[0\] must be an integer in \[1, 100000\]"),
+    (["path.joint_acceleration_limits_deg=[1, 2]"],
+     r"path.joint_acceleration_limits_deg must have 6 entries"),
+    (["path.turnaround_acceleration=0.5"], r"unknown key 'path.turnaround_acceleration'"),
 ])
 def test_bad_job_inputs_name_the_field(overrides, match):
     with pytest.raises(ScenarioError, match=match):

@@ -134,3 +134,20 @@ def test_joint_limits_bound_the_joint_speed_and_acceleration(cell):
     free = joint_limits(plant, arm, path, q0, np.full(6, 2.7), np.full(6, 35.0), 0.09)
     assert free.caps.min() > 0.09 and math.isfinite(free.caps.min())
     assert free.max_acceleration > 2.0
+
+
+def test_exact_stops_of_a_pass_are_at_rest_in_every_pass():
+    sc = load_scenario("blade-patch", SMALL + ["passes=2", "path.exact_stops=[3]"])
+    plan = plan_job(sc)
+    n = plan.path.n_points
+    assert plan.exact_stops == [3, 2 * (n - 1) - 3]       # pass 2 runs the pass backwards
+    timing = plan_timing(sc, plan)
+    for i in plan.exact_stops + plan.pass_reversals:
+        np.testing.assert_allclose(timing.profile.speed(np.array([timing.breaks[i]])), 0.0,
+                                   atol=1e-9)
+        np.testing.assert_allclose(timing.pose(timing.breaks[i]).translation(),
+                                   plan.X_WT_all[i].translation(), atol=1e-9)
+    sc = load_scenario("blade-patch", SMALL + [f"path.exact_stops=[{n - 1}]"])
+    with pytest.raises(ValueError, match=rf"path.exact_stops: taught point {n - 1} is not an "
+                                         rf"interior point of the pass \(1 to {n - 2}\)"):
+        plan_job(sc)
