@@ -48,9 +48,11 @@ __all__ = ["BlendedPath", "blend_deviation", "BEZIER_LEG_FRACTIONS"]
 #: from the zone's edge with the third at ``0.2 d``: zero second derivative at both ends.
 BEZIER_LEG_FRACTIONS = (1.0, 0.6, 0.2)
 
-# Gauss-Legendre nodes for the arc length of a blend (32 points: the speed |p'(u)| of a
-# quintic is smooth; the length is exact to rounding, so the pieces join without a step).
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(32)
+# The arc length of a blend: Gauss-Legendre (8 nodes) on each of 16 equal cells of the
+# Bezier parameter (the speed |p'(u)| of a quintic is smooth: the length is exact to
+# rounding, so the pieces join without a step).
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
+_CELLS = 16
 # Intervals of a blend's table of u(s) (cubic Hermite between; error below 1e-12 m).
 _TABLE = 512
 # A corner whose directions differ by less than this (rad) is straight: no blend.
@@ -76,23 +78,31 @@ def _bezier_controls(P, t0, t1, d):
                      P + f[2] * d * t1, P + f[1] * d * t1, P + f[0] * d * t1])
 
 
-def _bernstein(u, n):
-    u = np.asarray(u, dtype=float)[..., None]
-    k = np.arange(n + 1)
-    c = np.array([math.comb(n, j) for j in k], dtype=float)
-    return c * u**k * (1.0 - u)**(n - k)
+def _power_basis(ctrl):
+    """Coefficients ``a_k`` (n+1, 3) of the Bezier curve of ``ctrl`` as ``sum a_k u^k``."""
+    c = np.asarray(ctrl, dtype=float)
+    n = len(c) - 1
+    # a_k = C(n, k) sum_i (-1)^(k - i) C(k, i) P_i
+    M = np.array([[math.comb(n, k) * math.comb(k, i) * (-1) ** (k - i) if i <= k else 0.0
+                   for i in range(n + 1)] for k in range(n + 1)])
+    return M @ c
 
 
 def _bezier(ctrl, u, der=0):
-    """The Bezier curve of ``ctrl`` (n+1, 3) or its ``der``-th derivative at ``u``."""
-    c = np.asarray(ctrl, dtype=float)
-    n = len(c) - 1
+    """The Bezier curve of ``ctrl`` (n+1, 3) or its ``der``-th derivative at ``u``
+    (Horner's scheme on the power basis)."""
+    a = _power_basis(ctrl)
+    n = len(a) - 1
     for _ in range(der):
-        c = n * np.diff(c, axis=0)
+        a = a[1:] * np.arange(1, len(a))[:, None]
         n -= 1
+    u = np.asarray(u, dtype=float)[..., None]
     if n < 0:
-        return np.zeros(np.shape(u) + (3,))
-    return _bernstein(u, n) @ c
+        return np.zeros(u.shape[:-1] + (3,))
+    out = np.broadcast_to(a[n], u.shape[:-1] + (3,)).copy()
+    for k in range(n - 1, -1, -1):
+        out = out * u + a[k]
+    return out
 
 
 def _hermite_u(pc, s_local):
@@ -246,11 +256,18 @@ class BlendedPath:
 
     @staticmethod
     def _bezier_length(ctrl, u):
-        """Arc length of a blend from 0 to ``u`` (scalar or array), m."""
-        u = np.atleast_1d(np.asarray(u, dtype=float))
-        x = 0.5 * (_GL_X[None, :] + 1.0) * u[:, None]  # nodes on [0, u]
-        speed = np.linalg.norm(_bezier(ctrl, x, 1), axis=-1)
-        out = 0.5 * u * (speed @ _GL_W)
+        """Arc length of a blend from 0 to ``u`` (scalar or array), m: Gauss-Legendre on
+        each of ``_CELLS`` equal cells of u, and on the part of the last one."""
+        u = np.clip(np.atleast_1d(np.asarray(u, dtype=float)), 0.0, 1.0)
+        edges = np.linspace(0.0, 1.0, _CELLS + 1)
+        x = edges[:-1, None] + 0.5 * (_GL_X[None, :] + 1.0) / _CELLS
+        cells = 0.5 / _CELLS * (np.linalg.norm(_bezier(ctrl, x, 1), axis=-1) @ _GL_W)
+        cum = np.concatenate([[0.0], np.cumsum(cells)])
+        k = np.minimum((u * _CELLS).astype(int), _CELLS - 1)
+        w = u - edges[k]
+        xs = edges[k][:, None] + 0.5 * (_GL_X[None, :] + 1.0) * w[:, None]
+        part = 0.5 * w * (np.linalg.norm(_bezier(ctrl, xs, 1), axis=-1) @ _GL_W)
+        out = cum[k] + part
         return out if out.size > 1 else float(out[0])
 
     def _blend_u(self, pc: _Piece, s_local):
@@ -258,7 +275,7 @@ class BlendedPath:
         Gauss-Legendre length; the blend's speed |p'(u)| never vanishes)."""
         L = pc.s1 - pc.s0
         u = np.clip(np.asarray(s_local, dtype=float) / L, 0.0, 1.0)
-        for _ in range(6):
+        for _ in range(5):
             f = np.atleast_1d(self._bezier_length(pc.ctrl, u)) - s_local
             sp = np.linalg.norm(_bezier(pc.ctrl, u, 1), axis=-1)
             u = np.clip(u - f / sp, 0.0, 1.0)

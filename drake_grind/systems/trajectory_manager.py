@@ -92,6 +92,7 @@ class PathTiming:
         self.breaks = np.asarray(self.profile.time_at(self.path.s_taught), dtype=float)
         self.end_time = float(self.profile.end_time)
         self._s_list = self.cumulative.tolist()
+        self._last_t, self._last_X = None, None  # a cache, not state: pose(t) is pure
         self._last = len(self._s_list) - 2
 
     def s_at(self, times) -> np.ndarray:
@@ -107,8 +108,11 @@ class PathTiming:
         return self.path.taught_index(self.profile.s(times)).astype(float)
 
     def pose(self, t: float) -> RigidTransform:
-        """The TCP pose on the timed path at time t."""
-        return self.path.pose(self.profile.s_at(t))
+        """The TCP pose on the timed path at time t (the last one is kept: the manager asks
+        for each step's twice, for its output and for the measured position)."""
+        if t != self._last_t:
+            self._last_t, self._last_X = t, self.path.pose(self.profile.s_at(t))
+        return self._last_X
 
     def locate(self, t: float) -> tuple[int, float]:
         """Segment index ``i`` (from point i to i+1) and the fraction along it at time t."""
