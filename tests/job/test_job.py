@@ -155,15 +155,19 @@ def test_job_passes_every_taught_point_at_the_feed_speed(small_job):
     ids, samples, _ = corrected_points(r)
     np.testing.assert_array_equal(ids, np.arange(len(r.plan.X_WT_all)))
     # The taught path in 3-D (over the blade's slope, longer than its 220 mm plan) at
-    # 0.09 m/s, its corners blended: no limit binds, so the blended path runs at the feed
-    # speed between the ramp out of rest and the ramp into it, each v / a + a / j long
-    # (2 m/s^2, 50 m/s^3), i.e. in L / v + v / a + a / j.
+    # 0.09 m/s, its corners blended. At the programmed speed throughout, between the ramp
+    # out of rest and the ramp into it (each v / a + a / j long, a = 2 m/s^2, j = 50 m/s^3)
+    # it would take L / v + v / a + a / j; the tool's limits do not bind, but this patch
+    # lies near the wrist's singularity and the joint accelerations (A4, A6) slow the
+    # third corner to 71 mm/s, and the short segments next to it with it.
     assert m["path_length_m"] > r.plan.path.length
-    assert m["speed_dips"] == 0 and m["grinding_speed_min_mm_per_s"] == 90.0
-    L = r.timing.length
-    assert L < m["path_length_planned_m"]           # the blends cut the corners
-    np.testing.assert_allclose(m["grinding_time_s"], L / 0.09 + 0.09 / 2.0 + 2.0 / 50.0,
-                               rtol=1e-9)
+    L, a = r.timing.length, r.timing.profile.a_max
+    assert a == 2.0 and L < m["path_length_planned_m"]    # the blends cut the corners
+    limits = {d["limit"] for d in m["speed_dip_list"]}
+    assert limits == {"joints", "length"}
+    np.testing.assert_allclose(m["grinding_speed_min_mm_per_s"], 69.4, atol=0.5)
+    np.testing.assert_allclose(m["grinding_time_s"], m["path_time_s"], rtol=1e-12)
+    assert L / 0.09 + 0.09 / a + a / 50.0 < m["grinding_time_s"] < L / 0.069
     np.testing.assert_allclose(r.t[samples[-1]] - r.motion_start_s, m["grinding_time_s"],
                                atol=1.5e-3)
     np.testing.assert_allclose(r.pass_end_times, [r.t[samples[-1]]], atol=1.5e-3)
@@ -308,9 +312,10 @@ def test_job_interrupted_on_the_path_reports_what_it_did(monkeypatch, small_job)
     # 0.7 s along the path: out of rest (a ramp of v / a + a / j, half of it lost) then at
     # 0.09 m/s; the whole plan is 222 mm.
     np.testing.assert_allclose(m["grinding_time_s"], 2.5 - r.motion_start_s, atol=1e-9)
-    ramp = 0.09 / 2.0 + 2.0 / 50.0
-    np.testing.assert_allclose(r.timing.s_at(2.5), 0.09 * (m["grinding_time_s"] - ramp / 2),
-                               rtol=1e-9)
+    a = r.timing.profile.a_max
+    ramp = 0.09 / a + a / 50.0              # at most the programmed speed after the ramp
+    assert 0.069 * (m["grinding_time_s"] - ramp) < r.timing.s_at(2.5) \
+        < 0.09 * (m["grinding_time_s"] - ramp / 2)
     np.testing.assert_allclose(m["path_length_m"] / m["path_length_planned_m"],
                                r.timing.s_at(2.5) / r.timing.length, rtol=1e-9)
     assert m["passes_completed"] == 0
