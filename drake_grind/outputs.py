@@ -229,7 +229,7 @@ class RunFolder:
 #: of the folder, a user's notes, is carried over).
 OUTPUT_NAMES = ("signals.npz", "signals.csv", "signals_detail.csv", "metrics.json",
                 "scenario.yaml", "response.png",
-                "force.png", "removal.png", "residual_marks.png", "path.png",
+                "force.png", "removal.png", "residual_marks.png", "path.png", "speed.png",
                 "taught_points.csv", "removal_map.npz", "replay.html", "diagram.dot",
                 "diagram.svg", "diagram_ports.txt", "faults.json", "faults.md", "faults.png",
                 "experiment.json", "experiment.txt", "summary.json", "pressure_table.md",

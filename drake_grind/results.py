@@ -287,6 +287,8 @@ def _write_plots(result, out: Path, kind: str) -> list[Path]:
                 save(plot_residual_marks(result.residual_history_um), "residual_marks.png")
         save(plotting.plot_job_path(result.plan.surface, patch=result.plan.patch,
                                     path_xy=result.plan.path.xy), "path.png")
+        if getattr(result, "timing", None) is not None:
+            save(plotting.plot_path_speed(result.timing), "speed.png")
     return written
 
 
