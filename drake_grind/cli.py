@@ -530,6 +530,17 @@ def cmd_compare(args) -> int:
     return _set_exit([r["status"] for r in rows])
 
 
+def cmd_export(args) -> int:
+    """``drake-grind export``: thin; the work is :func:`drake_grind.io.export.export_job`."""
+    from drake_grind.io.export import export_job, load_job_scenario
+
+    scenario = load_job_scenario(args.source, args.set)
+    program, files = export_job(scenario, args.format, args.out, blend_mm=args.blend_mm)
+    print(f"{program.name}: {program.n_points} points, {program.t[-1]:.2f} s, "
+          f"F_d = {scenario.controller.f_d:g} N -> " + ", ".join(str(f) for f in files))
+    return EXIT_COMPLETED
+
+
 def cmd_show(args) -> int:
     from drake_grind.scenarios import load_scenario, scenario_to_yaml
 
@@ -551,6 +562,10 @@ def cmd_list(args) -> int:
 # ----------------------------------------------------------------------------------
 
 _EXAMPLES = {
+    "export": """examples:
+  drake-grind export blade-patch --format krl --out robot/      # .src + .dat
+  drake-grind export grind_out/blade-patch --format urscript    # the job of a run's folder
+  drake-grind export blade-patch --format ros2-admittance --set controller.f_d=12""",
     "run": """examples:
   drake-grind run                                   # blade-patch, one pass (about a minute)
   drake-grind run --passes 20                       # the paper's 20 passes
@@ -827,6 +842,20 @@ def build_parser() -> argparse.ArgumentParser:
     add_out(co, "grind_out/compare")
     add_jobs(co)
     co.set_defaults(func=cmd_compare)
+
+    ex = parser("export", "the job as a robot program or controller parameters: the timed TCP "
+                          "path with F_d, tool axis and tilt (csv, json, krl, rapid, urscript), "
+                          "the tuned controller (ros2-admittance, fzi-force)")
+    ex.add_argument("source", help="a run's folder (its scenario.yaml) or a job scenario")
+    from drake_grind.io.export import EXPORT_FORMATS
+
+    ex.add_argument("--format", required=True, choices=list(EXPORT_FORMATS))
+    ex.add_argument("--out", default="grind_out/export", metavar="DIR",
+                    help="folder for the files (default: grind_out/export)")
+    ex.add_argument("--blend-mm", type=float, default=1.0, metavar="MM",
+                    help="approximation distance at the path's points, mm (default 1)")
+    add_set(ex)
+    ex.set_defaults(func=cmd_export)
 
     sh = parser("show", "print the fully resolved scenario YAML")
     sh.add_argument("scenario", help="shipped scenario name or YAML path")

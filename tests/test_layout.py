@@ -20,7 +20,7 @@ RANK = {
     "results": 2, "tables": 2, "systems": 2,
     "line": 3, "cell": 3,
     "analysis": 4, "job": 4,
-    "faults": 5, "sweep": 5, "controller_comparison": 5,
+    "faults": 5, "sweep": 5, "controller_comparison": 5, "io": 5, "replay": 5,
     "cli": 6, "__main__": 7,
 }
 
