@@ -1,0 +1,2 @@
+"""Recorded logs through the package's systems (``replay_log``) and the model calibrated
+from them (``calibration``)."""
