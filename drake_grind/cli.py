@@ -541,6 +541,80 @@ def cmd_export(args) -> int:
     return EXIT_COMPLETED
 
 
+def cmd_replay_log(args) -> int:
+    """``drake-grind replay-log``: thin; the work is :func:`drake_grind.replay.replay_log`."""
+    from pathlib import Path
+
+    from drake_grind.io.files import write_run_folder
+    from drake_grind.io.logs import read_log
+    from drake_grind.replay.calibration import read_tool_yaml
+    from drake_grind.replay.replay_log import replay_log
+    from drake_grind.results import write_result
+    from drake_grind.scenarios import load_scenario
+
+    scenario = load_scenario(args.scenario, args.set)
+    out = Path(args.out or f"grind_out/replay-{Path(args.log).stem}")
+    from drake_grind.results import prepare_output_dir
+
+    prepare_output_dir(out, overwrite=args.overwrite)  # before any work
+    tool = read_tool_yaml(args.tool) if args.tool else None
+    result = replay_log(read_log(args.log, args.map), scenario, tool=tool)
+    write_run_folder(out, lambda d: write_result(result, d, fmt=args.format,
+                                                 plots=not args.no_plots),
+                     overwrite=True)
+    print(_summary(f"replay of {args.log}", result.metrics))
+    print(f"-> {out}")
+    return _exit_code(result.metrics)
+
+
+def cmd_calibrate(args) -> int:
+    """``drake-grind calibrate``: thin; the work is :func:`drake_grind.replay.calibration.
+    calibrate`. Writes ``scenario.yaml`` (calibrated), ``calibration.json`` and, when the
+    log has static poses, ``tool.yaml``."""
+    from pathlib import Path
+
+    from drake_grind.io.files import write_run_folder, write_text_atomic
+    from drake_grind.io.logs import check_log, read_log
+    from drake_grind.replay.calibration import calibrate, read_heights, read_tool_yaml, tool_yaml
+    from drake_grind.results import prepare_output_dir, write_json
+    from drake_grind.scenarios import load_scenario, scenario_to_yaml
+
+    scenario = load_scenario(args.scenario, args.set)
+    out = Path(args.out or f"grind_out/calibrate-{Path(args.log).stem}")
+    prepare_output_dir(out, overwrite=args.overwrite)
+    preston = None
+    given = [a for a in ("before", "after", "duration", "area_mm2") if getattr(args, a)]
+    if given and len(given) < 4:
+        raise ValueError("the Preston fit needs --before, --after, --duration and --area-mm2 "
+                         f"(got only {', '.join('--' + g.replace('_', '-') for g in given)})")
+    if given:
+        preston = {"before": read_heights(args.before), "after": read_heights(args.after),
+                   "duration": args.duration, "area": 1e-6 * args.area_mm2}
+    log = read_log(args.log, args.map)
+    check_log(log, f_d=scenario.controller.f_d, period=scenario.controller.period)
+    tool = read_tool_yaml(args.tool) if args.tool else None
+    report, overrides, ident = calibrate(log, scenario, tool=tool, threshold=args.threshold,
+                                         preston=preston)
+    calibrated = load_scenario(args.scenario, list(args.set) + overrides)
+
+    def write(d):
+        write_text_atomic(d / "scenario.yaml", scenario_to_yaml(calibrated))
+        if ident is not None:
+            write_text_atomic(d / "tool.yaml", tool_yaml(*ident))
+        write_json(d / "calibration.json", {"log": str(args.log), "scenario": args.scenario,
+                                            "set": overrides, **report})
+
+    write_run_folder(out, write, overwrite=True)
+    for k, v in report.items():
+        if isinstance(v, dict):
+            print(f"{k}: {v['value']:.6g} ({100 * v['level']:g} % interval "
+                  f"{v['low']:.6g} to {v['high']:.6g})")
+        else:
+            print(f"{k}: {v}")
+    print(f"-> {out}")
+    return EXIT_COMPLETED
+
+
 def cmd_show(args) -> int:
     from drake_grind.scenarios import load_scenario, scenario_to_yaml
 
@@ -562,6 +636,14 @@ def cmd_list(args) -> int:
 # ----------------------------------------------------------------------------------
 
 _EXAMPLES = {
+    "replay-log": """examples:
+  drake-grind replay-log cell_run.csv --scenario arm-position-step --map cols.yaml --tool tool.yaml
+  drake-grind replay-log rosbag2_run/ --scenario position-step --out grind_out/replay""",
+    "calibrate": """examples:
+  drake-grind calibrate contact_run.csv --scenario position-step --map columns.yaml
+  drake-grind calibrate rosbag2_static/ --scenario arm-position-step      # + tool.yaml
+  drake-grind calibrate run.csv --scenario blade-patch --before h0.npz --after h1.npz \\
+      --duration 42 --area-mm2 60000""",
     "export": """examples:
   drake-grind export blade-patch --format krl --out robot/      # .src + .dat
   drake-grind export grind_out/blade-patch --format urscript    # the job of a run's folder
@@ -856,6 +938,36 @@ def build_parser() -> argparse.ArgumentParser:
                     help="approximation distance at the path's points, mm (default 1)")
     add_set(ex)
     ex.set_defaults(func=cmd_export)
+
+    rl = parser("replay-log", "a recorded run (CSV or ROS 2 bag) through the compensator, "
+                              "estimator and supervisor: the metrics and plots of a run")
+    rl.add_argument("log", help="a CSV file or a ROS 2 bag folder")
+    rl.add_argument("--scenario", required=True,
+                    help="the scenario the run was made with (its controller, limits, F_d)")
+    rl.add_argument("--map", metavar="YAML", help="column / topic / unit map of the log")
+    rl.add_argument("--tool", metavar="YAML",
+                    help="the tool model for a raw wrench (from `drake-grind calibrate tool`)")
+    add_out(rl, None, "output folder (default: grind_out/replay-<log name>)")
+    add_format(rl)
+    add_set(rl)
+    rl.set_defaults(func=cmd_replay_log)
+
+    ca = parser("calibrate", "the model from a recorded run: contact stiffness and position, "
+                             "the tool from static poses, the Preston coefficient from a "
+                             "measured removal; a calibrated scenario")
+    ca.add_argument("log", help="a CSV file or a ROS 2 bag folder")
+    ca.add_argument("--scenario", required=True, help="the scenario of the run")
+    ca.add_argument("--map", metavar="YAML", help="column / topic / unit map of the log")
+    ca.add_argument("--tool", metavar="YAML", help="a tool model to compensate the wrench")
+    ca.add_argument("--threshold", type=float, default=0.5, metavar="N",
+                    help="force above which a sample is in contact, N (default 0.5)")
+    ca.add_argument("--before", metavar="FILE", help="heights before the run (npz or um csv)")
+    ca.add_argument("--after", metavar="FILE", help="heights after, at the same points")
+    ca.add_argument("--duration", type=float, metavar="S", help="grinding time over them, s")
+    ca.add_argument("--area-mm2", type=float, metavar="MM2", help="the area ground, mm^2")
+    add_out(ca, None, "output folder (default: grind_out/calibrate-<log name>)")
+    add_set(ca)
+    ca.set_defaults(func=cmd_calibrate)
 
     sh = parser("show", "print the fully resolved scenario YAML")
     sh.add_argument("scenario", help="shipped scenario name or YAML path")

@@ -65,7 +65,7 @@ OUTPUT_NAMES = ("signals.npz", "signals.csv", "signals_detail.csv", "metrics.jso
                 "experiment.json", "experiment.txt", "summary.json", "pressure_table.md",
                 "pressure_table.json", "sweep.parquet", "sweep.csv", "sweep_rows.jsonl",
                 "sweep.json", "heatmap.png", "failure_map.png", "compare.json", "compare.md",
-                "compare_force.png", "compare_bode.png")
+                "compare_force.png", "compare_bode.png", "calibration.json", "tool.yaml")
 
 
 class OutputDirError(ValueError):

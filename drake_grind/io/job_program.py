@@ -21,15 +21,12 @@ from drake_grind.cell.robot_models import SENSOR_MEASURING_OFFSET, TCP_OFFSET, a
 from drake_grind.config import ControllerConfig, JobScenario
 from drake_grind.job.grinding_job import motion_start_time
 from drake_grind.job.planning import plan_job
+from drake_grind.models.gravity import STANDARD_GRAVITY
 from drake_grind.systems.trajectory_manager import PathTiming
 from drake_grind.validation import check_range
 
 __all__ = ["JobProgram", "ToolData", "job_program", "program_name", "tool_data",
-           "reference_offset", "damping_ratio", "GRAVITY"]
-
-#: Standard gravity, m/s^2 (the weight a controller's load data expects).
-GRAVITY = 9.80665
-
+           "reference_offset", "damping_ratio"]
 
 @dc.dataclass(frozen=True)
 class ToolData:
@@ -56,7 +53,7 @@ class ToolData:
     @property
     def weight(self) -> float:
         """``m g``, N."""
-        return self.mass * GRAVITY
+        return self.mass * STANDARD_GRAVITY
 
 
 @dc.dataclass(frozen=True)

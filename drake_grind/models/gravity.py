@@ -49,6 +49,7 @@ __all__ = [
     "ToolGravityModel",
     "identification_poses_abc",
     "identify_tool_gravity",
+    "identification_std",
     "identify_tool_gravity_abc",
     "gravity_direction_from_abc",
     "kuka_abc_to_rotation",
@@ -576,3 +577,32 @@ def identify_tool_gravity_abc(poses_abc, wrenches, *,
         raise ValueError("poses_abc has non-finite entries")
     return identify_tool_gravity([kuka_abc_to_rotation(*p) for p in poses], wrenches,
                                  min_tilt_spread_deg=min_tilt_spread_deg)
+
+
+def identification_std(R_BS_list, wrenches, result: IdentificationResult):
+    """Standard errors of an identification's weight and centre of mass from the residuals
+    of its two least-squares steps (:func:`identify_tool_gravity`), assuming independent
+    errors of equal variance in each step; the centre of mass's includes the weight's
+    error, which scales it (``c^ = c G / G^``).
+
+    Returns
+    -------
+    (std_weight, std_com, dof_force, dof_torque) : (float, ndarray (3,), int, int)
+        N, m, and the residual degrees of freedom ``3 n - 4`` and ``3 n - 6``.
+    """
+    m = result.model
+    W = np.asarray(wrenches, dtype=float)
+    n = len(W)
+    g = np.array([-_as_matrix(f"R_BS_list[{i}]", R)[2] for i, R in enumerate(R_BS_list)])
+    eye = np.broadcast_to(np.eye(3), (n, 3, 3))
+    A_f = np.concatenate([g[:, :, None], eye], axis=2).reshape(3 * n, 4)
+    r_f = W[:, :3].reshape(-1) - A_f @ np.r_[m.weight, m.force_bias_S]
+    dof_f, dof_t = 3 * n - 4, 3 * n - 6
+    cov_f = float(r_f @ r_f) / max(dof_f, 1) * np.linalg.inv(A_f.T @ A_f)
+    A_t = np.concatenate([-_skew(m.weight * g), eye], axis=2).reshape(3 * n, 6)
+    r_t = W[:, 3:].reshape(-1) - A_t @ np.r_[m.com_S, m.torque_bias_S]
+    cov_t = float(r_t @ r_t) / max(dof_t, 1) * np.linalg.inv(A_t.T @ A_t)
+    # step 2 fits c x (G^ g) to c x (G g): c^ = c G / G^, so the weight's error adds
+    # (c / G)^2 var(G) (the force and torque noise independent)
+    var_c = np.diag(cov_t)[:3] + (np.asarray(m.com_S) / m.weight) ** 2 * cov_f[0, 0]
+    return (math.sqrt(cov_f[0, 0]), np.sqrt(var_c), dof_f, dof_t)

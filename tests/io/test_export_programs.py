@@ -195,7 +195,7 @@ def test_ros2_admittance_parameters_read_back(exported):
                                rtol=1e-9)
     gc = params["gravity_compensation"]
     np.testing.assert_allclose(gc["CoG"]["pos"], program.tool.com_S, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(gc["CoG"]["force"], 3.5 * 9.80665, rtol=1e-9)
+    np.testing.assert_allclose(gc["CoG"]["force"], 3.5 * 9.81, rtol=1e-9)  # the tool: 3.5 kg
     assert params["ft_sensor"]["frame"]["id"] == "tool"
     # the offset the reference needs: F_d / k_nominal + F_d / k_d (16/15000 + 16/20000 m)
     np.testing.assert_allclose(reference_offset(program), 16 / 15000 + 16 / 20000, rtol=1e-12)

@@ -1,0 +1,91 @@
+"""The three commands end to end: export, a bag from outside replayed and calibrated
+through the CLI, bad input as exit status 2 with one line."""
+
+import json
+
+import numpy as np
+import pytest
+import yaml
+
+from drake_grind.cli import main
+from drake_grind.io.logs import write_bag
+from drake_grind.line.simulation import simulate_line
+from drake_grind.results import load_result
+from drake_grind.scenarios import load_scenario
+
+SETS = ["duration=0.6", "environment.x_e_steps=[{time: 0.3, value: 0.0095}]"]
+
+
+def _record(tmp_path_factory, sets):
+    """A simulated 1-D run 'recorded' as a bag by a cell: noise on the force, seeded."""
+    scenario = load_scenario("position-step", sets)
+    sim = simulate_line(scenario)
+    rng = np.random.default_rng(11)
+    w = np.zeros((sim.t.size, 6))
+    w[:, 2] = -(sim.force + rng.normal(0.0, 0.02, sim.t.size) * (sim.force > 0))
+    bag = tmp_path_factory.mktemp("bags") / "run"
+    write_bag(bag, sim.t, wrench=w, tcp_xyz=np.column_stack([0 * sim.t, 0 * sim.t,
+                                                             sim.position]))
+    return sim, bag
+
+
+@pytest.fixture(scope="module")
+def recorded(tmp_path_factory):
+    return _record(tmp_path_factory, SETS)
+
+
+@pytest.fixture(scope="module")
+def contact_run(tmp_path_factory):
+    """The approach, the impact and the settling on one surface (the step comes at 2.5 s)."""
+    return _record(tmp_path_factory, ["duration=0.6"])
+
+
+def test_export_command_writes_the_program(tmp_path, capsys):
+    assert main(["export", "blade-patch", "--format", "krl", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "blade_patch.src").is_file() and (tmp_path / "blade_patch.dat").is_file()
+    assert "145 points" in capsys.readouterr().out
+    assert main(["export", "blade-patch", "--format", "krl", "--blend-mm", "99",
+                 "--out", str(tmp_path)]) == 2
+
+
+def test_replay_log_command_writes_a_run_folder(recorded, tmp_path, capsys):
+    sim, bag = recorded
+    out = tmp_path / "replay"
+    args = ["replay-log", str(bag), "--scenario", "position-step", "--out", str(out),
+            "--no-plots"] + [a for s in SETS for a in ("--set", s)]
+    assert main(args) == 0
+    r = load_result(out)
+    assert r.metrics["status"] == "completed" and r.metrics["replay_samples"] == sim.t.size
+    assert r.k_e_hat.size == sim.t.size
+    # the 0.02 N noise moves the settling and the estimates only a little
+    np.testing.assert_allclose(r.metrics["x_e_hat_final_m"], sim.metrics["x_e_hat_final_m"],
+                               rtol=0, atol=2e-6)
+    assert main(args) == 2  # the folder holds a run now: refused without --overwrite
+    assert "already holds a run" in capsys.readouterr().err
+    assert not list(tmp_path.glob(".replay.*"))  # no temporary folder left behind
+
+
+def test_calibrate_command_writes_a_calibrated_scenario(contact_run, tmp_path):
+    sim, bag = contact_run
+    out = tmp_path / "cal"
+    assert main(["calibrate", str(bag), "--scenario", "position-step", "--out", str(out),
+                 "--set", "duration=0.6"]) == 0
+    report = json.loads((out / "calibration.json").read_text())
+    k = report["k_e_N_per_m"]
+    assert k["low"] <= 15000.0 <= k["high"] and abs(k["value"] / 15000 - 1) < 0.02
+    x = report["x_e_m"]
+    assert x["low"] <= 0.010 <= x["high"]
+    cal = yaml.safe_load((out / "scenario.yaml").read_text())
+    np.testing.assert_allclose(cal["environment"]["k_e"], k["value"], rtol=1e-12)
+    assert load_scenario(str(out / "scenario.yaml")).environment.k_e == cal["environment"]["k_e"]
+
+
+def test_bad_logs_exit_2_with_one_line(tmp_path, capsys):
+    (tmp_path / "x.csv").write_text("t_s,position_m\n0,0\n0.001,0\n")
+    assert main(["replay-log", str(tmp_path / "x.csv"), "--scenario", "position-step",
+                 "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "missing the force" in err[0]
+    assert main(["calibrate", str(tmp_path / "x.csv"), "--scenario", "position-step",
+                 "--before", "a.npz", "--out", str(tmp_path / "c")]) == 2
+    assert "needs --before, --after, --duration and --area-mm2" in capsys.readouterr().err
