@@ -925,6 +925,15 @@ def build_parser() -> argparse.ArgumentParser:
     add_jobs(co)
     co.set_defaults(func=cmd_compare)
 
+    def add_log_inputs(sp):
+        sp.add_argument("log", help="a CSV file or a ROS 2 bag folder")
+        sp.add_argument("--scenario", required=True,
+                        help="the scenario the run was made with (its controller, limits, F_d)")
+        sp.add_argument("--map", metavar="YAML", help="column / topic / unit map of the log")
+        sp.add_argument("--tool", metavar="YAML",
+                        help="the tool model that compensates a raw wrench (the tool.yaml of "
+                             "`drake-grind calibrate`)")
+
     ex = parser("export", "the job as a robot program or controller parameters: the timed TCP "
                           "path with F_d, tool axis and tilt (csv, json, krl, rapid, urscript), "
                           "the tuned controller (ros2-admittance, fzi-force)")
@@ -941,12 +950,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     rl = parser("replay-log", "a recorded run (CSV or ROS 2 bag) through the compensator, "
                               "estimator and supervisor: the metrics and plots of a run")
-    rl.add_argument("log", help="a CSV file or a ROS 2 bag folder")
-    rl.add_argument("--scenario", required=True,
-                    help="the scenario the run was made with (its controller, limits, F_d)")
-    rl.add_argument("--map", metavar="YAML", help="column / topic / unit map of the log")
-    rl.add_argument("--tool", metavar="YAML",
-                    help="the tool model for a raw wrench (from `drake-grind calibrate tool`)")
+    add_log_inputs(rl)
     add_out(rl, None, "output folder (default: grind_out/replay-<log name>)")
     add_format(rl)
     add_set(rl)
@@ -955,10 +959,7 @@ def build_parser() -> argparse.ArgumentParser:
     ca = parser("calibrate", "the model from a recorded run: contact stiffness and position, "
                              "the tool from static poses, the Preston coefficient from a "
                              "measured removal; a calibrated scenario")
-    ca.add_argument("log", help="a CSV file or a ROS 2 bag folder")
-    ca.add_argument("--scenario", required=True, help="the scenario of the run")
-    ca.add_argument("--map", metavar="YAML", help="column / topic / unit map of the log")
-    ca.add_argument("--tool", metavar="YAML", help="a tool model to compensate the wrench")
+    add_log_inputs(ca)
     ca.add_argument("--threshold", type=float, default=0.5, metavar="N",
                     help="force above which a sample is in contact, N (default 0.5)")
     ca.add_argument("--before", metavar="FILE", help="heights before the run (npz or um csv)")

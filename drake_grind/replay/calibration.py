@@ -295,8 +295,8 @@ def read_tool_yaml(path) -> ToolGravityModel:
     d = yaml.safe_load(p.read_text()) or {}
     missing = [k for k in ("weight_N", "com_S_m") if k not in d]
     if missing:
-        raise LogError(f"--tool {p}: missing {', '.join(missing)} (write it with "
-                       "`drake-grind calibrate LOG --tool-out`)")
+        raise LogError(f"--tool {p}: missing {', '.join(missing)} (`drake-grind "
+                       "calibrate LOG` writes it from a log's static poses)")
     return ToolGravityModel(weight=d["weight_N"], com_S=d["com_S_m"],
                             force_bias_S=d.get("force_bias_N", (0.0, 0.0, 0.0)),
                             torque_bias_S=d.get("torque_bias_Nm", (0.0, 0.0, 0.0)))

@@ -148,7 +148,7 @@ def replay_log(log: RecordedLog, scenario, *, tool: ToolGravityModel | None = No
     ------
     LogError
         The log fails :func:`check_log`, or a raw wrench of an arm or job scenario comes
-        without the tool's model (``tool``, from ``drake-grind calibrate tool``).
+        without the tool's model (``tool``: the ``tool.yaml`` of ``drake-grind calibrate``).
     """
     if not isinstance(scenario, (LineScenario, ArmScenario, JobScenario)):
         raise TypeError(f"scenario must be a drake_grind scenario, got {type(scenario).__name__}")
@@ -157,8 +157,8 @@ def replay_log(log: RecordedLog, scenario, *, tool: ToolGravityModel | None = No
     check_log(log, f_d=cfg.f_d, period=cfg.period)
     if log.wrench is not None and tool is None and not isinstance(scenario, LineScenario):
         raise LogError(f"{log.source}: a raw F/T wrench needs the tool's weight and centre of "
-                       "mass to be compensated: pass --tool TOOL.yaml (drake-grind calibrate "
-                       "tool), or log the compensated normal force")
+                       "mass to be compensated: pass --tool TOOL.yaml (the tool.yaml of "
+                       "drake-grind calibrate), or log the compensated normal force")
     diagram = MakeReplayDiagram(log, scenario, tool=tool)
     simulator = Simulator(diagram)
     t_end = float(log.t[-1])
