@@ -224,3 +224,14 @@ def test_bad_export_requests_are_one_line(scenario, tmp_path):
         load_job_scenario("position-step")
     with pytest.raises(ValueError, match=r"no scenario.yaml"):
         load_job_scenario(tmp_path)
+
+
+def test_a_runs_folder_exports_the_job_it_ran(tmp_path):
+    from drake_grind.scenarios import scenario_to_yaml
+
+    ran = load_job_scenario("blade-patch", ["controller.f_d=12", "path.feed_speed=0.06"])
+    (tmp_path / "scenario.yaml").write_text(scenario_to_yaml(ran))
+    program, _ = export_job(load_job_scenario(tmp_path), "csv", tmp_path / "out")
+    assert program.controller.f_d == 12.0
+    np.testing.assert_allclose(program.speed[2:-1], 0.06, rtol=0)
+    np.testing.assert_allclose(program.p_BT, job_program(ran).p_BT, rtol=0, atol=0)

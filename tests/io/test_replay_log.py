@@ -104,3 +104,30 @@ def test_a_spike_and_an_overload_in_a_log_are_detected(line_run):
     assert rep2.metrics["status"].startswith("stopped: force limit"), rep2.metrics["status"]
     limit = [e for e in rep2.metrics["safety_event_log"] if "force limit" in e["message"]]
     np.testing.assert_allclose(limit[0]["t_s"], sim.t[k], atol=1.5e-3)  # the sample it read
+
+
+def test_an_arm_run_replays_through_the_compensator_to_the_same_estimates():
+    """A cell run (raw 6-axis wrench with 0.05 N noise, the sensor's A/B/C, the tool-axis
+    position) replayed with the cell's tool model: the compensated force, the estimates,
+    the commands and the supervisor's status are the run's, sample for sample. (Without
+    the IMU in the log the compensation is static: ``compensation.inertia=false``.)"""
+    from drake_grind.cell.simulation import simulate_cell
+    from drake_grind.io.job_program import tool_data
+    from drake_grind.models.gravity import STANDARD_GRAVITY
+
+    scenario = load_scenario("arm-position-step", [
+        "duration=0.6", "surface.x_e=0.003", "compensation.mode=model",
+        "compensation.inertia=false", "sensor.force_noise_std_N=0.05"])
+    sim = simulate_cell(scenario)
+    td = tool_data()
+    tool = ToolGravityModel(weight=td.mass * STANDARD_GRAVITY, com_S=tuple(td.com_S),
+                            force_bias_S=tuple(scenario.sensor.force_bias_N),
+                            torque_bias_S=tuple(scenario.sensor.torque_bias_Nm))
+    R = np.array([kuka_abc_to_rotation(*a) for a in sim.sensor_abc])
+    log = RecordedLog(source="cell", t=sim.t, wrench=sim.wrench_raw, position=sim.position,
+                      tcp_R=R)
+    rep = replay_log(log, scenario, tool=tool)
+    for name in ("force_measured", "k_e_hat", "x_e_hat", "command", "status"):
+        np.testing.assert_allclose(getattr(rep, name), getattr(sim, name), rtol=1e-9,
+                                   atol=1e-12, err_msg=name)
+    assert np.std(sim.force_measured) > 0.01  # the noise is in the replayed reading
