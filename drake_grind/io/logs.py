@@ -410,7 +410,7 @@ def check_log(log: RecordedLog, *, f_d: float | None = None, period: float | Non
 
 
 def write_bag(path, t, *, wrench, tcp_xyz=None, tcp_quat=None, joints=None,
-              joint_names=None, topics=None) -> Path:
+              joint_names=None, topics=None, pose_stride: int = 1) -> Path:
     """Write a run as a ROS 2 bag (sqlite3, version 8) with ``rosbags``: ``WrenchStamped``
     at every sample, ``PoseStamped`` and ``JointState`` where given; stamps and bag times
     are ``round(t * 1e9)`` ns. The folder must not exist (rosbags creates it).
@@ -418,7 +418,8 @@ def write_bag(path, t, *, wrench, tcp_xyz=None, tcp_quat=None, joints=None,
     Parameters
     ----------
     t : (N,) s; wrench : (N, 6) N, N m; tcp_xyz : (N, 3) m; tcp_quat : (N, 4) w, x, y, z;
-    joints : (N, k) rad.
+    joints : (N, k) rad. pose_stride : the pose and joints at every ``pose_stride``-th
+    sample only (a robot reporting slower than its F/T sensor).
     """
     from rosbags.rosbag2 import Writer
 
@@ -450,6 +451,8 @@ def write_bag(path, t, *, wrench, tcp_xyz=None, tcp_quat=None, joints=None,
             msg = WrenchStamped(header=hdr, wrench=Wrench(
                 force=Vector3(x=f[0], y=f[1], z=f[2]), torque=Vector3(x=f[3], y=f[4], z=f[5])))
             w.write(cw, ns, ts.serialize_cdr(msg, WrenchStamped.__msgtype__))
+            if i % pose_stride:
+                continue
             if cp is not None:
                 q = tcp_quat[i] if tcp_quat is not None else (1.0, 0.0, 0.0, 0.0)
                 p = tcp_xyz[i]

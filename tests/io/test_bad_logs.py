@@ -97,3 +97,33 @@ def test_a_bag_without_the_named_topics_lists_those_it_has(tmp_path):
     (tmp_path / "m2.yaml").write_text("topics: {wrench: /ft_sensor/wrench, pose: /x}\n")
     with pytest.raises(LogError, match=r"no pose topic '/x' nor joints topic '/joint_states'"):
         read_log(tmp_path / "bag", tmp_path / "m2.yaml")
+
+
+def test_csv_units_convert_to_si(tmp_path):
+    (tmp_path / "m.yaml").write_text(
+        "time: t\nforce: F\ntcp: [X, Y, Z]\ntcp_abc: [A, B, C]\n"
+        "units: {time: ms, force: kN, length: mm, angle: deg}\n")
+    _csv(tmp_path / "u.csv", "t,F,X,Y,Z,A,B,C", [[0, 0.005, 1000, 0, 500, 0, 180, 0],
+                                                  [2, 0.006, 1000, 0, 501, 0, 180, 0]])
+    log = read_log(tmp_path / "u.csv", tmp_path / "m.yaml")
+    np.testing.assert_allclose(log.t, [0.0, 0.002])
+    np.testing.assert_allclose(log.force, [5.0, 6.0])
+    np.testing.assert_allclose(log.tcp_xyz[1], [1.0, 0.0, 0.501])
+    np.testing.assert_allclose(log.tcp_R[0][:, 2], [0.0, 0.0, -1.0], atol=1e-15)  # B = 180
+    # the travel along the first pose's tool axis (pointing down): 1 mm up is -1 mm
+    np.testing.assert_allclose(log.tool_axis_position(0.0), [0.0, -0.001], atol=1e-15)
+
+
+def test_a_bag_holds_a_slower_pose_until_its_next_sample(tmp_path):
+    t = np.arange(10) * 1e-3
+    w = np.zeros((10, 6))
+    w[:, 2] = -np.arange(10.0)
+    z = np.arange(10.0) * 1e-4
+    write_bag(tmp_path / "bag", t, wrench=w, tcp_xyz=np.column_stack([0 * z, 0 * z, z]),
+              pose_stride=4)
+    log = read_log(tmp_path / "bag")
+    np.testing.assert_allclose(log.tcp_xyz[:, 2], z[[0, 0, 0, 0, 4, 4, 4, 4, 8, 8]], atol=0)
+    np.testing.assert_allclose(log.wrench[:, 2], -np.arange(10.0), atol=0)
+    write_bag(tmp_path / "wrench_only", t, wrench=w)
+    with pytest.raises(LogError, match=r"no pose topic '/tcp_pose' nor joints topic"):
+        read_log(tmp_path / "wrench_only")
