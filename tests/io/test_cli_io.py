@@ -89,3 +89,42 @@ def test_bad_logs_exit_2_with_one_line(tmp_path, capsys):
     assert main(["calibrate", str(tmp_path / "x.csv"), "--scenario", "position-step",
                  "--before", "a.npz", "--out", str(tmp_path / "c")]) == 2
     assert "needs --before, --after, --duration and --area-mm2" in capsys.readouterr().err
+
+
+def test_calibrate_a_static_pose_bag_writes_the_tool(tmp_path):
+    """A bag of the 12 identification poses (raw wrench, PoseStamped): tool.yaml within 2 %,
+    then the same bag replays with --tool."""
+    from pydrake.math import RotationMatrix
+
+    from drake_grind.models.gravity import (
+        ToolGravityModel,
+        identification_poses_abc,
+        kuka_abc_to_rotation,
+    )
+    from drake_grind.replay.calibration import read_tool_yaml
+
+    tool = ToolGravityModel(weight=34.335, com_S=(0.0238, 0.0, 0.0868),
+                            force_bias_S=(0.8, -0.5, 1.2), torque_bias_S=(0.02, -0.01, 0.03))
+    abc = np.repeat(identification_poses_abc(), 40, axis=0)
+    R = [kuka_abc_to_rotation(*a) for a in abc]
+    rng = np.random.default_rng(4)
+    W = np.array([tool.gravity_wrench_S(r) for r in R]) + np.r_[tool.force_bias_S,
+                                                             tool.torque_bias_S]
+    W += rng.normal(0.0, [0.05] * 3 + [0.002] * 3, W.shape)
+    quat = np.array([RotationMatrix(r).ToQuaternion().wxyz() for r in R])
+    t = np.arange(len(abc)) * 1e-3
+    write_bag(tmp_path / "static", t, wrench=W, tcp_xyz=np.zeros((t.size, 3)), tcp_quat=quat)
+    out = tmp_path / "cal"
+    assert main(["calibrate", str(tmp_path / "static"), "--scenario", "arm-position-step",
+                 "--out", str(out)]) == 0
+    got = read_tool_yaml(out / "tool.yaml")
+    assert abs(got.weight / tool.weight - 1) < 0.02
+    np.testing.assert_allclose(got.com_S, tool.com_S, rtol=0, atol=0.02 * 0.0868)
+    report = json.loads((out / "calibration.json").read_text())
+    assert report["tool_weight"]["low"] <= tool.weight <= report["tool_weight"]["high"]
+    assert "not fitted" in report["contact"]  # no contact in a static log: nothing to fit
+    rep = tmp_path / "rep"
+    assert main(["replay-log", str(tmp_path / "static"), "--scenario", "arm-position-step",
+                 "--tool", str(out / "tool.yaml"), "--out", str(rep), "--no-plots"]) == 0
+    # compensated with the identified tool, 34 N of weight over 12 poses reads as nothing
+    assert np.max(np.abs(load_result(rep).force)) < 0.3

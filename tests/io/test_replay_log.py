@@ -131,3 +131,23 @@ def test_an_arm_run_replays_through_the_compensator_to_the_same_estimates():
         np.testing.assert_allclose(getattr(rep, name), getattr(sim, name), rtol=1e-9,
                                    atol=1e-12, err_msg=name)
     assert np.std(sim.force_measured) > 0.01  # the noise is in the replayed reading
+
+
+def test_joint_positions_give_the_tcp_by_the_arms_kinematics(tmp_path):
+    """At the home joints (a JointState topic) the TCP is HOME_TCP_POSITION_B with the tool
+    axis down, and a TCP at rest is at 0 along the tool axis."""
+    from drake_grind.cell.robot_models import HOME_TCP_POSITION_B, home_joint_positions
+    from drake_grind.replay.replay_log import log_signals
+
+    q = home_joint_positions()
+    t = np.arange(3) * 1e-3
+    w = np.zeros((3, 6))
+    write_bag(tmp_path / "j", t, wrench=w, joints=np.array([q, q, q]))
+    log = read_log(tmp_path / "j")
+    assert log.tcp_xyz is None and log.joints.shape == (3, 6)
+    sig = log_signals(log, load_scenario("arm-position-step"))
+    np.testing.assert_allclose(log.tcp_xyz[0], HOME_TCP_POSITION_B, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(log.tcp_R[0][:, 2], [0.0, 0.0, -1.0], atol=1e-12)
+    np.testing.assert_allclose(kuka_abc_to_rotation(*sig["sensor_abc"][0]), log.tcp_R[0],
+                               atol=1e-12)  # the sensor's A, B, C are the TCP's
+    np.testing.assert_allclose(sig["position"], 0.0, atol=1e-12)
