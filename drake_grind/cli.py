@@ -938,9 +938,9 @@ def build_parser() -> argparse.ArgumentParser:
                           "path with F_d, tool axis and tilt (csv, json, krl, rapid, urscript), "
                           "the tuned controller (ros2-admittance, fzi-force)")
     ex.add_argument("source", help="a run's folder (its scenario.yaml) or a job scenario")
-    from drake_grind.io.export import EXPORT_FORMATS
+    from drake_grind.io import EXPORT_FORMAT_NAMES
 
-    ex.add_argument("--format", required=True, choices=list(EXPORT_FORMATS))
+    ex.add_argument("--format", required=True, choices=EXPORT_FORMAT_NAMES)
     ex.add_argument("--out", default="grind_out/export", metavar="DIR",
                     help="folder for the files (default: grind_out/export)")
     ex.add_argument("--blend-mm", type=float, default=1.0, metavar="MM",

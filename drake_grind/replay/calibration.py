@@ -357,8 +357,15 @@ def calibrate(log: RecordedLog, scenario, *, tool: ToolGravityModel | None = Non
     x = log.tool_axis_position(initial_position(scenario)) \
         if (log.position is not None or log.tcp_xyz is not None) else None
     f = _log_normal_force(log, tool if log.force is None else None)
-    if x is not None and np.count_nonzero(f > threshold) >= 10:
-        fit = fit_contact(x, f, threshold=threshold, level=level)
+    fit = None
+    if x is None:
+        report["contact"] = "not fitted: the log has no position along the tool axis"
+    else:
+        try:
+            fit = fit_contact(x, f, threshold=threshold, level=level)
+        except ValueError as e:
+            report["contact"] = f"not fitted: {e}"
+    if fit is not None:
         k, xe = fit["k_e"].value, fit["x_e"].value
         report["k_e_N_per_m"] = fit["k_e"].as_dict()
         report["x_e_m"] = fit["x_e"].as_dict()
@@ -371,8 +378,6 @@ def calibrate(log: RecordedLog, scenario, *, tool: ToolGravityModel | None = Non
         elif isinstance(scenario, JobScenario):
             overrides += [f"workpiece.k_e={k!r}", f"path.k_nominal={k!r}",
                           f"disturbances.part_offset_mm={-1e3 * xe!r}"]
-    else:
-        report["contact"] = f"not fitted: fewer than 10 samples above {threshold:g} N"
     if preston is not None:
         on = f > threshold
         feed = scenario.path.feed_speed if isinstance(scenario, JobScenario) else \

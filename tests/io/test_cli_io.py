@@ -128,3 +128,31 @@ def test_calibrate_a_static_pose_bag_writes_the_tool(tmp_path):
                  "--tool", str(out / "tool.yaml"), "--out", str(rep), "--no-plots"]) == 0
     # compensated with the identified tool, 34 N of weight over 12 poses reads as nothing
     assert np.max(np.abs(load_result(rep).force)) < 0.3
+
+
+def test_calibrate_preston_from_height_maps_writes_removal_k_p(tmp_path):
+    """Heights before and after (npz, z_mm) and a log at 16 N: removal.k_p of the job's
+    scenario is the closed form d A / (F (<v> + v_f) T); a log at one depth fits no
+    stiffness, and says so."""
+    from drake_grind.models.removal import mean_sliding_speed
+    from drake_grind.models.removal_map import DEFAULT_SPIN_RPS
+
+    n = 500
+    t = np.arange(n) * 1e-3
+    rows = np.column_stack([t, np.full(n, 16.0), np.full(n, 0.0011)])
+    (tmp_path / "run.csv").write_text("t_s,force_N,position_m\n" + "\n".join(
+        ",".join(repr(float(v)) for v in r) for r in rows) + "\n")
+    before = 0.05 * np.abs(np.sin(np.linspace(0, 40, 2000))).reshape(40, 50)  # mm
+    depth_mm = 0.008
+    np.savez(tmp_path / "h0.npz", z_mm=before)
+    np.savez(tmp_path / "h1.npz", z_mm=before - depth_mm)
+    out = tmp_path / "cal"
+    assert main(["calibrate", str(tmp_path / "run.csv"), "--scenario", "blade-patch",
+                 "--before", str(tmp_path / "h0.npz"), "--after", str(tmp_path / "h1.npz"),
+                 "--duration", "40", "--area-mm2", "6000", "--out", str(out)]) == 0
+    v = mean_sliding_speed(0.0225, 0.0375, DEFAULT_SPIN_RPS) + 0.09  # blade-patch's feed
+    k_p = 1e-3 * depth_mm * 6e-3 / (16.0 * v * 40.0)
+    cal = yaml.safe_load((out / "scenario.yaml").read_text())
+    np.testing.assert_allclose(cal["removal"]["k_p"], k_p, rtol=1e-9)
+    report = json.loads((out / "calibration.json").read_text())
+    assert "not fitted" in report["contact"] and "span 0 um" in report["contact"]

@@ -215,6 +215,12 @@ def test_fzi_parameters_read_back(exported):
     assert "NOT MAPPED" in text and "target_wrench" in text
 
 
+def test_the_parsers_format_names_are_the_writers():
+    from drake_grind.io import EXPORT_FORMAT_NAMES
+
+    assert tuple(EXPORT_FORMATS) == EXPORT_FORMAT_NAMES
+
+
 def test_bad_export_requests_are_one_line(scenario, tmp_path):
     with pytest.raises(ValueError, match=r"--format must be one of csv, json, krl"):
         export_job(scenario, "gcode", tmp_path)
