@@ -162,16 +162,10 @@ def read_csv_log(path, column_map: dict | None = None) -> RecordedLog:
     path = Path(path)
     if not path.is_file():
         raise LogError(f"{path}: no such file")
-    with open(path) as f:
-        header = ""
-        for line in f:
-            if line.strip() and not line.lstrip().startswith("#"):
-                header = line
-                break
+    row, header = _header_row(path)
     names = [c.strip() for c in header.strip().split(",")]
     try:
-        data = np.loadtxt(path, delimiter=",", comments="#", skiprows=_header_row(path) + 1,
-                          ndmin=2)
+        data = np.loadtxt(path, delimiter=",", comments="#", skiprows=row + 1, ndmin=2)
     except ValueError as e:
         raise LogError(f"{path}: a cell is not a number ({str(e).splitlines()[0]})") from None
     if data.shape[1] != len(names):
@@ -229,11 +223,12 @@ def read_csv_log(path, column_map: dict | None = None) -> RecordedLog:
                        tcp_xyz=tcp, tcp_R=R, joints=joints)
 
 
-def _header_row(path: Path) -> int:
+def _header_row(path: Path) -> tuple[int, str]:
+    """The index and text of the first line that is neither blank nor a ``#`` comment."""
     with open(path) as f:
         for i, line in enumerate(f):
             if line.strip() and not line.lstrip().startswith("#"):
-                return i
+                return i, line
     raise LogError(f"{path}: empty (no header row)")
 
 
