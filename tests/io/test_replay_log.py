@@ -151,3 +151,15 @@ def test_joint_positions_give_the_tcp_by_the_arms_kinematics(tmp_path):
     np.testing.assert_allclose(kuka_abc_to_rotation(*sig["sensor_abc"][0]), log.tcp_R[0],
                                atol=1e-12)  # the sensor's A, B, C are the TCP's
     np.testing.assert_allclose(sig["position"], 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("kind", ["fixed", "rls", "variable-impedance", "pi-force"])
+def test_every_force_law_replays_to_its_own_run(kind):
+    scenario = load_scenario("stiffness-step", [
+        "duration=0.8", "environment.k_e_steps=[{time: 0.4, value: 10000}]",
+        f"controller.kind={kind}"] + (["controller.adaptation.enabled=false"]
+                                      if kind == "fixed" else []))
+    sim = simulate_line(scenario)
+    rep = replay_log(RecordedLog(source=kind, t=sim.t, force=sim.force, position=sim.position),
+                     scenario)
+    _assert_same_run(sim, rep)
