@@ -16,13 +16,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from drake_grind.io.files import write_text_atomic
 from drake_grind.io.job_program import (
     JobProgram,
     damping_ratio,
     reference_offset,
 )
 from drake_grind.io.robot_programs import format_number as _num
+from drake_grind.outputs import atomic_write_text as write_text_atomic
 
 __all__ = ["write_ros2_admittance", "write_fzi_force", "UNMAPPED"]
 

@@ -25,9 +25,9 @@ from pathlib import Path
 import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis, Quaternion
 
-from drake_grind.io.files import write_text_atomic
 from drake_grind.io.job_program import JobProgram, program_name
 from drake_grind.models.gravity import rotation_to_kuka_abc
+from drake_grind.outputs import atomic_write_text as write_text_atomic
 
 __all__ = ["write_csv", "write_json", "write_krl", "write_rapid", "write_urscript",
            "path_rows", "format_number", "FRAME_NOTE"]
