@@ -36,9 +36,6 @@ UNMAPPED = {
     "fixed": "nothing of the law; the reference offset must be added to the trajectory",
 }
 
-_ARM_JOINTS = ("joint_a1", "joint_a2", "joint_a3", "joint_a4", "joint_a5", "joint_a6")
-
-
 def _list(values) -> str:
     return "[" + ", ".join(_num(float(v)) if not isinstance(v, bool) else str(v).lower()
                            for v in values) + "]"
@@ -69,7 +66,7 @@ def write_ros2_admittance(program: JobProgram, out: Path, *,
         "# the tool.yaml of `drake-grind calibrate` on the real cell. Check the link names.",
         f"{node}:",
         "  ros__parameters:",
-        "    joints: " + "[" + ", ".join(_ARM_JOINTS) + "]",
+        "    joints: [" + ", ".join(program.tool.joint_names) + "]",
         "    command_interfaces: [position]",
         "    state_interfaces: [position, velocity]",
         "    chainable_command_interfaces: [position, velocity]",
@@ -133,7 +130,7 @@ def write_fzi_force(program: JobProgram, out: Path, *,
         "    end_effector_link: tcp",
         "    robot_base_link: base_link",
         "    ft_sensor_ref_link: tool",
-        "    joints: " + "[" + ", ".join(_ARM_JOINTS) + "]",
+        "    joints: [" + ", ".join(program.tool.joint_names) + "]",
         "    command_interfaces: [position]",
         "    solver:",
         "      error_scale: 1.0",

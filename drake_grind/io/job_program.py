@@ -14,10 +14,15 @@ import math
 import re
 
 import numpy as np
-from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 
-from drake_grind.cell.robot_models import SENSOR_MEASURING_OFFSET, TCP_OFFSET, add_grinding_arm
+from drake_grind.cell.robot_models import (
+    SENSOR_MEASURING_OFFSET,
+    TCP_OFFSET,
+    add_arm_plant,
+    add_grinding_arm,
+)
 from drake_grind.config import ControllerConfig, JobScenario
 from drake_grind.job.grinding_job import motion_start_time
 from drake_grind.job.planning import plan_job
@@ -43,12 +48,15 @@ class ToolData:
         Its centre of mass in F, m.
     com_S : ndarray (3,)
         The same in the sensor's measuring frame S (the F/T frame), m.
+    joint_names : tuple of str
+        The arm's joints, base to flange (for the ROS 2 parameters).
     """
 
     X_FT: RigidTransform
     mass: float
     com_F: np.ndarray
     com_S: np.ndarray
+    joint_names: tuple = ()
 
     @property
     def weight(self) -> float:
@@ -129,15 +137,22 @@ def program_name(name: str, max_len: int = 24) -> str:
     return s[:max_len]
 
 
-def tool_data() -> ToolData:
-    """The tool of ``urdf/tool/grinder.urdf`` (its mass and centre of mass from the plant)."""
-    plant = MultibodyPlant(0.0)
-    arm = add_grinding_arm(plant)
+def tool_data(scenario=None) -> ToolData:
+    """The tool of ``urdf/tool/grinder.urdf`` (its mass and centre of mass from the plant)
+    on the scenario's arm (``arm.model``; default the KR 16), and the arm's joint names."""
+    if scenario is None:
+        plant = MultibodyPlant(0.0)
+        arm = add_grinding_arm(plant)
+    else:
+        from pydrake.systems.framework import DiagramBuilder
+
+        plant, _, arm = add_arm_plant(DiagramBuilder(), scenario)
     plant.Finalize()
     com_S = np.asarray(arm.tool_com_S, dtype=float)
     offset = np.array([0.0, 0.0, SENSOR_MEASURING_OFFSET])
     X_FT = RigidTransform(RotationMatrix(), offset + [0.0, 0.0, TCP_OFFSET])
-    return ToolData(X_FT=X_FT, mass=float(arm.tool_mass), com_F=com_S + offset, com_S=com_S)
+    return ToolData(X_FT=X_FT, mass=float(arm.tool_mass), com_F=com_S + offset, com_S=com_S,
+                    joint_names=tuple(arm.joint_names))
 
 
 def job_program(scenario: JobScenario, *, blend_mm: float = 1.0) -> JobProgram:
@@ -173,19 +188,24 @@ def job_program(scenario: JobScenario, *, blend_mm: float = 1.0) -> JobProgram:
     tilt_path = np.concatenate(tilts)
     assert tilt_path.size == len(plan.X_WT_all) == (n_pass - 1) * scenario.passes + 1
 
+    # The plan is in the world W; the robot's base B stands at arm.base_pose in W (as
+    # cell.robot_models.add_arm_plant places it): a program's poses are X_BT = X_WB^-1 X_WT.
+    x, y, z, roll, pitch, yaw = scenario.arm.base_pose
+    X_BW = RigidTransform(RollPitchYaw(np.radians([roll, pitch, yaw])), [x, y, z]).inverse()
+    poses = [X_BW @ X_WT for X_WT in plan.X_WT_all]
     stand_off = 1e-3 * pc.approach_mm
-    X_first = plan.X_WT_all[0]
+    X_first = poses[0]
     X_app = X_first @ RigidTransform([0.0, 0.0, -stand_off])
     f_d = scenario.controller.f_d
     stops = set(plan.pass_reversals)
-    n = len(plan.X_WT_all)
-    p = np.array([X.translation() for X in plan.X_WT_all])
+    n = len(poses)
+    p = np.array([X.translation() for X in poses])
     seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
     X, t, tilt, force, speed, blend, kind = [X_app], [0.0], [tilt_path[0]], [0.0], [0.0], \
         [0.0], ["approach"]
     t_contact = t0 - pc.dwell
     for i in range(n):
-        X.append(plan.X_WT_all[i])
+        X.append(poses[i])
         tilt.append(tilt_path[i])
         force.append(f_d)
         if i == 0:
@@ -203,7 +223,7 @@ def job_program(scenario: JobScenario, *, blend_mm: float = 1.0) -> JobProgram:
             blend.append(min(blend_m, 0.4 * min(seg[i - 1], seg[i])))
             kind.append("path")
     if scenario.safety.enabled and ap.retract:
-        X.append(plan.X_WT_all[-1] @ RigidTransform([0.0, 0.0, -ap.retract_distance]))
+        X.append(poses[-1] @ RigidTransform([0.0, 0.0, -ap.retract_distance]))
         t.append(t[-1] + ap.retract_distance / ap.retract_speed)
         tilt.append(tilt_path[-1])
         force.append(0.0)
@@ -213,7 +233,7 @@ def job_program(scenario: JobScenario, *, blend_mm: float = 1.0) -> JobProgram:
     return JobProgram(name=scenario.name, t=np.array(t), X_BT=X, tilt=np.array(tilt),
                       f_d=np.array(force), speed=np.array(speed), blend=np.array(blend),
                       kind=tuple(kind), dwell=pc.dwell, acceleration=pc.turnaround_acceleration,
-                      controller=scenario.controller, tool=tool_data(),
+                      controller=scenario.controller, tool=tool_data(scenario),
                       k_nominal=pc.k_nominal)
 
 

@@ -40,19 +40,21 @@ from drake_grind.systems.safety_supervisor import SafetySupervisor
 __all__ = ["replay_log", "MakeReplayDiagram", "log_signals"]
 
 
-def _joint_tcp(log: RecordedLog) -> tuple[np.ndarray, np.ndarray]:
-    """TCP positions and orientations from joint positions (the cell's KR 16 model)."""
-    from pydrake.multibody.plant import MultibodyPlant
+def _joint_tcp(log: RecordedLog, scenario) -> tuple[np.ndarray, np.ndarray]:
+    """TCP positions and orientations in the world (gravity along -z) from joint positions,
+    by the scenario's arm (``arm.model``, its base pose)."""
+    from drake_grind.cell.robot_models import add_arm_plant
 
-    from drake_grind.cell.robot_models import add_grinding_arm
-
-    plant = MultibodyPlant(0.0)
-    arm = add_grinding_arm(plant)
+    if not isinstance(scenario, (ArmScenario, JobScenario)):
+        raise LogError(f"{log.source}: joint positions need an arm: a 1-D scenario has none "
+                       "(log the position along the tool axis)")
+    builder = DiagramBuilder()
+    plant, _, arm = add_arm_plant(builder, scenario)
     plant.Finalize()
     ctx = plant.CreateDefaultContext()
     if log.joints.shape[1] != plant.num_positions():
         raise LogError(f"{log.source}: {log.joints.shape[1]} joint positions a sample, the arm "
-                       f"has {plant.num_positions()}")
+                       f"({scenario.arm.model}) has {plant.num_positions()}")
     p, R = [], []
     for q in log.joints:
         plant.SetPositions(ctx, q)
@@ -68,7 +70,7 @@ def log_signals(log: RecordedLog, scenario) -> dict[str, np.ndarray]:
     ``position`` (N,) along the tool axis from where the controller starts."""
     x0 = initial_position(scenario)
     if log.position is None and log.tcp_xyz is None and log.joints is not None:
-        log.tcp_xyz, log.tcp_R = _joint_tcp(log)
+        log.tcp_xyz, log.tcp_R = _joint_tcp(log, scenario)
     position = log.tool_axis_position(x0)
     if log.tcp_R is not None:
         abc = np.array([rotation_to_kuka_abc(R) for R in log.tcp_R])

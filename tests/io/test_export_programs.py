@@ -241,3 +241,13 @@ def test_a_runs_folder_exports_the_job_it_ran(tmp_path):
     assert program.controller.f_d == 12.0
     np.testing.assert_allclose(program.speed[2:-1], 0.06, rtol=0)
     np.testing.assert_allclose(program.p_BT, job_program(ran).p_BT, rtol=0, atol=0)
+
+
+def test_poses_are_in_the_robots_base_not_the_world():
+    """blade-patch-ur10e stands its arm on a pedestal at (0.3, 0, 0.3) m in the world: the
+    program's points are the world's shifted by it, and its joints are the UR's."""
+    kr = job_program(load_job_scenario("blade-patch"))
+    ur = job_program(load_job_scenario("blade-patch-ur10e"))
+    np.testing.assert_allclose(ur.p_BT, kr.p_BT - [0.3, 0.0, 0.3], rtol=0, atol=1e-12)
+    assert ur.tool.joint_names[0] == "shoulder_pan_joint"
+    assert kr.tool.joint_names[0] == "joint_a1"
