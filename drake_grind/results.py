@@ -163,6 +163,18 @@ def _version(dist: str) -> str | None:
         return None
 
 
+def _command_line() -> str:
+    """The command as typed, quoted so that ``shlex.split`` gives the arguments back;
+    ``python -m drake_grind`` (argv[0] the package's ``__main__.py``) as ``drake-grind``."""
+    import shlex
+
+    argv = list(sys.argv)
+    if argv and Path(argv[0]).name == "__main__.py" and \
+            Path(argv[0]).parent.name == "drake_grind":
+        argv[0] = "drake-grind"
+    return shlex.join(argv)
+
+
 def provenance(scenario) -> dict:
     """Where a result came from: versions, git revision, seed, command line, time, hash."""
     from drake_grind.scenarios import scenario_to_yaml
@@ -175,7 +187,7 @@ def provenance(scenario) -> dict:
         "python_version": sys.version.split()[0],
         "git_revision": _git_revision(),
         "seed": getattr(sensor, "seed", None),
-        "command_line": " ".join(sys.argv),
+        "command_line": _command_line(),
         "time_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
         "scenario_sha256": hashlib.sha256(text.encode()).hexdigest(),
     }
@@ -264,7 +276,6 @@ def _write_plots(result, out: Path, kind: str) -> list[Path]:
     elif kind == "arm":
         save(plotting.plot_cell_result(result), "response.png")
     else:
-        from drake_grind.models.workpiece import plot_zones
         from drake_grind.plotting import plot_removal, plot_residual_marks
 
         save(plotting.plot_job_force(result), "force.png")
@@ -274,8 +285,8 @@ def _write_plots(result, out: Path, kind: str) -> list[Path]:
                               title=f"Removal depth after {passes} pass(es)"), "removal.png")
             if result.residual_history_um:
                 save(plot_residual_marks(result.residual_history_um), "residual_marks.png")
-        save(plot_zones(result.plan.surface, patch=result.plan.patch,
-                        path_xy=result.plan.path.xy), "path.png")
+        save(plotting.plot_job_path(result.plan.surface, patch=result.plan.patch,
+                                    path_xy=result.plan.path.xy), "path.png")
     return written
 
 

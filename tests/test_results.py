@@ -206,5 +206,25 @@ def test_a_loaded_job_redraws_its_force_removal_and_marks(tmp_path):
                          plot_residual_marks(back.residual_history_um))
     img = plot_removal(back.removal_map).axes[0].images[0].get_array()
     np.testing.assert_allclose(img, job.removal_map.removal_depth * 1e6, rtol=0, atol=1e-9)
-    assert plot_removal(back.removal_map).axes[0].get_title() == \
-        plot_removal(job.removal_map).axes[0].get_title()
+    assert plot_removal(back.removal_map).get_suptitle() == \
+        plot_removal(job.removal_map).get_suptitle()
+
+
+def test_provenance_command_line_splits_back_into_the_arguments(monkeypatch):
+    """An argument with spaces or quotes survives: ``shlex.split`` of the recorded line
+    is the argument list the run was given."""
+    import shlex
+    import sys
+
+    from drake_grind.results import provenance
+    from drake_grind.scenarios import load_scenario
+
+    argv = ["drake-grind", "run", "blade-patch", "--set",
+            "workpiece.patch_mm=[470, 320, 60, 40]", "--set", "description=it's mine"]
+    monkeypatch.setattr(sys, "argv", argv)
+    prov = provenance(load_scenario("position-step"))
+    assert shlex.split(prov["command_line"]) == argv
+    assert prov["command_line"].startswith("drake-grind run blade-patch --set ")
+    monkeypatch.setattr(sys, "argv", ["/x/drake_grind/__main__.py", "sweep", "a b"])
+    assert provenance(load_scenario("position-step"))["command_line"] == \
+        "drake-grind sweep 'a b'"

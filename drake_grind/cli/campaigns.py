@@ -256,7 +256,8 @@ def cmd_sweep(args) -> int:
         raise ValueError("--vary: give at least one key=start:stop:num or key=v1,v2,...")
     spec = SweepSpec(args.scenario, list(args.set), list(args.vary), samples=args.samples,
                      sampling=args.sampling, seed=args.seed, engine=args.engine)
-    plan = plan_sweep(spec)  # every set checked before anything runs
+    plan = plan_sweep(spec, yes=args.yes, workers=args.workers, scheduler=args.scheduler,
+                      executor=args.executor)  # sized, then every set checked, first
     out = Path(args.out) if args.out else Path("grind_out") / f"sweep-{plan.base.name}"
     out = prepare_sweep_dir(out, plan, resume=args.resume, overwrite=args.overwrite)
     name = plan.base.name

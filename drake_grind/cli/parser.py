@@ -214,6 +214,9 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--scheduler", metavar="ADDRESS",
                     help="run the Drake sets on this Dask cluster (tcp://host:8786); "
                          "default: a local cluster of this machine's cores")
+    sw.add_argument("--yes", action="store_true",
+                    help="run a large sweep (over 1,000,000 sets, 4 h estimated or 2 GB of "
+                         "rows) without being asked; above 10,000,000 sets it is refused")
     sw.add_argument("--executor", choices=("auto", "dask", "processes"), default="auto",
                     help="local workers for --engine drake: Dask if installed (auto), or "
                          "plain local processes")

@@ -70,7 +70,7 @@ def test_latin_hypercube_is_stratified_and_seeded():
     (["environment.k_e=1:2"], {}, r"a grid needs start:stop:num"),
     (["controller.f_d=1,2", "controller.f_d=3"], {}, r"given more than once"),
     (["robot.model=1,2"], {}, r"--vary robot.model: robot.model: expected str"),
-    (["controller.f_d=1:2"], {"samples": 0}, r"--samples must be in"),
+    (["controller.f_d=1:2"], {"samples": 0}, r"--samples must be >= 1, got 0"),
 ])
 def test_bad_designs_name_the_key(varies, kwargs, match):
     with pytest.raises(ValueError, match=match):
@@ -88,11 +88,14 @@ def test_every_set_is_checked_by_the_scenarios_own_validate():
 
 @pytest.mark.parametrize("row, outcome", [
     ({"error": "boom"}, "failed"),
-    ({"status": "stopped: force limit exceeded: measured 30 N"}, "unstable"),
-    ({"status": "stopped: position command jumped 0.01 m in one period"}, "unstable"),
-    ({"status": "stopped: no contact within 0.03 m of approach"}, "contact lost"),
-    ({"status": "stopped: sensor saturated (reading 7.771 N)"}, "stopped"),
-    ({"status": "stopped: sensor lost (not valid for 0.05 s)"}, "stopped"),
+    ({"status": "stopped: force limit exceeded: measured 30 N"}, "stopped: force limit"),
+    ({"status": "stopped: position command jumped 0.01 m in one period"},
+     "stopped: position command"),
+    ({"status": "stopped: non-finite position command"}, "stopped: position command"),
+    ({"status": "stopped: no contact within 0.03 m of approach"}, "stopped: no contact"),
+    ({"status": "stopped: sensor saturated (reading 7.771 N)"}, "stopped: sensor saturated"),
+    ({"status": "stopped: sensor lost (not valid for 0.05 s)"}, "stopped: sensor lost"),
+    ({"status": "stopped: event 99 (1.0)"}, "stopped"),
     ({"status": "failed at t = 0.1 s: input 'force_measured' is inf at t = 0.100000 s; a "
                "measurement must be finite"}, "unstable"),
     ({"status": "completed", "contact_lost": True, "settling_time_contact_s": 0.2}, "contact lost"),
@@ -132,3 +135,24 @@ def test_measured_boundary():
     np.testing.assert_array_equal(others, [0, 1])
     np.testing.assert_array_equal(k_stable, [2, 4])
     np.testing.assert_array_equal(k_unstable, [3, np.nan])
+
+
+def test_the_failure_map_colours_each_stop_reason_apart_and_keeps_red_for_a_divergence():
+    from matplotlib.colors import to_hex
+
+    from drake_grind.sweep.plots import OUTCOME_COLOURS, plot_failure_map
+    from drake_grind.sweep.table import OUTCOMES
+    assert set(OUTCOME_COLOURS) == set(OUTCOMES)
+    assert len(set(OUTCOME_COLOURS.values())) == len(OUTCOMES)  # one colour a reason
+    rows = [{"set": i, "controller.f_d": float(i), "outcome": o} for i, o in enumerate(
+        ["settled", "stopped: force limit", "stopped: sensor saturated", "unstable"])]
+    fig = plot_failure_map(rows, "controller.f_d")
+    ax = fig.axes[0]
+    legend = ax.get_legend()
+    labels = [t.get_text() for t in legend.get_texts()]
+    assert labels == ["settled (1)", "stopped: sensor saturated (1)",
+                      "stopped: force limit (1)", "unstable (1)"]
+    colours = [to_hex(h.get_facecolor()) for h in legend.legend_handles]
+    assert colours[-1] == OUTCOME_COLOURS["unstable"] == "#d62728"
+    assert OUTCOME_COLOURS["stopped: force limit"] not in ("#d62728",)
+    assert legend.get_bbox_to_anchor().x0 >= ax.get_window_extent().x1 - 1  # off the map
