@@ -85,7 +85,8 @@ class JobProgram:
     blend : ndarray (N,)
         Approximation (blend) distance at the point, m; 0 where the TCP stops.
     kind : tuple of str
-        ``approach`` (the stand-off), ``contact`` (the first taught point: the force
+        ``approach`` (the stand-off), ``standoff`` (where the slow final approach starts,
+        ``approach.standoff`` before the surface), ``contact`` (the first taught point: the force
         controller takes over, dwell), ``path``, ``stop`` (a pass reversal), ``end``,
         ``retract``.
     dwell : float
@@ -203,6 +204,18 @@ def job_program(scenario: JobScenario, *, blend_mm: float = 1.0) -> JobProgram:
     seg = np.linalg.norm(np.diff(p, axis=0), axis=1)
     X, t, tilt, force, speed, blend, kind = [X_app], [0.0], [tilt_path[0]], [0.0], [0.0], \
         [0.0], ["approach"]
+    # The supervisor's two-stage approach: at approach.speed to approach.standoff before
+    # the taught surface, then at approach.final_speed into contact (motion_start_time).
+    slow = min(ap.standoff, stand_off)
+    guarded = scenario.safety.enabled and ap.mode == "guarded"
+    if guarded and 0.0 < slow < stand_off:
+        X.append(X_first @ RigidTransform([0.0, 0.0, -slow]))
+        t.append((stand_off - slow) / ap.speed)
+        tilt.append(tilt_path[0])
+        force.append(0.0)
+        speed.append(ap.speed)
+        blend.append(0.0)
+        kind.append("standoff")
     t_contact = t0 - pc.dwell
     for i in range(n):
         X.append(poses[i])
@@ -210,7 +223,7 @@ def job_program(scenario: JobScenario, *, blend_mm: float = 1.0) -> JobProgram:
         force.append(f_d)
         if i == 0:
             t.append(t_contact)
-            speed.append(ap.speed)
+            speed.append(ap.final_speed if guarded and slow > 0.0 else ap.speed)
             blend.append(0.0)
             kind.append("contact")
             continue

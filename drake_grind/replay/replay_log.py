@@ -25,7 +25,8 @@ from pydrake.systems.primitives import LogVectorOutput
 from drake_grind.config import ArmScenario, JobScenario, LineScenario
 from drake_grind.io.logs import LogError, RecordedLog, check_log
 from drake_grind.line.simulation import LineResult
-from drake_grind.metrics import line_metrics, safety_metrics
+from drake_grind.metrics import line_metrics, program_contact_metrics, safety_metrics
+from drake_grind.models.faults import sensor_faults
 from drake_grind.models.gravity import ToolGravityModel, rotation_to_kuka_abc
 from drake_grind.running import advance_keeping_partial, chunk_stops, final_supervisor_status
 from drake_grind.systems.force_controller import (
@@ -84,6 +85,29 @@ def log_signals(log: RecordedLog, scenario) -> dict[str, np.ndarray]:
     return {"wrench": wrench, "sensor_abc": abc, "position": position}
 
 
+def _supervisor(scenario, log: RecordedLog) -> SafetySupervisor:
+    """The supervisor as the scenario's own loop builds it (line.loop.MakeLineLoop,
+    cell.grinding_cell.WireCell): its noise level, touch-down force and taught surface. The
+    taught surface of an arm scenario is ``surface.x_e`` (the cell's is the wheel's depth at
+    its start pose, the same for an untilted wheel on a plate); of a job the first taught
+    point (0)."""
+    c, ap = scenario.controller, scenario.approach
+    end = getattr(scenario, "duration", float(log.t[-1]))
+    if isinstance(scenario, LineScenario):
+        sensor = not scenario.sensor.ideal or bool(sensor_faults(scenario.faults))
+        noise = scenario.sensor.force_noise_std_N if sensor else 0.0
+        return SafetySupervisor(
+            scenario.safety, ap, period=c.period, initial_position=scenario.robot.x0,
+            program_end=end, value_stale_check=sensor and noise > 0.0, noise_std=noise,
+            f_d=c.f_d if ap.mode == "guarded" else None, surface_hint=scenario.environment.x_e)
+    noise = scenario.sensor.force_noise_std_N
+    hint = scenario.surface.x_e if isinstance(scenario, ArmScenario) else 0.0
+    return SafetySupervisor(
+        scenario.safety, ap, period=c.period, initial_position=initial_position(scenario),
+        program_end=end, value_stale_check=noise > 0.0, noise_std=noise, f_d=c.f_d,
+        surface_hint=hint)
+
+
 def MakeReplayDiagram(log: RecordedLog, scenario, *, tool: ToolGravityModel | None = None):
     """The diagram that plays ``log`` through the compensator (``tool``: None passes the
     reading through), the supervisor (when ``safety.enabled``) and the scenario's
@@ -102,10 +126,7 @@ def MakeReplayDiagram(log: RecordedLog, scenario, *, tool: ToolGravityModel | No
     logs = {"force": force, "position": position}
     builder.Connect(position, controller.GetInputPort("position_measured"))
     if scenario.safety.enabled:
-        end = getattr(scenario, "duration", float(log.t[-1]))
-        sup = builder.AddNamedSystem("supervisor", SafetySupervisor(
-            scenario.safety, scenario.approach, period=period,
-            initial_position=initial_position(scenario), program_end=end))
+        sup = builder.AddNamedSystem("supervisor", _supervisor(scenario, log))
         builder.Connect(force, sup.get_force_measured_input_port())
         builder.Connect(position, sup.get_position_measured_input_port())
         builder.Connect(player.get_sample_counter_output_port(),
@@ -144,7 +165,8 @@ def replay_log(log: RecordedLog, scenario, *, tool: ToolGravityModel | None = No
     """Replay ``log`` (checked first) and return its result along the tool axis: the
     logged force and position, the supervisor's command and status, the controller's
     estimates and reference, and the metrics of a 1-D run (:func:`line_metrics`,
-    :func:`safety_metrics`) plus ``replay_of`` and ``replay_samples``.
+    :func:`safety_metrics`, :func:`program_contact_metrics`) plus ``replay_of`` and
+    ``replay_samples``.
 
     Raises
     ------
@@ -185,6 +207,9 @@ def replay_log(log: RecordedLog, scenario, *, tool: ToolGravityModel | None = No
     metrics.update(safety_metrics(t, force, data["position"][0], status,
                                   run_status=outcome.status,
                                   final=final_supervisor_status(diagram, context)))
+    metrics.update(program_contact_metrics(
+        t, force, metrics, f_d=cfg.f_d, force_limit=scenario.safety.force_limit,
+        duration=end, max_out_fraction=scenario.safety.max_out_of_contact_fraction))
     metrics["completed"] = outcome.completed
     metrics["replay_of"] = log.source
     metrics["replay_samples"] = int(log.n)

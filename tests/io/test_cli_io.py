@@ -43,7 +43,7 @@ def contact_run(tmp_path_factory):
 def test_export_command_writes_the_program(tmp_path, capsys):
     assert main(["export", "blade-patch", "--format", "krl", "--out", str(tmp_path)]) == 0
     assert (tmp_path / "blade_patch.src").is_file() and (tmp_path / "blade_patch.dat").is_file()
-    assert "145 points" in capsys.readouterr().out
+    assert "146 points" in capsys.readouterr().out  # stand-off, slow start, 143 taught, retract
     assert main(["export", "blade-patch", "--format", "krl", "--blend-mm", "99",
                  "--out", str(tmp_path)]) == 2
 
@@ -124,10 +124,14 @@ def test_calibrate_a_static_pose_bag_writes_the_tool(tmp_path):
     assert report["tool_weight"]["low"] <= tool.weight <= report["tool_weight"]["high"]
     assert "not fitted" in report["contact"]  # no contact in a static log: nothing to fit
     rep = tmp_path / "rep"
+    # a log with no grinding contact in it is, for the program, an incomplete run:
+    # exit 1, its folder <out>.incomplete
     assert main(["replay-log", str(tmp_path / "static"), "--scenario", "arm-position-step",
-                 "--tool", str(out / "tool.yaml"), "--out", str(rep), "--no-plots"]) == 0
+                 "--tool", str(out / "tool.yaml"), "--out", str(rep), "--no-plots"]) == 1
+    r = load_result(tmp_path / "rep.incomplete")
+    assert r.metrics["status"].startswith("incomplete: ")
     # compensated with the identified tool, 34 N of weight over 12 poses reads as nothing
-    assert np.max(np.abs(load_result(rep).force)) < 0.3
+    assert np.max(np.abs(r.force)) < 0.3
 
 
 def test_calibrate_preston_from_height_maps_writes_removal_k_p(tmp_path):

@@ -58,9 +58,17 @@ def test_timing_is_the_path_at_feed_speed_with_stops(scenario):
                                seg.sum() / v + n_stops * v / a, rtol=1e-12)
     j = i_path[0]  # first move from the contact point: no stop nearby
     np.testing.assert_allclose(p.t[j] - p.t[j - 1] - p.dwell, seg[0] / v, rtol=1e-12)
-    np.testing.assert_allclose(p.t[i0], 1e-3 * scenario.path.approach_mm / scenario.approach.speed,
-                               rtol=1e-12)
-    np.testing.assert_allclose(np.linalg.norm(p.p_BT[1] - p.p_BT[0]), 0.01, rtol=1e-12)
+    # the two-stage approach: 9 mm at 10 mm/s, 1 mm at 2 mm/s, the touch-down to 0.9 F_d
+    # into k_nominal at 2 mm/s and below ((ln 4 + 1) f_t / (k v_f), the supervisor's law)
+    ap = scenario.approach
+    assert p.kind[:3] == ("approach", "standoff", "contact")
+    np.testing.assert_allclose(p.t[1], 0.009 / ap.speed, rtol=1e-12)
+    f_t = ap.touchdown_fraction * scenario.controller.f_d
+    np.testing.assert_allclose(p.t[i0] - p.t[1], 0.001 / ap.final_speed + (math.log(4) + 1)
+                               * f_t / (scenario.path.k_nominal * ap.final_speed), rtol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(p.p_BT[2] - p.p_BT[0]), 0.01, rtol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(p.p_BT[2] - p.p_BT[1]), 0.001, rtol=1e-9)
+    np.testing.assert_allclose(p.speed[:3], [0.0, ap.speed, ap.final_speed], rtol=0)
 
 
 def test_tilt_is_the_angle_of_the_tool_axis_from_the_normal(scenario):
@@ -71,9 +79,10 @@ def test_tilt_is_the_angle_of_the_tool_axis_from_the_normal(scenario):
     xy = plan.path.xy
     n_P = np.asarray(plan.surface.normal(xy[:, 0], xy[:, 1]))
     n_W = n_P @ plan.X_WP.rotation().matrix().T
-    z = p.tool_axis_B[1:1 + len(xy)]
+    i0 = p.kind.index("contact")
+    z = p.tool_axis_B[i0:i0 + len(xy)]
     np.testing.assert_allclose(np.arccos(np.clip(-np.sum(z * n_W, axis=1), -1, 1)),
-                               p.tilt[1:1 + len(xy)], rtol=0, atol=1e-7)
+                               p.tilt[i0:i0 + len(xy)], rtol=0, atol=1e-7)
     assert p.tilt.max() > math.radians(0.4)  # the blade is curved: the wheel is tilted
 
 
@@ -239,7 +248,7 @@ def test_a_runs_folder_exports_the_job_it_ran(tmp_path):
     (tmp_path / "scenario.yaml").write_text(scenario_to_yaml(ran))
     program, _ = export_job(load_job_scenario(tmp_path), "csv", tmp_path / "out")
     assert program.controller.f_d == 12.0
-    np.testing.assert_allclose(program.speed[2:-1], 0.06, rtol=0)
+    np.testing.assert_allclose(program.speed[program.kind.index("contact") + 1:-1], 0.06, rtol=0)
     np.testing.assert_allclose(program.p_BT, job_program(ran).p_BT, rtol=0, atol=0)
 
 
