@@ -235,7 +235,8 @@ OUTPUT_NAMES = ("signals.npz", "signals.csv", "signals_detail.csv", "metrics.jso
                 "experiment.json", "experiment.txt", "summary.json", "pressure_table.md",
                 "pressure_table.json", "sweep.parquet", "sweep.csv", "sweep_rows.jsonl",
                 "sweep.json", "heatmap.png", "failure_map.png", "compare.json", "compare.md",
-                "compare_force.png", "compare_bode.png", "position-step", "stiffness-step")
+                "compare_force.png", "compare_bode.png", "position-step", "stiffness-step",
+                "calibration.json", "tool.yaml")
 
 
 #: Patterns of the outputs named after their content (``drake-grind pressure``'s plots).

@@ -15,9 +15,22 @@ from drake_grind.cli.campaigns import (
 )
 from drake_grind.cli.common import EXIT_STATUS_HELP
 from drake_grind.cli.info import cmd_list, cmd_show
+from drake_grind.cli.robot_io import cmd_calibrate, cmd_export, cmd_replay_log
 from drake_grind.cli.runs import cmd_run, cmd_simulate
 
 _EXAMPLES = {
+    "replay-log": """examples:
+  drake-grind replay-log cell_run.csv --scenario arm-position-step --map cols.yaml --tool tool.yaml
+  drake-grind replay-log rosbag2_run/ --scenario position-step --out grind_out/replay""",
+    "calibrate": """examples:
+  drake-grind calibrate contact_run.csv --scenario position-step --map columns.yaml
+  drake-grind calibrate rosbag2_static/ --scenario arm-position-step      # + tool.yaml
+  drake-grind calibrate run.csv --scenario blade-patch --before h0.npz --after h1.npz \\
+      --duration 42 --area-mm2 60000""",
+    "export": """examples:
+  drake-grind export blade-patch --format krl --out robot/      # .src + .dat
+  drake-grind export grind_out/blade-patch --format urscript    # the job of a run's folder
+  drake-grind export blade-patch --format ros2-admittance --set controller.f_d=12""",
     "run": """examples:
   drake-grind run                                   # blade-patch, one pass (about a minute)
   drake-grind run --passes 20                       # the paper's 20 passes
@@ -233,6 +246,51 @@ def build_parser() -> argparse.ArgumentParser:
     add_jobs(co)
     add_strict(co)
     co.set_defaults(func=cmd_compare)
+
+    def add_log_inputs(sp):
+        sp.add_argument("log", help="a CSV file or a ROS 2 bag folder")
+        sp.add_argument("--scenario", required=True,
+                        help="the scenario the run was made with (its controller, limits, F_d)")
+        sp.add_argument("--map", metavar="YAML", help="column / topic / unit map of the log")
+        sp.add_argument("--tool", metavar="YAML",
+                        help="the tool model that compensates a raw wrench (the tool.yaml of "
+                             "`drake-grind calibrate`)")
+
+    ex = parser("export", "the job as a robot program or controller parameters: the timed TCP "
+                          "path with F_d, tool axis and tilt (csv, json, krl, rapid, urscript), "
+                          "the tuned controller (ros2-admittance, fzi-force)")
+    ex.add_argument("source", help="a run's folder (its scenario.yaml) or a job scenario")
+    from drake_grind.io import EXPORT_FORMAT_NAMES
+
+    ex.add_argument("--format", required=True, choices=EXPORT_FORMAT_NAMES)
+    ex.add_argument("--out", default="grind_out/export", metavar="DIR",
+                    help="folder for the files (default: grind_out/export)")
+    ex.add_argument("--blend-mm", type=float, default=1.0, metavar="MM",
+                    help="approximation distance at the path's points, mm (default 1)")
+    add_set(ex)
+    ex.set_defaults(func=cmd_export)
+
+    rl = parser("replay-log", "a recorded run (CSV or ROS 2 bag) through the compensator, "
+                              "estimator and supervisor: the metrics and plots of a run")
+    add_log_inputs(rl)
+    add_out(rl, None, "output folder (default: grind_out/replay-<log name>)")
+    add_format(rl)
+    add_set(rl)
+    rl.set_defaults(func=cmd_replay_log)
+
+    ca = parser("calibrate", "the model from a recorded run: contact stiffness and position, "
+                             "the tool from static poses, the Preston coefficient from a "
+                             "measured removal; a calibrated scenario")
+    add_log_inputs(ca)
+    ca.add_argument("--threshold", type=float, default=0.5, metavar="N",
+                    help="force above which a sample is in contact, N (default 0.5)")
+    ca.add_argument("--before", metavar="FILE", help="heights before the run (npz or um csv)")
+    ca.add_argument("--after", metavar="FILE", help="heights after, at the same points")
+    ca.add_argument("--duration", type=float, metavar="S", help="grinding time over them, s")
+    ca.add_argument("--area-mm2", type=float, metavar="MM2", help="the area ground, mm^2")
+    add_out(ca, None, "output folder (default: grind_out/calibrate-<log name>)")
+    add_set(ca)
+    ca.set_defaults(func=cmd_calibrate)
 
     sh = parser("show", "print the fully resolved scenario YAML")
     sh.add_argument("scenario", help="shipped scenario name or YAML path")
