@@ -265,8 +265,9 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--format", required=True, choices=EXPORT_FORMAT_NAMES)
     ex.add_argument("--out", default="grind_out/export", metavar="DIR",
                     help="folder for the files (default: grind_out/export)")
-    ex.add_argument("--blend-mm", type=float, default=1.0, metavar="MM",
-                    help="approximation distance at the path's points, mm (default 1)")
+    ex.add_argument("--blend-mm", type=float, default=None, metavar="MM",
+                    help="approximation distance at the path's points, mm (default: the "
+                         "scenario's path.blend_zone_mm, at most 50)")
     add_set(ex)
     ex.set_defaults(func=cmd_export)
 

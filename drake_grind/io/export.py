@@ -49,7 +49,7 @@ def load_job_scenario(source, overrides=()) -> JobScenario:
     return scenario
 
 
-def export_job(scenario: JobScenario, fmt: str, out, *, blend_mm: float = 1.0
+def export_job(scenario: JobScenario, fmt: str, out, *, blend_mm: float | None = None
                ) -> tuple[JobProgram, list[Path]]:
     """Write the job in format ``fmt`` into the folder ``out`` (created); returns the
     program and the files written (each atomically).

@@ -23,11 +23,12 @@ from drake_grind.cell.robot_models import (
     add_arm_plant,
     add_grinding_arm,
 )
+from drake_grind.cell.grinding_cell import solve_start_configuration
 from drake_grind.config import ControllerConfig, JobScenario
 from drake_grind.job.grinding_job import motion_start_time
 from drake_grind.job.planning import plan_job
+from drake_grind.job.timing import plan_timing
 from drake_grind.models.gravity import STANDARD_GRAVITY
-from drake_grind.systems.trajectory_manager import PathTiming
 from drake_grind.validation import check_range
 
 __all__ = ["JobProgram", "ToolData", "job_program", "program_name", "tool_data",
@@ -92,7 +93,7 @@ class JobProgram:
     dwell : float
         Time at the contact point before the motion, s.
     acceleration : float
-        The path's acceleration into and out of stops, m/s^2.
+        The path's largest TCP acceleration (``path.max_acceleration``), m/s^2.
     controller : ControllerConfig
         The tuned force controller.
     tool : ToolData
@@ -156,30 +157,41 @@ def tool_data(scenario=None) -> ToolData:
                     joint_names=tuple(arm.joint_names))
 
 
-def job_program(scenario: JobScenario, *, blend_mm: float = 1.0) -> JobProgram:
+def job_program(scenario: JobScenario, *, blend_mm: float | None = None) -> JobProgram:
     """The job's timed path, as the simulation runs it (:func:`plan_job`,
-    :class:`PathTiming`), with the stand-off, the dwell, the pass reversals and the
-    retract.
+    :func:`drake_grind.job.timing.plan_timing` with the arm's joint limits), with the
+    stand-off, the dwell, the pass reversals and the retract.
 
     Parameters
     ----------
     scenario : JobScenario
         A validated job scenario.
-    blend_mm : float
-        Approximation distance at the path's points, mm, in [0, 50]; capped at 40 % of
-        the shorter neighbouring segment; 0 at the contact point, the stops and the end.
+    blend_mm : float, optional
+        Approximation distance at the path's points, mm, in [0, 50]; default the
+        scenario's ``path.blend_zone_mm`` (the corner zone the simulation blends); capped at
+        40 % of the shorter neighbouring segment; 0 at the contact point, the stops and the
+        end.
 
     Raises
     ------
     ValueError
         ``blend_mm`` out of range, or the plan is impossible (from :func:`plan_job`).
     """
+    pc, ap = scenario.path, scenario.approach
+    if blend_mm is None:
+        blend_mm = min(pc.blend_zone_mm, 50.0)
     blend_m = 1e-3 * check_range("--blend-mm", blend_mm, 0.0, 50.0, "mm")
     plan = plan_job(scenario)
-    pc, ap = scenario.path, scenario.approach
     t0 = motion_start_time(scenario)
-    timing = PathTiming(plan.X_WT_all, pc.feed_speed, t0, stops=plan.pass_reversals,
-                        acceleration=pc.turnaround_acceleration)
+    # The times at the taught points as MakeGrindingJob plans them: the same plant, start
+    # configuration and joint limits.
+    from pydrake.systems.framework import DiagramBuilder
+
+    plant, _, arm = add_arm_plant(DiagramBuilder(), scenario)
+    plant.Finalize()
+    X_start = plan.X_WT_all[0] @ RigidTransform([0.0, 0.0, -1e-3 * pc.approach_mm])
+    timing = plan_timing(scenario, plan, plant, arm,
+                         solve_start_configuration(plant, arm, X_start))
     n_pass = len(plan.taught.X_WT)
     tilt_fwd = np.asarray(plan.taught.tilt_angle, dtype=float)
     tilts = []
@@ -245,7 +257,7 @@ def job_program(scenario: JobScenario, *, blend_mm: float = 1.0) -> JobProgram:
         kind.append("retract")
     return JobProgram(name=scenario.name, t=np.array(t), X_BT=X, tilt=np.array(tilt),
                       f_d=np.array(force), speed=np.array(speed), blend=np.array(blend),
-                      kind=tuple(kind), dwell=pc.dwell, acceleration=pc.turnaround_acceleration,
+                      kind=tuple(kind), dwell=pc.dwell, acceleration=pc.max_acceleration,
                       controller=scenario.controller, tool=tool_data(scenario),
                       k_nominal=pc.k_nominal)
 

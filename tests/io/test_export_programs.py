@@ -44,20 +44,26 @@ def _check_poses(program, p_mm, rotations):
 
 
 def test_timing_is_the_path_at_feed_speed_with_stops(scenario):
-    """Between two path points the time is the segment over the feed speed; a pass
-    reversal adds v / a (PathTiming's ramps); the approach takes the stand-off at the
-    approach speed."""
+    """The path points carry the simulation's timed path (job.timing.plan_timing): no
+    segment faster than the feed speed, most at it (the blended, jerk-limited profile slows
+    only out of rest, into the pass reversal and where a limit binds), the reversal a stop;
+    the approach takes the stand-off at the approach speed."""
     p = job_program(scenario)
-    v, a = scenario.path.feed_speed, scenario.path.turnaround_acceleration
+    v = scenario.path.feed_speed
     i_path = [i for i, k in enumerate(p.kind) if k in ("path", "stop", "end")]
     i0 = p.kind.index("contact")
     seg = np.linalg.norm(np.diff(p.p_BT[i0:i_path[-1] + 1], axis=0), axis=1)
     n_stops = p.kind.count("stop")
     assert n_stops == 1
-    np.testing.assert_allclose(p.t[i_path[-1]] - p.t[i0] - p.dwell,
-                               seg.sum() / v + n_stops * v / a, rtol=1e-12)
-    j = i_path[0]  # first move from the contact point: no stop nearby
-    np.testing.assert_allclose(p.t[j] - p.t[j - 1] - p.dwell, seg[0] / v, rtol=1e-12)
+    dt = np.diff(p.t[i0:i_path[-1] + 1])
+    dt[0] -= p.dwell
+    # a point is passed in the middle of its blend, which cuts the corner: between two
+    # corners the time is the blended arc over v, a few % below the chord's
+    assert np.all(dt >= 0.95 * seg / v)
+    assert np.mean(np.isclose(dt, seg / v, rtol=1e-3)) > 0.5
+    # out of rest and into the stop: slower than the feed
+    stop = p.kind.index("stop") - i0
+    assert dt[0] > seg[0] / v * (1 + 1e-3) and dt[stop - 1] > seg[stop - 1] / v * (1 + 1e-3)
     # the two-stage approach: 9 mm at 10 mm/s, 1 mm at 2 mm/s, the touch-down to 0.9 F_d
     # into k_nominal at 2 mm/s and below ((ln 4 + 1) f_t / (k v_f), the supervisor's law)
     ap = scenario.approach
