@@ -22,7 +22,10 @@ from drake_grind.cli.common import Progress, _campaign_exit, _table_status
     (["completed", None], True, False, 1),  # a row that never ran
     (["completed", "not run (interrupted)"], True, False, 1),  # experiment's word for it
     (["completed", "completed"], False, False, 1),  # the table misses rows
-    (["completed", "incomplete: sensor lost"], True, False, 1),
+    # a run that ran to its end and found its work undone: a finding, not a missing row
+    (["completed", "incomplete: out of contact 44 % of the grinding time"], True, False, 0),
+    (["completed", "incomplete: out of contact 44 % of the grinding time"], True, True, 1),
+    (["stopped: force limit", "incomplete: never reached contact"], True, True, 1),
 ])
 def test_campaign_exit_status(statuses, complete, strict, code):
     assert _campaign_exit(statuses, complete=complete, strict=strict) == code
@@ -125,9 +128,10 @@ def test_drake_info_lines_only_with_verbose(verbosity, shown):
 
 
 def test_the_meshcat_line_is_not_printed_for_a_replay_file(tmp_path, capfd):
+    # 0.2 s ends before the tool reaches the part: the run is incomplete (exit 1)
     assert main(["simulate", "arm-position-step", "--set", "duration=0.2", "--out",
                  str(tmp_path / "a"), "--meshcat-html", str(tmp_path / "replay.html"),
-                 "-q"]) == 0
+                 "-q"]) == 1
     assert "Meshcat listening" not in capfd.readouterr().err
     assert (tmp_path / "replay.html").stat().st_size > 1000
 

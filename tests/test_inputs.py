@@ -125,4 +125,6 @@ def test_k_e_above_the_stability_limit_is_a_warning_that_names_the_limit(tmp_pat
     err = capsys.readouterr().err
     assert "environment.k_e = 1.5e+07 N/m is above the corrected law's stability limit " \
            "1.302e+07 N/m (corrected_stability_limit)" in err
-    assert rc == 0
+    # past the limit the loop bounces off the part: out of contact most of the time, the run
+    # is incomplete (exit 1), not completed
+    assert rc == 1

@@ -290,8 +290,10 @@ def _set_progress(label, n_runs, n_proc, args) -> _SetProgress:
 
 
 def _unfinished(s: str) -> bool:
-    """A row that did not run to its end (the campaign was interrupted, or it never ran)."""
-    return s.startswith(("not run", "interrupted", "incomplete"))
+    """A row that did not run to its end (the campaign was interrupted, or it never ran).
+    A row ``incomplete: <why>`` ran to its end and found that the work was not done (out
+    of contact, never touched): a finding, like ``stopped`` or ``failed``."""
+    return s.startswith(("not run", "interrupted"))
 
 
 def _table_status(statuses, complete: bool) -> str:
@@ -308,7 +310,8 @@ def _table_status(statuses, complete: bool) -> str:
 def _campaign_exit(statuses, *, complete: bool, strict: bool = False) -> int:
     """Exit status of a campaign (faults, compare, experiment, paper): 1 if its table is
     incomplete (interrupted, a row not run); else 0 whatever the rows found. With
-    ``strict``: 1 if a row failed, else 3 if the supervisor stopped a row."""
+    ``strict``: 1 if a row failed or its run was incomplete, else 3 if the supervisor
+    stopped a row."""
     statuses = [s or "not run" for s in statuses]
     if not complete or any(_unfinished(s) for s in statuses):
         return EXIT_INCOMPLETE

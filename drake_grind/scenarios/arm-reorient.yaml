@@ -6,7 +6,7 @@
 kind: arm
 name: arm-reorient
 description: "10 N on a concave cylinder R = 0.5 m while the tool sweeps 40 deg and rolls 60 deg"
-duration: 6.0                    # s
+duration: 7.0                    # s
 controller:
   f_d: 10.0                      # N
   period: 0.001                  # s
@@ -30,7 +30,7 @@ arm:
   tilt_deg: 2.15                 # deg, theta_min(R = 0.5 m, D = 75 mm)
 sweep:
   enabled: true
-  start_time: 1.5                # s, after contact has settled
+  start_time: 2.5                # s, after the touch-down's hand-over (1.96 s) has settled
   duration: 3.5                  # s
   angle_deg: 40.0                # deg about the cylinder axis
   roll_deg: 60.0                 # deg about the tool axis

@@ -296,7 +296,9 @@ def test_arm_reaches_f_d_and_agrees_with_1d_model(arm_runs, line_runs, arm, line
     # After contact: both settle within 0.5 s (the arm approaches at the interface's
     # 12.5 mm/s, the ideal 1-D loop faster, so the impacts differ).
     assert a["settling_time_contact_s"] is not None and a["settling_time_contact_s"] <= 0.5
-    assert 5.0 < a["peak_force_N"] < 30.0
+    # The two-stage touch-down presses on to 0.9 F_d before the hand-over: the impact
+    # stays within 10 % of F_d (issue 18), and reaches F_d's neighbourhood.
+    assert 0.95 * 5.0 < a["peak_force_N"] <= 1.10 * 5.0
     # The compensated sensor is what the environment applies (noise-free runs).
     assert abs(a["measured_force_error_N"]) < 1e-3
     assert a["gravity_residual_max_N"] < 1e-2
@@ -307,7 +309,8 @@ def test_reorient_holds_force_while_abc_sweep():
     m = r.metrics
     assert m["completed"] and not m["contact_lost"]
     assert min(m["sensor_abc_span_deg"]) > 20.0
-    after = r.t > 1.0
+    after = r.t > m["t_handover_s"] + m["settling_time_handover_s"]
+    assert r.t[after][0] < 2.5  # settled before the sweep starts
     # Sensor noise 0.05 N: the true force stays within 0.5 N of 10 N through the sweep.
     assert np.abs(r.force[after] - 10.0).max() < 0.5
     assert m["force_error_rms_N"] < 0.2
@@ -318,7 +321,7 @@ def test_reorient_holds_force_while_abc_sweep():
 
 def test_without_compensation_the_weight_is_taken_for_contact():
     r = simulate_cell(load_scenario("arm-reorient", ["compensation.mode=none",
-                                                     "duration=1.5"]))
+                                                     "duration=3.0"]))
     # The raw reading's -Fz is about -G cos(tilt) < 0 at rest: the controller sees no
     # contact force, pushes on, and the true force ends far above F_d... or the run
     # loses contact; either way it is far from F_d.

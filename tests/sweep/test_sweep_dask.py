@@ -14,7 +14,7 @@ from drake_grind.cell.simulation import simulate_cell  # noqa: E402
 from drake_grind.scenarios import load_scenario  # noqa: E402
 from drake_grind.sweep import SweepSpec, plan_sweep, prepare_sweep_dir, run_sweep  # noqa: E402
 
-ARM = ["duration=1.3", "compensation.mode=model", "surface.x_e_steps=[]"]
+ARM = ["duration=2.6", "compensation.mode=model", "surface.x_e_steps=[]"]
 NOT_COMPARED = {"wall_time_s", "real_time_factor", "task_wall_time_s", "worker", "set",
                 "engine", "error", "outcome", "status", "controller.f_d"}
 
