@@ -417,6 +417,13 @@ class SafetyConfig:
     # A run ends "completed" only if it was in contact (true force > 0) for at least
     # 1 - max_out_of_contact_fraction of its grinding time, else "incomplete: <why>".
     max_out_of_contact_fraction: float = 0.1
+    # Rise rate (touch-down, force control, re-approach): r, the smaller of the
+    # least-squares slopes of the two halves of the last force_rate_window samples; stop
+    # when r > max(force_rate_floor, noise_sigmas x the slope's noise spread) and
+    # f + r * reaction_time > force_limit (0 samples: no rate check).
+    force_rate_window: int = 20  # samples (even; two halves)
+    force_rate_floor: float = 100.0  # smallest rise rate acted on, N/s
+    reaction_time: float = 0.03  # what the controller and robot need to turn a rise, s
 
     def validate(self, prefix: str = "safety") -> None:
         check_range(f"{prefix}.force_limit", self.force_limit, 0.0, 1.0e4, "N",
@@ -437,6 +444,14 @@ class SafetyConfig:
                     low_inclusive=False)
         check_range(f"{prefix}.max_out_of_contact_fraction",
                     self.max_out_of_contact_fraction, 0.0, 1.0)
+        n = check_int_range(f"{prefix}.force_rate_window", self.force_rate_window, 0, 1000)
+        if n and (n < 4 or n % 2):
+            raise ValueError(f"{prefix}.force_rate_window must be 0 (off) or an even "
+                             f"integer in [4, 1000], got {n}")
+        check_range(f"{prefix}.force_rate_floor", self.force_rate_floor, 0.0, 1.0e6, "N/s",
+                    low_inclusive=False)
+        check_range(f"{prefix}.reaction_time", self.reaction_time, 0.0, 1.0, "s",
+                    low_inclusive=False)
 
 
 @dc.dataclass

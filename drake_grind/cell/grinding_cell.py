@@ -419,6 +419,8 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
         builder.Connect(sensor.get_saturated_output_port(), supervisor.get_saturated_input_port())
         builder.Connect(sensor.get_sample_counter_output_port(),
                         supervisor.get_sample_counter_input_port())
+        builder.Connect(compensator.get_sensor_zero_output_port(),
+                        supervisor.get_sensor_zero_input_port())
         builder.Connect(target.get_normal_position_output_port(),
                         supervisor.get_position_measured_input_port())
         builder.Connect(supervisor.get_position_command_output_port(), command_in)

@@ -49,7 +49,8 @@ from drake_grind.metrics import (approach_speed_max_columns, line_metrics_column
 from drake_grind.models.discretise import second_order_zoh
 from drake_grind.running import END_TIME_SLACK
 from drake_grind.scenario_keys import coerce_value, get_value, key_allows_none, key_type, set_value
-from drake_grind.systems.safety_supervisor import STOP_EVENTS, Event, Mode, describe_event
+from drake_grind.systems.safety_supervisor import (STOP_EVENTS, Event, Mode, describe_event,
+                                                   rate_weights)
 
 __all__ = ["LineBatch", "LineBatchResult", "simulate_line_batch", "AdaptiveImpedanceLaw",
            "CONTROLLER_LAWS", "resolved_kinds", "TRACE_SIGNALS"]
@@ -248,6 +249,12 @@ def _unsupported(batch: LineBatch) -> str | None:
         return (f"approach.mode = 'guarded' in set {guarded[0]}: the supervisor's two-stage "
                 "touch-down is not modelled by the batch engine (approach.mode: controller "
                 "is)" + hint)
+    window = batch.column("safety.force_rate_window").astype(float)
+    mixed = np.flatnonzero(window != window[0])
+    if mixed.size:
+        return (f"safety.force_rate_window = {window[mixed[0]]:g} in set {mixed[0]} and "
+                f"{window[0]:g} in set 0: the batch engine needs one rise-rate window for "
+                "all sets (the other safety.* keys may differ)" + hint)
     for i, k in enumerate(resolved_kinds(batch)):
         if k not in CONTROLLER_LAWS:
             return (f"controller.kind = {k!r} in set {i}: not modelled by the batch engine "
@@ -491,7 +498,8 @@ class _Supervisor:
         self.max_travel = f("approach.max_travel")
         self.retract = b("approach.retract")
         self.any_retract = bool(self.retract.any())
-        self.retract_T = f("approach.retract_speed") * self.T
+        self.retract_speed = f("approach.retract_speed")
+        self.retract_T = self.retract_speed * self.T
         self.retract_distance = f("approach.retract_distance")
         self.program_end = f("duration")
         self.reapproach_T = f("approach.reapproach_speed") * self.T
@@ -513,6 +521,33 @@ class _Supervisor:
         (self.confirm, self.kest, self.xc1, self.fc1, self.glitch,
          self.back) = (zeros.copy() for _ in range(6))
         self.xsurf = np.full(m, math.nan)
+        # the rise-rate check: one window length for the batch (checked), the weights of
+        # each set's period, the buffer of the last accepted forces and its fill
+        self.n_rate = int(f("safety.force_rate_window")[0]) if m else 0
+        h = self.n_rate // 2
+        self.rate_w = [np.asarray(w) for w in zip(*(rate_weights(h, T) for T in self.T))] \
+            if self.n_rate else []
+        self.rate_min = f("safety.force_rate_floor")  # an ideal sensor: sigma = 0
+        self.reaction_time = f("safety.reaction_time")
+        self.rbuf = np.zeros((m, self.n_rate))
+        self.rcount = zeros.copy()
+        self.vret = zeros.copy()  # a rise-rate stop's retract speed (0: retract_speed)
+
+    def rise_rate(self, f_out, watched):
+        """``SafetySupervisor._rise_rate`` for every set: push, then ``(r_1, r_2)``
+        (-inf where the window is not full)."""
+        n = self.n_rate
+        buf = self.rbuf
+        buf[:, :-1] = buf[:, 1:]
+        buf[:, -1] = f_out
+        self.rcount = np.where(watched, np.minimum(self.rcount + 1.0, float(n)), 0.0)
+        h = n // 2
+        r1 = r2 = 0.0
+        for i in range(h):  # the system's order of the sums
+            r1 = r1 + self.rate_w[i] * buf[:, i]
+            r2 = r2 + self.rate_w[i] * buf[:, h + i]
+        full = self.rcount >= n
+        return np.where(full, r1, -np.inf), np.where(full, r2, -np.inf)
 
     def status(self) -> np.ndarray:
         """The ``status`` output ``[mode, events, code, value, stop code, in contact]``."""
@@ -548,7 +583,8 @@ class _Supervisor:
             x_out = x_c if code is None else np.where(code != 0, self.xcmd, x_c)
             return x_out, code, value
         backing = (mode == Mode.RETRACT) | (mode == Mode.STOPPING)
-        back = self.xcmd - self.retract_T
+        back = self.xcmd - (self.retract_T if not self.vret.any()
+                            else np.where(self.vret > 0, self.vret * self.T, self.retract_T))
         back = np.where(self.target > back, self.target, back)  # max(back, target)
         accepted = x_c if code is None else np.where(code != 0, self.xcmd, x_c)
         # the re-approach: held while confirming, back to the surface last seen, then on
@@ -603,11 +639,13 @@ class _Supervisor:
         def event(mask, code, value):
             events.append((mask, code, value))
 
-        def stop(mask, code, value):
+        def stop(mask, code, value, v_retract=None):
             if not mask.any():
                 return
             event(mask, code, value)
             sel = mask & (mode != Mode.STOPPING) & (mode != Mode.STOPPED)
+            if v_retract is not None:
+                self.vret[sel] = v_retract[sel]
             mode[sel] = Mode.STOPPING
             self.stop[sel] = code[sel] if np.ndim(code) else code
             self.stopvalue[sel] = value[sel] if np.ndim(value) else value
@@ -673,6 +711,19 @@ class _Supervisor:
             stop(beyond, np.where(odd, Event.IMPLAUSIBLE, Event.FORCE_LIMIT), f)
         if bad_code is not None:
             stop(bad_code != 0, bad_code, bad_value)
+        if self.n_rate:
+            watched = valid & (f_out > self.contact_force) & (
+                (mode == Mode.FORCE) | (mode == Mode.REAPPROACH) | (mode == Mode.TOUCHDOWN))
+            r1, r2 = self.rise_rate(f_out, watched)
+            with np.errstate(invalid="ignore"):  # -inf - -inf: the window is not full
+                fast = (watched & (r1 > self.rate_min) & (r2 >= r1)
+                        & (f_out + r2 * self.reaction_time > self.force_limit))
+            if fast.any():
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    v = np.where(self.kest > 0, r2 / self.kest - (x - self.xmeas) / self.T,
+                                 0.0)
+                v = np.minimum(np.maximum(self.retract_speed, v), self.max_step / self.T)
+                stop(fast, Event.FORCE_RATE, r2, v)
 
         force_now = mode == Mode.FORCE
         if all_valid and force_now.all():

@@ -32,6 +32,7 @@ class GravityCompensator(LeafSystem):
         output_ports:
         - wrench_compensated
         - normal_force
+        - sensor_zero
 
     Stateless, direct feedthrough, evaluated whenever an output is asked for
     (at the sensor's rate when fed by a sampled sensor)::
@@ -54,6 +55,12 @@ class GravityCompensator(LeafSystem):
     (the robot's own signals) raises ``ValueError`` naming the port and time.
     With ``model=None`` the reading passes through uncompensated (to show what
     compensation buys).
+
+    ``sensor_zero`` is 1 while the raw wrench is exactly zero on every channel and the
+    model carries a tool (``G > 0``), else 0: a sensor carrying the tool's weight cannot
+    read that (a dead amplifier or a zeroed data stream can), and after compensation such
+    a reading is minus the tool's weight, which moves with the pose; the safety
+    supervisor holds on it and stops with ``sensor stuck (reads zero)``.
 
     With ``inertia=True`` (beyond the paper) an input ``tool_acceleration_S``
     (the tool's acceleration in S, m/s^2, gravity not included, e.g. from the
@@ -85,6 +92,12 @@ class GravityCompensator(LeafSystem):
         self._normal_out = self.DeclareVectorOutputPort(
             "normal_force", 1, self._calc_normal,
             prerequisites_of_calc={self._wrench_out.cache_entry().ticket()})
+        loaded = model is not None and model.weight > 0.0
+        self._zero_out = self.DeclareVectorOutputPort(
+            "sensor_zero", 1,
+            (lambda c, o: o.SetAtIndex(0, float(not any(self._wrench_port.Eval(c).tolist()))))
+            if loaded else (lambda c, o: o.SetAtIndex(0, 0.0)),
+            prerequisites_of_calc={self._wrench_port.ticket()})
 
     # Port getters (Drake style: never reach a port by index).
     def get_wrench_measured_input_port(self):
@@ -102,6 +115,11 @@ class GravityCompensator(LeafSystem):
 
     def get_normal_force_output_port(self):
         return self._normal_out
+
+    def get_sensor_zero_output_port(self):
+        """1 while the raw wrench is exactly zero on every channel with a tool on the
+        sensor (``G > 0``), else 0."""
+        return self._zero_out
 
     @property
     def model(self) -> ToolGravityModel | None:

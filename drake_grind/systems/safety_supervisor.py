@@ -11,7 +11,8 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from drake_grind.config import ApproachConfig, SafetyConfig
 
 __all__ = ["SafetySupervisor", "Mode", "Event", "EVENT_MESSAGES", "STOP_EVENTS",
-           "describe_event", "SATURATED_CHANNELS"]
+           "describe_event", "SATURATED_CHANNELS", "RATE_MODES", "rate_weights",
+           "rate_threshold"]
 
 
 class Mode:
@@ -54,6 +55,9 @@ class Event:
     HANDOVER = 18
     SENSOR_STUCK = 19
     IMPLAUSIBLE = 20
+    SENSOR_ZERO = 21
+    SENSOR_ZERO_STUCK = 22
+    FORCE_RATE = 23
 
 
 #: Message of each event; ``{v}`` is the event's value (SI).
@@ -81,18 +85,38 @@ EVENT_MESSAGES = {
     Event.IMPLAUSIBLE: "sensor reading implausible: {v:.4g} N, far above what the tool's "
                        "position implies (a stuck or dead sensor, or the part moved or "
                        "stiffened)",
+    Event.SENSOR_ZERO: "sensor reads an exact zero (a loaded sensor cannot): hold",
+    Event.SENSOR_ZERO_STUCK: "sensor stuck (reads zero for {v:.3g} s)",
+    Event.FORCE_RATE: "force rising faster than the controller can follow: {v:.0f} N/s",
 }
 
 #: Events that stop the run (retract, then end with ``stopped: <reason>``).
 STOP_EVENTS = frozenset({Event.FORCE_LIMIT, Event.SENSOR_LOST, Event.SATURATED,
                          Event.COMMAND_NONFINITE, Event.COMMAND_STEP, Event.COMMAND_OFFSET,
-                         Event.NO_CONTACT, Event.SENSOR_STUCK, Event.IMPLAUSIBLE})
+                         Event.NO_CONTACT, Event.SENSOR_STUCK, Event.IMPLAUSIBLE,
+                         Event.SENSOR_ZERO_STUCK, Event.FORCE_RATE})
 
 
 #: The channel a sensor's ``saturated`` output names while clipped: the 6-axis F/T sensor's
 #: ``[F; tau]`` (1 to 6) and the 1-D sensor's normal force (7).
 SATURATED_CHANNELS = {1: "F_x", 2: "F_y", 3: "F_z", 4: "tau_x", 5: "tau_y", 6: "tau_z",
                       7: "the normal force"}
+
+
+def rate_weights(n: int, period: float) -> list[float]:
+    """Weights ``w`` of the least-squares slope of ``n`` samples ``period`` apart:
+    ``r = sum_i w_i f_i``, N/s, with ``w_i = (i - (n - 1) / 2) / (S_xx T)`` and
+    ``S_xx = n (n^2 - 1) / 12``."""
+    sxx = n * (n * n - 1) / 12.0
+    return [(i - (n - 1) / 2.0) / (sxx * period) for i in range(n)]
+
+
+def rate_threshold(floor: float, noise_sigmas: float, sigma: float, n: int,
+                   period: float) -> float:
+    """``r_min``, N/s: the smallest rise rate acted on, ``max(floor, noise_sigmas
+    sigma_r)``, with ``sigma_r = sigma sqrt(12 / (n (n^2 - 1))) / T`` the standard
+    deviation of an ``n``-sample least-squares slope of white noise ``sigma`` (N)."""
+    return max(floor, noise_sigmas * sigma * math.sqrt(12.0 / (n * (n * n - 1))) / period)
 
 
 def describe_event(code: int, value: float) -> str:
@@ -108,8 +132,11 @@ def describe_event(code: int, value: float) -> str:
 # Indices of the main state group.
 (_MODE, _XCMD, _FGOOD, _FPREV, _REJECT, _INVALID, _STALE, _LOW, _EVENTS, _CODE, _VALUE,
  _STOP, _CONTACT, _SEQ, _TRAVEL, _TARGET, _EXPECT, _XCPREV, _STOPVALUE, _FRAW,
- _XMEAS, _CONFIRM, _XSURF, _KEST, _XC1, _FC1, _GLITCH, _BACK) = range(28)
-_N_STATE = 28
+ _XMEAS, _CONFIRM, _XSURF, _KEST, _XC1, _FC1, _GLITCH, _BACK, _RCOUNT, _VRET) = range(30)
+#: The last ``force_rate_window`` accepted forces follow the named entries.
+_RBUF = 30
+#: Modes whose force the rise-rate check watches.
+RATE_MODES = (Mode.FORCE, Mode.TOUCHDOWN, Mode.REAPPROACH)
 #: Smallest speed factor of the touch-down (it slows as the force nears its target).
 TOUCHDOWN_MIN_FACTOR = 0.25
 
@@ -126,6 +153,7 @@ class SafetySupervisor(LeafSystem):
         - position_command
         - saturated (optional)
         - sample_counter (optional)
+        - sensor_zero (optional)
         output_ports:
         - force_filtered
         - position_command
@@ -148,6 +176,10 @@ class SafetySupervisor(LeafSystem):
                  reading bit-identical for stale_samples periods while new samples
                  arrive (value_stale_check: a sensor with noise never repeats)
                                       -> hold; at sensor_timeout stop: sensor stuck
+                 sensor_zero flag (the raw wrench exactly zero on every channel with a
+                 tool on the sensor, which a loaded sensor cannot read, whatever its
+                 noise)              -> hold; at sensor_timeout stop: sensor stuck
+                                         (reads zero)
                  |f - f_good| > spike_step, f <= force_limit, in touch-down or force
                  control                 -> the last good sample, up to max_reject_samples
                  saturated flag, or f > force_limit after a jump > spike_step
@@ -159,6 +191,19 @@ class SafetySupervisor(LeafSystem):
                                          it came by a jump and the position implies less
                                          than half of it, f_i = k_s (x - x_s) < f / 2 and
                                          f - f_i > spike_step
+        rate:    in touch-down, force control and re-approach, over the last
+                 N = force_rate_window accepted samples above f_c (emptied in any
+                 other mode, below f_c or on an invalid sample), r_1, r_2 the
+                 least-squares slopes of its older and newer halves; stop when
+                     r_1 > r_min = max(force_rate_floor, noise_sigmas sigma_r),
+                     r_2 >= r_1 (the rise is not slowing: the controller does not
+                     follow), and f + r_2 reaction_time > force_limit,
+                     sigma_r = sigma sqrt(12 / (n (n^2 - 1))) / T,  n = N / 2
+                 (a one-sample jump, the paper's position step, lies in one half: it is
+                 not a rate; an impact the controller brakes slows down)
+                 ("force rising faster than the controller can follow"); that stop
+                 retracts at v = min(max(retract_speed, r_2 / k_s - dx/dt),
+                 max_command_step / T), faster than the surface comes (k_s known)
         command: in force control, non-finite, |x_c - x_c_prev| > max_command_step or
                  |x_c - x| > max_command_offset -> the last command is held, then stop
         modes:   approach (guarded): x_out += v T, v = speed until standoff before the
@@ -235,14 +280,20 @@ class SafetySupervisor(LeafSystem):
                           else approach.touchdown_fraction * float(f_d))
         self._slow_from = (math.inf if surface_hint is None
                            else float(surface_hint) - approach.standoff)
+        n_rate = int(safety.force_rate_window)
+        self._n_rate = n_rate
+        self._rate_w = rate_weights(n_rate // 2, self._T) if n_rate else []
+        self._rate_min = (rate_threshold(safety.force_rate_floor, approach.noise_sigmas,
+                                         sigma, n_rate // 2, self._T) if n_rate else math.inf)
         self._force_port = self.DeclareVectorInputPort("force_measured", 1)
         self._x_port = self.DeclareVectorInputPort("position_measured", 1)
         self._cmd_port = self.DeclareVectorInputPort("position_command", 1)
         self._sat_port = self.DeclareVectorInputPort("saturated", 1)
         self._seq_port = self.DeclareVectorInputPort("sample_counter", 1)
+        self._zero_port = self.DeclareVectorInputPort("sensor_zero", 1)
         guarded = approach.mode == "guarded"
         x0 = float(initial_position)
-        s0 = np.zeros(_N_STATE)
+        s0 = np.zeros(_RBUF + n_rate)
         s0[_MODE] = Mode.APPROACH if guarded else Mode.FORCE
         s0[_XCMD] = x0
         s0[_XMEAS] = x0
@@ -254,7 +305,7 @@ class SafetySupervisor(LeafSystem):
         self._status = self.DeclareDiscreteState(np.array([s0[_MODE], 0, 0, 0, 0, 0.0]))
         self.DeclarePeriodicDiscreteUpdateEvent(self._T, 0.0, self._update)
         force_dep = {self.xd_ticket(), self._force_port.ticket(), self._sat_port.ticket(),
-                     self._seq_port.ticket()}
+                     self._seq_port.ticket(), self._zero_port.ticket()}
         self._force_out = self.DeclareVectorOutputPort(
             "force_filtered", 1, self._calc_force, prerequisites_of_calc=force_dep)
         self._cmd_out = self.DeclareVectorOutputPort(
@@ -278,6 +329,12 @@ class SafetySupervisor(LeafSystem):
 
     def get_sample_counter_input_port(self):
         return self._seq_port
+
+    def get_sensor_zero_input_port(self):
+        """Optional: 1 while the raw wrench reads an exact zero on every channel with a
+        tool on the sensor (:class:`~drake_grind.systems.gravity_compensator.GravityCompensator`'s
+        ``sensor_zero``), which a loaded sensor cannot read."""
+        return self._zero_port
 
     def get_force_filtered_output_port(self):
         return self._force_out
@@ -309,6 +366,11 @@ class SafetySupervisor(LeafSystem):
         """``f_l``: the force below which contact is lost, N."""
         return self._f_loss
 
+    @property
+    def rate_threshold(self) -> float:
+        """``r_min``: the smallest rise rate the rate check acts on, N/s (inf: off)."""
+        return self._rate_min
+
     def mode(self, context) -> int:
         """The current :class:`Mode` in ``context`` (the supervisor's own context)."""
         return int(context.get_discrete_state(self._main).GetAtIndex(_MODE))
@@ -322,9 +384,11 @@ class SafetySupervisor(LeafSystem):
             else 0.0
         seq = float(self._seq_port.Eval(context)[0]) if self._seq_port.HasValue(context) \
             else None
-        return f, sat, seq
+        zero = (self._zero_port.HasValue(context)
+                and float(self._zero_port.Eval(context)[0]) > 0.0)
+        return f, sat, seq, zero
 
-    def _classify(self, s, f, seq, sat=0.0):
+    def _classify(self, s, f, seq, sat=0.0, zero=False):
         """``(f_out, valid, finite, stale_count, reject, glitch, stuck)`` of a sample
         against state ``s``; ``reject`` is the jump when the sample is held back (a spike,
         or with ``glitch`` a jump beyond the limits), else None; ``stuck``: the reading
@@ -339,7 +403,7 @@ class SafetySupervisor(LeafSystem):
         repeated = no_new_sample or (self._value_stale and finite and f == s[_FRAW])
         stale_count = s[_STALE] + 1 if repeated else 0.0
         stuck = (not no_new_sample) and repeated and stale_count >= sf.stale_samples
-        valid = finite and not corrupt and stale_count < sf.stale_samples
+        valid = finite and not corrupt and not zero and stale_count < sf.stale_samples
         if not valid:
             return s[_FGOOD], False, finite and not corrupt, stale_count, None, False, stuck
         if math.isfinite(s[_FPREV]):
@@ -382,13 +446,14 @@ class SafetySupervisor(LeafSystem):
             factor = max(TOUCHDOWN_MIN_FACTOR, 1.0 - s[_FGOOD] / ft)
             return s[_XCMD] + ap.final_speed * factor * T, None
         if mode in (Mode.RETRACT, Mode.STOPPING):
-            return max(s[_XCMD] - ap.retract_speed * T, s[_TARGET]), None
+            v = s[_VRET] if s[_VRET] > 0.0 else ap.retract_speed
+            return max(s[_XCMD] - v * T, s[_TARGET]), None
         return s[_XCMD], None  # HOLD, STOPPED, DONE
 
     def _calc_force(self, context, output):
         s = context.get_discrete_state(self._main).value().tolist()  # floats index cheaply
-        f, sat, seq = self._sample(context)
-        output.SetAtIndex(0, self._classify(s, f, seq, sat)[0])
+        f, sat, seq, zero = self._sample(context)
+        output.SetAtIndex(0, self._classify(s, f, seq, sat, zero)[0])
 
     def _calc_command(self, context, output):
         s = context.get_discrete_state(self._main).value().tolist()
@@ -400,12 +465,34 @@ class SafetySupervisor(LeafSystem):
             return math.inf
         return max(s[_KEST] * (x - s[_XSURF]), 0.0)
 
+    def _rise_rate(self, s, f, watched: bool) -> tuple[float, float]:
+        """Push ``f`` into the window (``watched``; else empty it) and return the rise
+        rates ``(r_1, r_2)`` of its older and newer halves, N/s (-inf until the window is
+        full)."""
+        n = self._n_rate
+        if not n:
+            return -math.inf, -math.inf
+        if not watched:
+            s[_RCOUNT] = 0.0
+            return -math.inf, -math.inf
+        s[_RBUF:_RBUF + n - 1] = s[_RBUF + 1:_RBUF + n]
+        s[_RBUF + n - 1] = f
+        s[_RCOUNT] = min(s[_RCOUNT] + 1.0, float(n))
+        if s[_RCOUNT] < n:
+            return -math.inf, -math.inf
+        w, h = self._rate_w, n // 2
+        r1 = r2 = 0.0
+        for i in range(h):  # in this order in the batch engine too
+            r1 += w[i] * s[_RBUF + i]
+            r2 += w[i] * s[_RBUF + h + i]
+        return r1, r2
+
     # -- the update ----------------------------------------------------------------------
 
     def _update(self, context, discrete_state):
         sf, ap, T = self._safety, self._approach, self._T
         s = context.get_discrete_state(self._main).value().tolist()  # floats: cheap to index
-        f, sat, seq = self._sample(context)
+        f, sat, seq, zero = self._sample(context)
         x = float(self._x_port.Eval(context)[0])
         x_c = float(self._cmd_port.Eval(context)[0])
         t = context.get_time()
@@ -424,7 +511,7 @@ class SafetySupervisor(LeafSystem):
 
         # The sensor's sample.
         f_out, valid, finite, s[_STALE], jump, held_glitch, stuck = \
-            self._classify(s, f, seq, sat)
+            self._classify(s, f, seq, sat, zero)
         if seq is not None:
             s[_SEQ] = seq
         s[_FRAW] = f
@@ -446,7 +533,7 @@ class SafetySupervisor(LeafSystem):
         else:
             s[_INVALID] += 1
 
-        def stop(code, v):
+        def stop(code, v, v_retract=0.0):
             nonlocal mode
             events.append((code, v))
             if mode not in (Mode.STOPPING, Mode.STOPPED):
@@ -454,6 +541,7 @@ class SafetySupervisor(LeafSystem):
                 s[_STOP], s[_STOPVALUE] = code, v
                 s[_XCMD] = x
                 s[_TARGET] = x - ap.retract_distance
+                s[_VRET] = v_retract
 
         def resume():
             """Back under force control if in contact (or if the controller approaches)."""
@@ -480,6 +568,12 @@ class SafetySupervisor(LeafSystem):
                 return Mode.FORCE
             return Mode.TOUCHDOWN
 
+        def lost_reason():
+            """Why a sensor invalid for sensor_timeout stops the run."""
+            if zero:
+                return Event.SENSOR_ZERO_STUCK, s[_INVALID] * T
+            return (Event.SENSOR_STUCK, f) if stuck else (Event.SENSOR_LOST, s[_INVALID] * T)
+
         # Limits: every mode, on the raw reading (a clipped one says why it is wrong);
         # a jump to beyond them is held once (a glitch), not acted on.
         if held_glitch:
@@ -494,25 +588,32 @@ class SafetySupervisor(LeafSystem):
                 stop(Event.FORCE_LIMIT, f)
         if bad is not None:
             stop(*bad)
+        r1, r2 = self._rise_rate(s, f_out, valid and mode in RATE_MODES
+                                 and f_out > self._f_contact)
+        if (r1 > self._rate_min and r2 >= r1 and mode in RATE_MODES
+                and f_out + r2 * sf.reaction_time > sf.force_limit):
+            # retract faster than the surface comes: r_2 / k_s - dx/dt (known k_s)
+            v = (r2 / s[_KEST] - (x - s[_XMEAS]) / T) if s[_KEST] > 0.0 else 0.0
+            stop(Event.FORCE_RATE, r2,
+                 min(max(ap.retract_speed, v), sf.max_command_step / T))
 
         contact_now = valid and f_out > self._f_contact
         low_now = valid and f_out < self._f_loss
         if mode in (Mode.FORCE, Mode.APPROACH, Mode.REAPPROACH, Mode.TOUCHDOWN) \
                 and not valid:
             if s[_INVALID] * T >= sf.sensor_timeout:
-                stop(*((Event.SENSOR_STUCK, f) if stuck else
-                       (Event.SENSOR_LOST, s[_INVALID] * T)))
+                stop(*lost_reason())
             else:
                 mode = Mode.HOLD
-                events.append((Event.SENSOR_STALE, s[_STALE]) if finite
+                events.append((Event.SENSOR_ZERO, f) if zero
+                              else (Event.SENSOR_STALE, s[_STALE]) if finite
                               else (Event.SENSOR_INVALID, f))
         elif mode == Mode.HOLD:
             if valid:
                 mode = resume()
                 events.append((Event.SENSOR_BACK, f))
             elif s[_INVALID] * T >= sf.sensor_timeout:
-                stop(*((Event.SENSOR_STUCK, f) if stuck else
-                       (Event.SENSOR_LOST, s[_INVALID] * T)))
+                stop(*lost_reason())
         elif mode in (Mode.APPROACH, Mode.REAPPROACH):
             if s[_BACK] > 0 and x_out <= s[_XSURF]:
                 s[_BACK] = 0.0

@@ -243,6 +243,9 @@ def test_bad_keys_and_values_are_one_clear_error(values, match):
      r"approach.mode = 'guarded' in set 1: the supervisor's two-stage touch-down is not "
      r"modelled by the batch engine.*--engine drake"),
     (["controller.kind=pi-force"], {}, r"controller.kind = 'pi-force' in set 0"),
+    ([], {"safety.force_rate_window": [20, 0]},
+     r"safety.force_rate_window = 0 in set 1 and 20 in set 0: the batch engine needs one "
+     r"rise-rate window"),
 ])
 def test_what_the_batch_does_not_model_is_refused(overrides, values, match):
     batch = LineBatch(load_scenario("position-step", overrides), values)
