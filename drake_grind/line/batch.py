@@ -50,7 +50,7 @@ from drake_grind.models.discretise import second_order_zoh
 from drake_grind.running import END_TIME_SLACK
 from drake_grind.scenario_keys import coerce_value, get_value, key_allows_none, key_type, set_value
 from drake_grind.systems.safety_supervisor import (STOP_EVENTS, Event, Mode, describe_event,
-                                                   rate_weights)
+                                                   RATE_SUSTAINED, rate_weights)
 
 __all__ = ["LineBatch", "LineBatchResult", "simulate_line_batch", "AdaptiveImpedanceLaw",
            "CONTROLLER_LAWS", "resolved_kinds", "TRACE_SIGNALS"]
@@ -716,7 +716,7 @@ class _Supervisor:
                 (mode == Mode.FORCE) | (mode == Mode.REAPPROACH) | (mode == Mode.TOUCHDOWN))
             r1, r2 = self.rise_rate(f_out, watched)
             with np.errstate(invalid="ignore"):  # -inf - -inf: the window is not full
-                fast = (watched & (r1 > self.rate_min) & (r2 >= r1)
+                fast = (watched & (r1 > self.rate_min) & (r2 >= RATE_SUSTAINED * r1)
                         & (f_out + r2 * self.reaction_time > self.force_limit))
             if fast.any():
                 with np.errstate(divide="ignore", invalid="ignore"):

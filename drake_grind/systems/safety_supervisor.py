@@ -11,7 +11,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from drake_grind.config import ApproachConfig, SafetyConfig
 
 __all__ = ["SafetySupervisor", "Mode", "Event", "EVENT_MESSAGES", "STOP_EVENTS",
-           "describe_event", "SATURATED_CHANNELS", "RATE_MODES", "rate_weights",
+           "describe_event", "SATURATED_CHANNELS", "RATE_MODES", "RATE_SUSTAINED", "rate_weights",
            "rate_threshold"]
 
 
@@ -135,6 +135,9 @@ def describe_event(code: int, value: float) -> str:
  _XMEAS, _CONFIRM, _XSURF, _KEST, _XC1, _FC1, _GLITCH, _BACK, _RCOUNT, _VRET) = range(30)
 #: The last ``force_rate_window`` accepted forces follow the named entries.
 _RBUF = 30
+#: The rise rate is sustained (not braked by the controller) while its newer half's slope
+#: is at least this share of its older half's.
+RATE_SUSTAINED = 0.8
 #: Modes whose force the rise-rate check watches.
 RATE_MODES = (Mode.FORCE, Mode.TOUCHDOWN, Mode.REAPPROACH)
 #: Smallest speed factor of the touch-down (it slows as the force nears its target).
@@ -196,8 +199,8 @@ class SafetySupervisor(LeafSystem):
                  other mode, below f_c or on an invalid sample), r_1, r_2 the
                  least-squares slopes of its older and newer halves; stop when
                      r_1 > r_min = max(force_rate_floor, noise_sigmas sigma_r),
-                     r_2 >= r_1 (the rise is not slowing: the controller does not
-                     follow), and f + r_2 reaction_time > force_limit,
+                     r_2 >= 0.8 r_1 (the rise is not slowing: the controller does not
+                     follow; RATE_SUSTAINED), and f + r_2 reaction_time > force_limit,
                      sigma_r = sigma sqrt(12 / (n (n^2 - 1))) / T,  n = N / 2
                  (a one-sample jump, the paper's position step, lies in one half: it is
                  not a rate; an impact the controller brakes slows down)
@@ -590,7 +593,7 @@ class SafetySupervisor(LeafSystem):
             stop(*bad)
         r1, r2 = self._rise_rate(s, f_out, valid and mode in RATE_MODES
                                  and f_out > self._f_contact)
-        if (r1 > self._rate_min and r2 >= r1 and mode in RATE_MODES
+        if (r1 > self._rate_min and r2 >= RATE_SUSTAINED * r1 and mode in RATE_MODES
                 and f_out + r2 * sf.reaction_time > sf.force_limit):
             # retract faster than the surface comes: r_2 / k_s - dx/dt (known k_s)
             v = (r2 / s[_KEST] - (x - s[_XMEAS]) / T) if s[_KEST] > 0.0 else 0.0
