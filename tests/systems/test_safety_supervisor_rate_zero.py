@@ -180,10 +180,10 @@ def test_a_zero_raw_reading_holds_then_stops_as_stuck(noise):
     _contact(d)
     n = round(d.sup.safety.sensor_timeout / T)  # 50 samples held
     for k in range(n - 1):
-        _zero_step(d, -35.5 + 1e-4 * k, 1.0)  # minus the weight, moving with the pose
+        _zero_step(d, 35.5 + 1e-4 * k, 1.0)  # the weight, compensated: moves with the pose
         assert d.mode == Mode.HOLD and d.engaged == 0.0
     assert d.status[2] == Event.SENSOR_ZERO
-    _zero_step(d, -35.5, 1.0)
+    _zero_step(d, 35.5, 1.0)
     assert d.mode == Mode.STOPPING and d.status[4] == Event.SENSOR_ZERO_STUCK
     assert describe_event(d.status[4], d.status[3]) == "sensor stuck (reads zero for 0.05 s)"
 
@@ -192,19 +192,21 @@ def test_a_zero_reading_that_ends_in_time_resumes():
     d = Driver()
     _in_contact(d)
     for _ in range(10):
-        _zero_step(d, -35.5, 1.0)
+        _zero_step(d, 35.5, 1.0)
     assert d.mode == Mode.HOLD
     _zero_step(d, 5.0, 0.0)
     assert d.mode == Mode.FORCE and Event.SENSOR_BACK in d.events()
 
 
-def test_a_negative_reading_without_the_flag_is_not_stuck():
-    # the same compensated value, the raw wrench not zero: not a zero reading
+def test_the_same_reading_without_the_flag_is_not_stuck():
+    # the compensated 35.5 N with a raw wrench that is not zero: a jump beyond the limit
+    # (held once, then stopped as before), not a zero reading
     d = Driver()
     _in_contact(d)
-    for _ in range(100):
-        _zero_step(d, -35.5, 0.0)
-    assert Event.SENSOR_ZERO not in d.events() and Event.SENSOR_ZERO_STUCK not in d.events()
+    for _ in range(3):
+        _zero_step(d, 35.5, 0.0)
+    assert d.status[4] in (Event.FORCE_LIMIT, Event.IMPLAUSIBLE)
+    assert Event.SENSOR_ZERO not in d.events()
 
 
 # -- the compensator's flag ---------------------------------------------------------------
