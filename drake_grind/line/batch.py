@@ -44,13 +44,22 @@ from collections.abc import Callable
 import numpy as np
 
 from drake_grind.config import LineScenario
-from drake_grind.metrics import (approach_speed_max_columns, line_metrics_columns,
-                                 program_contact_metrics)
+from drake_grind.metrics import (
+    approach_speed_max_columns,
+    line_metrics_columns,
+    program_contact_metrics,
+)
 from drake_grind.models.discretise import second_order_zoh
 from drake_grind.running import END_TIME_SLACK
 from drake_grind.scenario_keys import coerce_value, get_value, key_allows_none, key_type, set_value
-from drake_grind.systems.safety_supervisor import (STOP_EVENTS, Event, Mode, describe_event,
-                                                   RATE_SUSTAINED, rate_weights)
+from drake_grind.systems.safety_supervisor import (
+    RATE_SUSTAINED,
+    STOP_EVENTS,
+    Event,
+    Mode,
+    describe_event,
+    rate_weights,
+)
 
 __all__ = ["LineBatch", "LineBatchResult", "simulate_line_batch", "AdaptiveImpedanceLaw",
            "CONTROLLER_LAWS", "resolved_kinds", "TRACE_SIGNALS"]
@@ -525,8 +534,8 @@ class _Supervisor:
         # each set's period, the buffer of the last accepted forces and its fill
         self.n_rate = int(f("safety.force_rate_window")[0]) if m else 0
         h = self.n_rate // 2
-        self.rate_w = [np.asarray(w) for w in zip(*(rate_weights(h, T) for T in self.T))] \
-            if self.n_rate else []
+        per_set = [rate_weights(h, T) for T in self.T.tolist()] if self.n_rate else []
+        self.rate_w = [np.asarray(w) for w in zip(*per_set, strict=True)]
         self.rate_min = f("safety.force_rate_floor")  # an ideal sensor: sigma = 0
         self.reaction_time = f("safety.reaction_time")
         self.rbuf = np.zeros((m, self.n_rate))

@@ -278,3 +278,24 @@ def test_metrics_of_a_set_that_never_touches():
     _assert_metrics(result.metrics(0), d.metrics, "no contact")
     assert result.metrics(0)["t_first_contact_s"] is None
     assert math.isnan(result.columns["settling_time_contact_s"][1])
+
+
+def test_the_rise_rate_stop_equals_drake():
+    # the surface ramps 3 mm towards the tool at 50 mm/s from 0.5 s (30 steps of 0.1 mm,
+    # 1.5 N each): with the default reaction time the rise-rate check stops; with 0.1 ms it
+    # does not predict the limit and the force limit stops
+    steps = "[" + ", ".join(f"{{time: {0.5 + 0.002 * i:.6f}, value: {0.010 - 1e-4 * (i + 1):.6f}}}"
+                            for i in range(30)) + "]"
+    base = load_scenario("position-step", ["duration=1.0", "environment.x_e_steps=" + steps])
+    batch = LineBatch(base, {"safety.reaction_time": [0.03, 1e-4]})
+    result = simulate_line_batch(batch, traces=True)
+    status = result.columns["status"]
+    assert status[0].startswith("stopped: force rising faster than the controller can follow")
+    assert status[1].startswith("stopped: force limit exceeded")
+    for i in range(2):
+        d = simulate_line(batch.scenario(i))
+        trace = result.trace(i)
+        assert result.lengths[i] == d.t.size
+        _assert_traces(trace, {s: getattr(d, s) for s in SIGNALS}, status[i])
+        np.testing.assert_allclose(trace["status"], d.status, rtol=RTOL, atol=0)
+        _assert_metrics(result.metrics(i), d.metrics, status[i])

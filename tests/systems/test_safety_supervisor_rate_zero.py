@@ -10,8 +10,14 @@ from drake_grind.config import SafetyConfig
 from drake_grind.models.gravity import ToolGravityModel
 from drake_grind.systems.gravity_compensator import GravityCompensator
 from drake_grind.systems.safety_supervisor import (
-    RATE_SUSTAINED, Event, Mode, describe_event, rate_threshold, rate_weights)
-from tests.systems.test_safety_supervisor import T, Driver, _in_contact
+    RATE_SUSTAINED,
+    Event,
+    Mode,
+    describe_event,
+    rate_threshold,
+    rate_weights,
+)
+from tests.systems.test_safety_supervisor import Driver, T, _in_contact
 
 # -- the slope and its threshold (closed forms) -----------------------------------------
 
@@ -20,7 +26,7 @@ from tests.systems.test_safety_supervisor import T, Driver, _in_contact
 def test_the_weights_give_the_slope_of_a_line(n):
     w = rate_weights(n, T)
     f = [3.0 + 250.0 * T * i for i in range(n)]  # 250 N/s from 3 N
-    np.testing.assert_allclose(sum(wi * fi for wi, fi in zip(w, f)), 250.0, rtol=1e-9)
+    np.testing.assert_allclose(sum(wi * fi for wi, fi in zip(w, f, strict=True)), 250.0, rtol=1e-9)
     np.testing.assert_allclose(sum(w), 0.0, atol=1e-9)  # a constant has no slope
 
 
