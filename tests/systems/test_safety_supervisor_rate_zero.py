@@ -237,3 +237,21 @@ def test_no_tool_model_no_zero_flag():
     comp.get_wrench_measured_input_port().FixValue(ctx, [0.0] * 6)
     comp.get_sensor_abc_input_port().FixValue(ctx, [0.0, 0.0, 0.0])
     assert comp.get_sensor_zero_output_port().Eval(ctx)[0] == 0.0
+
+
+@pytest.mark.parametrize("rate", [500.0, 300.0])
+def test_a_rate_stop_retracts_faster_than_the_surface_comes(rate):
+    # contact at 5 N at 10 mm, then 11.5 N at 10.4 mm: k_s = 6.5 / 0.0004 = 16250 N/m; the
+    # tool held there while the force rises at `rate`: the surface comes at rate / k_s
+    d = Driver(SafetyConfig(spike_step=100.0))
+    _in_contact(d)
+    x = 0.0104
+    d.step(11.5, x, x)
+    f = 11.5
+    while d.mode == Mode.FORCE and f < 21.9:
+        f += rate * T
+        d.step(f, x, x)
+    assert d.status[4] == Event.FORCE_RATE
+    v = max(d.sup.approach.retract_speed, d.status[3] / 16250.0)  # 30.8 or 25 mm/s
+    assert bool(v > d.sup.approach.retract_speed) is (rate == 500.0)
+    np.testing.assert_allclose(d.command(x), x - v * T, rtol=0, atol=1e-9 * T)
