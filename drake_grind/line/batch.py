@@ -50,6 +50,7 @@ from drake_grind.metrics import (
     program_contact_metrics,
 )
 from drake_grind.models.discretise import second_order_zoh
+from drake_grind.models.force_rate import rate_weights
 from drake_grind.running import END_TIME_SLACK
 from drake_grind.scenario_keys import coerce_value, get_value, key_allows_none, key_type, set_value
 from drake_grind.systems.safety_supervisor import (
@@ -58,7 +59,6 @@ from drake_grind.systems.safety_supervisor import (
     Event,
     Mode,
     describe_event,
-    rate_weights,
 )
 
 __all__ = ["LineBatch", "LineBatchResult", "simulate_line_batch", "AdaptiveImpedanceLaw",

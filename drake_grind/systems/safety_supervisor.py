@@ -9,10 +9,10 @@ import numpy as np
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_grind.config import ApproachConfig, SafetyConfig
+from drake_grind.models.force_rate import rate_threshold, rate_weights
 
 __all__ = ["SafetySupervisor", "Mode", "Event", "EVENT_MESSAGES", "STOP_EVENTS",
-           "describe_event", "SATURATED_CHANNELS", "RATE_MODES", "RATE_SUSTAINED", "rate_weights",
-           "rate_threshold"]
+           "describe_event", "SATURATED_CHANNELS", "RATE_MODES", "RATE_SUSTAINED"]
 
 
 class Mode:
@@ -101,22 +101,6 @@ STOP_EVENTS = frozenset({Event.FORCE_LIMIT, Event.SENSOR_LOST, Event.SATURATED,
 #: ``[F; tau]`` (1 to 6) and the 1-D sensor's normal force (7).
 SATURATED_CHANNELS = {1: "F_x", 2: "F_y", 3: "F_z", 4: "tau_x", 5: "tau_y", 6: "tau_z",
                       7: "the normal force"}
-
-
-def rate_weights(n: int, period: float) -> list[float]:
-    """Weights ``w`` of the least-squares slope of ``n`` samples ``period`` apart:
-    ``r = sum_i w_i f_i``, N/s, with ``w_i = (i - (n - 1) / 2) / (S_xx T)`` and
-    ``S_xx = n (n^2 - 1) / 12``."""
-    sxx = n * (n * n - 1) / 12.0
-    return [(i - (n - 1) / 2.0) / (sxx * period) for i in range(n)]
-
-
-def rate_threshold(floor: float, noise_sigmas: float, sigma: float, n: int,
-                   period: float) -> float:
-    """``r_min``, N/s: the smallest rise rate acted on, ``max(floor, noise_sigmas
-    sigma_r)``, with ``sigma_r = sigma sqrt(12 / (n (n^2 - 1))) / T`` the standard
-    deviation of an ``n``-sample least-squares slope of white noise ``sigma`` (N)."""
-    return max(floor, noise_sigmas * sigma * math.sqrt(12.0 / (n * (n * n - 1))) / period)
 
 
 def describe_event(code: int, value: float) -> str:
