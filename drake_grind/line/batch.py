@@ -20,14 +20,16 @@ What is modelled, per set (every field may differ between sets):
   (stop and retract), spike rejection and a jump taken as real, the command checks
   (non-finite, step, offset: stop), a non-finite reading (hold, sensor lost), the
   guarded approach and its travel limit, contact detection, contact loss and
-  re-approach, and the retract at the program's end (``approach.retract``); a set ends
+  re-approach, the rise-rate check (``safety.force_rate_window``, one window length for
+  all sets), and the retract at the program's end (``approach.retract``); a set ends
   when the supervisor ends it, as in Drake (``stopped: <reason>``);
 * a non-finite measurement at the controller ends the set as ``failed at t = ...``,
   as the Drake controller's check does.
 
 What is refused, with one line naming the field (run those through Drake,
 ``--engine drake``): a non-ideal force sensor (bias, noise, quantisation: the sensor
-system and its sample counter are not modelled) and injected faults.
+system and its sample counter are not modelled), injected faults, and sets that differ in
+``safety.force_rate_window``.
 
 The controller law is one class; a new controller kind is one more class with the same
 four methods, registered in :data:`CONTROLLER_LAWS`.
