@@ -224,9 +224,29 @@ def safety_metrics(t, force, position, status, *, run_status: str, final=None) -
     if handover is None and status is not None and len(status) \
             and np.asarray(status)[0, 0] != 1:  # guarded, without a touch-down
         handover = next((e["t_s"] for e in events if e["event"] == Event.CONTACT), None)
-    return {"status": run_status, "safety_events": len(events), "safety_event_log": events,
+    return {"status": _stopped_status(run_status, status, final, events),
+            "safety_events": len(events), "safety_event_log": events,
             "approach_speed_max_mm_per_s": None if v is None else 1e3 * v,
             "t_handover_s": handover}
+
+
+def _stopped_status(run_status: str, status, final, events) -> str:
+    """``run_status``, unless the supervisor had decided a stop that the run's end cut
+    short (it was still retracting when the duration was reached): then the stop,
+    ``stopped: <reason> (still retracting at the end)``. A stop is a stop whether or not
+    its retract finished."""
+    if run_status != "completed" or status is None or not len(status):
+        return run_status
+    row = final[1] if final is not None else np.asarray(status, dtype=float)[-1]
+    stop = int(row[4])
+    if stop == 0:
+        return run_status
+    reason = next((e["message"] for e in events if e["event"] == stop), None)
+    if reason is None:
+        from drake_grind.systems.safety_supervisor import describe_event
+
+        reason = describe_event(stop, float("nan"))
+    return f"stopped: {reason} (still retracting at the end)"
 
 
 def contact_metrics(t, force, *, f_d: float, force_limit: float, impact_peak,

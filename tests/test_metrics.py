@@ -198,3 +198,41 @@ def test_approach_speed_is_taken_at_the_sample_before_contact():
     # contact at the first sample: its one-sided difference (x1 - x0) / dt
     np.testing.assert_allclose(approach_speed(t, x, np.ones(8)), (x[1] - x[0]) / dt,
                                rtol=1e-12)
+
+
+def _status_rows(n, stop_at=None, stop=0, value=0.0, retracting=True):
+    """Supervisor status rows ``[mode, events, code, value, stop, contact]``: force
+    control, then a stop decided at sample ``stop_at`` (mode 5, stopping; 6, stopped)."""
+    from drake_grind.systems.safety_supervisor import Mode
+
+    st = np.zeros((n, 6))
+    st[:, 0] = Mode.FORCE
+    if stop_at is not None:
+        st[stop_at:, 0] = Mode.STOPPING if retracting else Mode.STOPPED
+        st[stop_at:, 1] = 1
+        st[stop_at:, 2:5] = [stop, value, stop]
+    return st
+
+
+def test_a_stop_still_retracting_at_the_end_is_a_stop_not_completed():
+    from drake_grind.metrics import safety_metrics
+    from drake_grind.systems.safety_supervisor import Event
+
+    t = np.arange(10) * DT
+    x = np.zeros(10)
+    f = np.full(10, F_D)
+    # no stop: the run's word stands
+    m = safety_metrics(t, f, x, _status_rows(10), run_status="completed")
+    assert m["status"] == "completed"
+    # a force-limit stop decided at the 8th sample, the run's end before the retract ended
+    st = _status_rows(10, stop_at=8, stop=Event.FORCE_LIMIT, value=25.0)
+    m = safety_metrics(t, f, x, st, run_status="completed")
+    assert m["status"] == ("stopped: force limit exceeded: measured 25 N "
+                           "(still retracting at the end)")
+    # ... decided at the last sample (known only from the final status)
+    final = (t[-1] + DT, _status_rows(1, stop_at=0, stop=Event.FORCE_LIMIT, value=30.0)[0])
+    m = safety_metrics(t, f, x, _status_rows(10), run_status="completed", final=final)
+    assert m["status"].startswith("stopped: force limit exceeded: measured 30 N")
+    # a run that ended otherwise keeps its own word
+    for other in ("stopped: force limit exceeded: measured 25 N", "interrupted at t = 0.009 s"):
+        assert safety_metrics(t, f, x, st, run_status=other)["status"] == other

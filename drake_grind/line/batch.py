@@ -1192,6 +1192,10 @@ def _run_chunk(batch, group: _Group, idx, n_log, n_upd, n_prog, t_final, traces)
                                                                           sup.stopvalue[j])
             if not alive.any():
                 break
+    if sup is not None:  # a stop the run's end cut short while retracting is a stop
+        for j in np.flatnonzero(alive & (sup.stop != 0)):
+            stop_reason[j] = ("stopped: " + describe_event(sup.stop[j], sup.stopvalue[j])
+                              + " (still retracting at the end)")
     wall = (time.perf_counter() - wall0) / m
 
     # --- metrics, vectorised over the chunk

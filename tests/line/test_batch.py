@@ -299,3 +299,16 @@ def test_the_rise_rate_stop_equals_drake():
         _assert_traces(trace, {s: getattr(d, s) for s in SIGNALS}, status[i])
         np.testing.assert_allclose(trace["status"], d.status, rtol=RTOL, atol=0)
         _assert_metrics(result.metrics(i), d.metrics, status[i])
+
+
+def test_a_stop_the_run_ends_during_is_a_stop_in_drake_and_in_the_batch():
+    """A 1000x stiffer part 10 ms before the end: the supervisor stops at the force limit
+    and is still retracting when the duration is reached; both engines say stopped."""
+    sc = load_scenario("stiffness-step", [
+        "duration=0.7", "environment.k_e_steps=[{time: 0.69, value: 2.0e7}]"])
+    d = simulate_line(sc).metrics
+    b = simulate_line_batch(LineBatch(sc, {})).metrics(0)
+    for m in (d, b):
+        assert m["status"].startswith("stopped: force limit exceeded"), m["status"]
+        assert m["status"].endswith("(still retracting at the end)")
+    assert d["status"] == b["status"]
