@@ -18,8 +18,12 @@ from drake_grind.cell.grinding_cell import (
 from drake_grind.cell.identification import identification_report
 from drake_grind.cell.replay import draw_replay_overlay, save_replay
 from drake_grind.config import ArmScenario
-from drake_grind.metrics import (first_contact_index, line_metrics, program_contact_metrics,
-                                 safety_metrics)
+from drake_grind.metrics import (
+    first_contact_index,
+    line_metrics,
+    program_contact_metrics,
+    safety_metrics,
+)
 from drake_grind.running import (
     END_TIME_SLACK,
     advance_keeping_partial,

@@ -17,13 +17,13 @@ import numpy as np
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 
+from drake_grind.cell.grinding_cell import solve_start_configuration
 from drake_grind.cell.robot_models import (
     SENSOR_MEASURING_OFFSET,
     TCP_OFFSET,
     add_arm_plant,
     add_grinding_arm,
 )
-from drake_grind.cell.grinding_cell import solve_start_configuration
 from drake_grind.config import ControllerConfig, JobScenario
 from drake_grind.job.grinding_job import motion_start_time
 from drake_grind.job.planning import plan_job

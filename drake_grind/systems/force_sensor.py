@@ -37,8 +37,8 @@ class ForceSensor(LeafSystem):
     Faults (:class:`~drake_grind.config.FaultConfig`): ``stale`` repeats the last reading
     and freezes the sample counter; ``dropout`` reads 0 with the counter stalled;
     ``zeros`` / ``nan`` read 0 / NaN with new samples arriving; ``noise`` adds Gaussian
-    noise of its ``force_N``; ``saturation`` lowers the range. Every period ``T`` the update stores the reading
-    and advances ``sample_counter`` (unless the sensor is stale or dropped out).
+    noise of its ``force_N``; ``saturation`` lowers the range. Every period ``T`` the update
+    stores the reading and advances ``sample_counter`` (unless the sensor is stale or dropped out).
     State: ``[last reading, sample counter, saturated]``.
     """
 

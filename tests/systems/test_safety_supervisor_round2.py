@@ -9,8 +9,13 @@ import pytest
 
 from drake_grind.config import ApproachConfig, SafetyConfig
 from drake_grind.systems.safety_supervisor import (
-    TOUCHDOWN_MIN_FACTOR, Event, Mode, SafetySupervisor, describe_event)
-from tests.systems.test_safety_supervisor import T, Driver, _in_contact
+    TOUCHDOWN_MIN_FACTOR,
+    Event,
+    Mode,
+    SafetySupervisor,
+    describe_event,
+)
+from tests.systems.test_safety_supervisor import Driver, T, _in_contact
 
 
 def _guarded(**kw):
