@@ -64,6 +64,7 @@ __all__ = [
     "CELL_SUPERVISOR_LOGGED_SIGNALS",
     "WireCell",
     "make_robot_interface",
+    "true_gravity_model",
     "diagram_graphviz",
     "diagram_port_table",
 ]
@@ -171,21 +172,24 @@ class GrindingCell:
     identification: object | None  # IdentificationResult when mode is "identified"
     meshcat: Meshcat | None = None
     visualizer: object | None = None  # the MeshcatVisualizer, for recording
+    engine: str = "arm"  # "reduced": the plant is not in the diagram (ToolPoseServo is)
 
     def subsystem(self, name: str):
         return self.diagram.GetSubsystemByName(name)
 
     def set_initial_state(self, context) -> None:
         """Put the arm at rest at its start configuration, the sensor noise at its seed."""
-        plant_ctx = self.plant.GetMyMutableContextFromRoot(context)
-        self.plant.SetPositions(plant_ctx, self.q0)
-        self.plant.SetVelocities(plant_ctx, np.zeros(self.plant.num_velocities()))
+        if self.engine == "arm":
+            plant_ctx = self.plant.GetMyMutableContextFromRoot(context)
+            self.plant.SetPositions(plant_ctx, self.q0)
+            self.plant.SetVelocities(plant_ctx, np.zeros(self.plant.num_velocities()))
         noise = self.subsystem("ft_noise")
         noise.SetRandomContext(noise.GetMyMutableContextFromRoot(context),
                                RandomGenerator(self.scenario.sensor.seed))
 
 
-def _true_gravity_model(arm_model, scenario: ArmScenario) -> ToolGravityModel:
+def true_gravity_model(arm_model, scenario: ArmScenario) -> ToolGravityModel:
+    """The tool's weight and centre of mass as the plant has them, and the sensor's bias."""
     g = 9.81
     return ToolGravityModel(weight=arm_model.tool_mass * g, com_S=tuple(arm_model.tool_com_S),
                             force_bias_S=tuple(scenario.sensor.force_bias_N),
@@ -304,7 +308,7 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
              log_signals: dict | None = None, replay_period: float = 0.02,
              before_build=None, program_end: float | None = None,
              identification_progress=None, controller=None,
-             open_loop: bool = False) -> GrindingCell:
+             open_loop: bool = False, robot=None) -> GrindingCell:
     """Add the sensor, compensation, controller and robot interface, and wire the cell.
 
     Shared by :func:`MakeGrindingCell` and the grinding job. ``environment`` is an
@@ -334,9 +338,16 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     ``controller.position_measured``, ``controller.engaged`` and, when the target has it,
     ``controller.reference_offset``. The log signals of the system ``controller`` are
     then not logged.
+
+    ``robot`` (the reduced job engine's
+    :class:`~drake_grind.systems.tool_pose_servo.ToolPoseServo`), if given, replaces the
+    plant and the robot interface: it is added as ``robot_interface``, fed the target's
+    ``X_WT_nominal`` and ``correction_T`` and the environment's applied force, and its
+    body lists and reaction forces feed what the plant's would (``plant`` is then not in
+    the diagram; it serves the kinematics of the start and the identification).
     """
     q0_static = static_sag(plant, q0, scenario.arm.joint_kp)
-    true_model = _true_gravity_model(arm_model, scenario)
+    true_model = true_gravity_model(arm_model, scenario)
     mode = scenario.compensation.mode
     if mode == "model":
         gravity_model = true_model
@@ -349,6 +360,7 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
         gravity_model = None
 
     env = builder.AddNamedSystem("environment", environment)
+    bodies = plant if robot is None else builder.AddNamedSystem("robot_interface", robot)
     noise = builder.AddNamedSystem(
         "ft_noise", RandomSource(RandomDistribution.kGaussian, 6, 1.0 / scenario.sensor.rate_hz))
     inertia = scenario.compensation.inertia and gravity_model is not None
@@ -360,10 +372,10 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     compensator = builder.AddNamedSystem(
         "compensator", GravityCompensator(gravity_model, inertia=inertia))
     if inertia:
-        builder.Connect(plant.get_body_poses_output_port(), sensor.get_body_poses_input_port())
-        builder.Connect(plant.get_body_spatial_velocities_output_port(),
+        builder.Connect(bodies.get_body_poses_output_port(), sensor.get_body_poses_input_port())
+        builder.Connect(bodies.get_body_spatial_velocities_output_port(),
                         sensor.get_body_spatial_velocities_input_port())
-        builder.Connect(plant.get_body_spatial_accelerations_output_port(),
+        builder.Connect(bodies.get_body_spatial_accelerations_output_port(),
                         sensor.get_body_spatial_accelerations_input_port())
         builder.Connect(sensor.get_acceleration_S_output_port(),
                         compensator.get_tool_acceleration_S_input_port())
@@ -381,8 +393,9 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     if controller is not None:
         controller = builder.AddNamedSystem("controller", controller)
     target = builder.AddNamedSystem("target", target)
-    robot = builder.AddNamedSystem("robot_interface", make_robot_interface(
-        plant, arm_model, q0, scenario.arm, initial_correction=(0.0, 0.0, initial_position)))
+    if robot is None:
+        robot = builder.AddNamedSystem("robot_interface", make_robot_interface(
+            plant, arm_model, q0, scenario.arm, initial_correction=(0.0, 0.0, initial_position)))
     supervisor = None
     if scenario.safety.enabled:
         end = getattr(scenario, "duration", None) if program_end is None else program_end
@@ -395,17 +408,17 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
         raise ValueError("approach.mode 'guarded' needs the safety supervisor "
                          "(safety.enabled: true); use approach.mode: controller without it")
 
-    builder.Connect(plant.get_body_poses_output_port(), env.get_body_poses_input_port())
-    builder.Connect(plant.get_body_spatial_velocities_output_port(),
+    builder.Connect(bodies.get_body_poses_output_port(), env.get_body_poses_input_port())
+    builder.Connect(bodies.get_body_spatial_velocities_output_port(),
                     env.get_body_spatial_velocities_input_port())
     builder.Connect(env.get_applied_spatial_force_output_port(),
-                    plant.get_applied_spatial_force_input_port())
-    builder.Connect(plant.get_reaction_forces_output_port(),
+                    bodies.get_applied_spatial_force_input_port())
+    builder.Connect(bodies.get_reaction_forces_output_port(),
                     sensor.get_reaction_forces_input_port())
     builder.Connect(noise.get_output_port(), sensor.get_noise_input_port())
     builder.Connect(sensor.get_wrench_measured_output_port(),
                     compensator.get_wrench_measured_input_port())
-    builder.Connect(plant.get_body_poses_output_port(), target.get_body_poses_input_port())
+    builder.Connect(bodies.get_body_poses_output_port(), target.get_body_poses_input_port())
     builder.Connect(target.get_sensor_abc_output_port(), compensator.get_sensor_abc_input_port())
     force = compensator.get_normal_force_output_port()
     command_in = target.get_position_command_input_port()
@@ -448,10 +461,11 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
             builder.Connect(offset, controller.GetInputPort("reference_offset"))
     builder.Connect(target.get_X_WT_nominal_output_port(), robot.get_X_WT_nominal_input_port())
     builder.Connect(target.get_correction_T_output_port(), robot.get_correction_T_input_port())
-    builder.Connect(robot.get_desired_state_output_port(),
-                    plant.get_desired_state_input_port(arm_model.arm))
-    builder.Connect(robot.get_actuation_feedforward_output_port(),
-                    plant.get_actuation_input_port(arm_model.arm))
+    if bodies is plant:
+        builder.Connect(robot.get_desired_state_output_port(),
+                        plant.get_desired_state_input_port(arm_model.arm))
+        builder.Connect(robot.get_actuation_feedforward_output_port(),
+                        plant.get_actuation_input_port(arm_model.arm))
 
     builder.ExportOutput(env.get_normal_force_output_port(), "normal_force")
     builder.ExportOutput(compensator.get_normal_force_output_port(), "force_measured")
@@ -496,7 +510,8 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     return GrindingCell(diagram=diagram, plant=plant, arm_model=arm_model, scenario=scenario,
                         q0=q0, q0_static=q0_static, X_WT0=X_WT0, gravity_model=gravity_model,
                         true_gravity_model=true_model, identification=identification,
-                        meshcat=meshcat, visualizer=visualizer)
+                        meshcat=meshcat, visualizer=visualizer,
+                        engine="arm" if bodies is plant else "reduced")
 
 
 def diagram_port_table(diagram: Diagram) -> str:

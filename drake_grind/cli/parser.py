@@ -21,6 +21,7 @@ _EXAMPLES = {
     "run": """examples:
   drake-grind run                                   # blade-patch, one pass (about a minute)
   drake-grind run --passes 20                       # the paper's 20 passes
+  drake-grind run --passes 20 --engine reduced      # the same without the arm's dynamics
   drake-grind run --set path.kind=hilbert --set controller.f_d=8
   drake-grind run --set workpiece.kind=grid --set workpiece.grid_file=my_blade.csv""",
     "experiment": """examples:
@@ -124,6 +125,11 @@ def build_parser() -> argparse.ArgumentParser:
     add_out(r, "grind_out", "parent folder; the run writes into DIR/<scenario name>")
     add_format(r)
     r.add_argument("--no-meshcat", action="store_true", help="skip the Meshcat HTML replay")
+    r.add_argument("--engine", choices=("arm", "reduced"), default="arm",
+                   help="arm: the KR 16's dynamics and DiffIK (the reference, default); "
+                        "reduced: the TCP exactly on its corrected path, same sensor, "
+                        "controller, supervisor, contact and removal (~Nx faster, for "
+                        "many passes; no replay)")
     add_set(r)
     r.set_defaults(func=cmd_run)
 

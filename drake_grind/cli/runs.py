@@ -18,14 +18,15 @@ from drake_grind.cli.common import (
 
 
 def _simulate(scenario, out: Path, fmt: str, *, quiet: bool = False, meshcat_html=None,
-              plots: bool = True):
+              plots: bool = True, engine: str = "arm"):
     """Run one scenario of any kind and write its outputs into the folder ``out``;
     returns ``(result, files written)``."""
     from drake_grind.config import ArmScenario, JobScenario
     from drake_grind.results import write_result
 
     if isinstance(scenario, JobScenario):
-        return _run_job(scenario, out, fmt, meshcat_html, quiet=quiet, plots=plots)
+        return _run_job(scenario, out, fmt, meshcat_html, quiet=quiet, plots=plots,
+                        engine=engine)
     _warnings(scenario)
     _wall_time_note(scenario, scenario.duration)
     written = []
@@ -61,7 +62,7 @@ def _simulate(scenario, out: Path, fmt: str, *, quiet: bool = False, meshcat_htm
 
 
 def _run_job(scenario, out: Path, fmt: str, meshcat_html, quiet: bool = False,
-             plots: bool = True):
+             plots: bool = True, engine: str = "arm"):
     from drake_grind.job.run import run_job
     from drake_grind.results import write_result
 
@@ -70,7 +71,7 @@ def _run_job(scenario, out: Path, fmt: str, meshcat_html, quiet: bool = False,
     ident = Progress(f"{scenario.name}: identifying the tool", enabled=not quiet)
     bar = Progress(f"{scenario.name}: grinding", enabled=not quiet)
     result = run_job(scenario, progress=bar, meshcat_html=meshcat_html,
-                     identification_progress=ident)
+                     identification_progress=ident, engine=engine)
     ident.close()
     bar.close()
     written = write_result(result, out, fmt=fmt, plots=plots)
@@ -93,7 +94,8 @@ def _report(scenario, result, written) -> None:
     _warn_incomplete(result)
 
 
-def _run_into(scenario, out: Path, args, *, html_name=None, html=None) -> int:
+def _run_into(scenario, out: Path, args, *, html_name=None, html=None,
+              engine: str = "arm") -> int:
     """One run into the destination ``out`` through a temporary folder (see
     :func:`drake_grind.outputs.run_folder`); returns the exit status."""
     from drake_grind.results import run_folder
@@ -102,7 +104,8 @@ def _run_into(scenario, out: Path, args, *, html_name=None, html=None) -> int:
         if html_name is not None:
             html = folder.path / html_name
         result, written = _simulate(scenario, folder.path, args.format, meshcat_html=html,
-                                    quiet=args.verbosity < 0, plots=not args.no_plots)
+                                    quiet=args.verbosity < 0, plots=not args.no_plots,
+                                    engine=engine)
         folder.finish(result.metrics.get("status", "completed"))
         written = [folder.final(p) if folder.path in Path(p).parents else p
                    for p in written]
@@ -126,8 +129,12 @@ def cmd_run(args) -> int:
     if not isinstance(scenario, JobScenario):
         raise ValueError(f"'{args.scenario}' is not a job scenario (kind: job); use "
                          "`drake-grind simulate` for it")
+    reduced = args.engine == "reduced"
+    if reduced and not args.no_meshcat:
+        log.info("--engine reduced: no Meshcat replay (there is no arm to show)")
     return _run_into(scenario, Path(args.out) / scenario.name, args,
-                     html_name=None if args.no_meshcat else "replay.html")
+                     html_name=None if args.no_meshcat or reduced else "replay.html",
+                     engine=args.engine)
 
 
 def cmd_simulate(args) -> int:

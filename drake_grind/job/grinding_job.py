@@ -9,7 +9,11 @@ from pydrake.geometry import Box
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_grind.cell.grinding_cell import WireCell, solve_start_configuration
+from drake_grind.cell.grinding_cell import (
+    WireCell,
+    solve_start_configuration,
+    true_gravity_model,
+)
 from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS, add_arm_plant
 from drake_grind.config import JobScenario, SurfaceConfig
 from drake_grind.job.planning import JobPlan, plan_job
@@ -17,9 +21,13 @@ from drake_grind.models.penetration import WorkpieceGeometry, wheel_depth
 from drake_grind.models.removal_map import MillingMarks, RemovalMap
 from drake_grind.systems.environment_spring_3d import WorkpieceSpring3D
 from drake_grind.systems.material_removal import MaterialRemoval
+from drake_grind.systems.tool_pose_servo import ToolPoseServo
 from drake_grind.systems.trajectory_manager import TrajectoryManager
 
-__all__ = ["JOB_SIGNALS", "JOB_DETAIL_SIGNALS", "job_log_signals", "MakeGrindingJob",
+#: The job engines (:func:`MakeGrindingJob`'s ``engine``).
+ENGINES = ("arm", "reduced")
+
+__all__ = ["ENGINES", "JOB_SIGNALS", "JOB_DETAIL_SIGNALS", "job_log_signals", "MakeGrindingJob",
            "motion_start_time"]
 
 
@@ -95,8 +103,17 @@ def _add_part_visual(plant, plan: JobPlan, tiles: int = 12) -> None:
 def MakeGrindingJob(scenario: JobScenario, controller=None, meshcat=None, *,
                     open_loop: bool = False, plan: JobPlan | None = None,
                     identification=None, logging: bool = True,
-                    identification_progress=None):
+                    identification_progress=None, engine: str = "arm"):
     """Build the cell for a grinding job; returns ``(GrindingCell, JobPlan)``.
+
+    ``engine`` ``"arm"`` (the reference) simulates the arm: its plant, joint servos and
+    the robot interface's DiffIK. ``"reduced"`` replaces them by a
+    :class:`~drake_grind.systems.tool_pose_servo.ToolPoseServo`: the TCP is exactly where
+    the robot interface sends it (the planned path, corrected along the tool axis by the
+    force loop); the sensor, compensator, controller, supervisor, trajectory manager,
+    contact and removal are the same systems, under the same names. The arm's plant is
+    still built (not simulated) for the start pose, the reach check and the tool's
+    weight. It has no Meshcat replay.
 
     ``controller`` (a System honouring the contract of
     :mod:`drake_grind.systems.force_controller`; its first command must be
@@ -111,10 +128,18 @@ def MakeGrindingJob(scenario: JobScenario, controller=None, meshcat=None, *,
     ``path.feed_speed`` (from :func:`motion_start_time`), and at the path's end the
     supervisor retracts it (``approach.retract``) and ends the run.
     """
+    if engine not in ENGINES:
+        raise ValueError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    if engine == "reduced" and meshcat is not None:
+        raise ValueError("the reduced engine has no arm to show: a Meshcat replay needs "
+                         "engine 'arm'")
     plan = plan or plan_job(scenario)
     builder = DiagramBuilder()
-    plant, scene_graph, arm_model = add_arm_plant(builder, scenario)
-    _add_part_visual(plant, plan)
+    # The reduced engine's plant is built aside (kinematics only, never simulated).
+    plant, scene_graph, arm_model = add_arm_plant(
+        builder if engine == "arm" else DiagramBuilder(), scenario)
+    if engine == "arm":
+        _add_part_visual(plant, plan)
     plant.Finalize()
     approach = 1e-3 * scenario.path.approach_mm
     X_first = plan.X_WT_all[0]
@@ -139,23 +164,30 @@ def MakeGrindingJob(scenario: JobScenario, controller=None, meshcat=None, *,
         period=ctrl.period, k_nominal=scenario.path.k_nominal,
         compensate=scenario.path.compensate_next,
         contact_force_threshold=ctrl.adaptation.contact_force_threshold)
+    robot = None
+    if engine == "reduced":
+        a = scenario.arm
+        robot = ToolPoseServo(
+            X_first, arm_model.X_ST, tool_body_index=arm_model.tool_body.index(),
+            measuring_joint_index=arm_model.measuring_joint.index(),
+            num_bodies=plant.num_bodies(), num_joints=plant.num_joints(),
+            gravity=true_gravity_model(arm_model, scenario), period=a.interface_period,
+            max_correction_m=1e-3 * a.max_correction_per_cycle_mm,
+            max_acceleration=a.max_acceleration, initial_correction=(0.0, 0.0, -approach))
     removal = None
     if scenario.removal.enabled:
         removal = builder.AddNamedSystem("removal", MaterialRemoval(
             _removal_map(scenario, plan), geometry, arm_model.tool_body.index(),
             arm_model.X_ST, period=scenario.removal.update_period))
-        builder.Connect(plant.get_body_poses_output_port(), removal.get_body_poses_input_port())
-        builder.Connect(plant.get_body_spatial_velocities_output_port(),
-                        removal.get_body_spatial_velocities_input_port())
     main, detail = job_log_signals(scenario)
     cell = WireCell(builder, plant, scene_graph, arm_model, scenario, q0=q0, X_WT0=X_start,
                     environment=env, target=target, initial_position=-approach,
                     meshcat=meshcat, logging=logging, identification=identification,
                     log_signals={**main, **detail}, replay_period=scenario.log.replay_period,
-                    before_build=_connect_removal(removal),
+                    before_build=_connect_removal(removal, plant if robot is None else robot),
                     program_end=target.timing.end_time,
                     identification_progress=identification_progress,
-                    controller=controller, open_loop=open_loop)
+                    controller=controller, open_loop=open_loop, robot=robot)
     return cell, plan
 
 
@@ -185,12 +217,16 @@ def _check_path_reach(plant, arm_model, plan: JobPlan, q_start) -> None:
     check_reach(plan.taught.X_WT, reachable)
 
 
-def _connect_removal(removal):
-    """Wire the removal system to the environment (which WireCell adds to the builder)."""
+def _connect_removal(removal, bodies):
+    """Wire the removal system to the environment and to ``bodies`` (the plant, or the
+    reduced engine's servo), which WireCell adds to the builder."""
 
     def connect(builder):
         if removal is None:
             return
+        builder.Connect(bodies.get_body_poses_output_port(), removal.get_body_poses_input_port())
+        builder.Connect(bodies.get_body_spatial_velocities_output_port(),
+                        removal.get_body_spatial_velocities_input_port())
         env = builder.GetSubsystemByName("environment")
         builder.Connect(env.get_normal_force_output_port(), removal.get_normal_force_input_port())
         builder.Connect(removal.get_removal_map_output_port(), env.get_removal_map_input_port())

@@ -113,14 +113,18 @@ def _removal_of(cell, context):
 def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None = None,
             meshcat_html: str | Path | None = None, chunk_s: float = 0.5,
             identification=None, identification_progress=None,
-            signals_dir: str | Path | None = None, controller=None) -> JobResult:
+            signals_dir: str | Path | None = None, controller=None,
+            engine: str = "arm") -> JobResult:
     """Run a grinding job (all passes) and collect its logs, removal map and metrics.
 
     Interrupting it (KeyboardInterrupt) or a failure keeps what was computed:
     the result has ``completed=False`` and ``error`` says where it stopped. Every
     ``chunk_s`` of simulated time the loggers are emptied into files (in ``signals_dir``,
     default a temporary folder): the run's memory stays flat in its length. ``controller``
-    replaces the scenario's own (:func:`MakeGrindingJob`).
+    replaces the scenario's own (:func:`MakeGrindingJob`). ``engine`` is
+    :func:`MakeGrindingJob`'s: ``"arm"`` (the reference) or ``"reduced"`` (the TCP exactly
+    on its commanded path, no arm dynamics: for many passes and job sweeps; its metrics
+    say ``engine``).
     """
     meshcat = None
     if meshcat_html is not None:
@@ -129,7 +133,8 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
         meshcat = Meshcat()
     cell, plan = MakeGrindingJob(scenario, controller, meshcat=meshcat,
                                  identification=identification,
-                                 identification_progress=identification_progress)
+                                 identification_progress=identification_progress,
+                                 engine=engine)
     target = cell.subsystem("target")
     t_end = target.timing.end_time + 0.2
     ap = scenario.approach
@@ -192,6 +197,7 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
         t_detail=a.get("t_detail"), detail={n: a[n] for n in detail_names}, spool=spool)
     result.metrics = job_metrics(result, wall)
     result.metrics["completed"] = completed
+    result.metrics["engine"] = engine
     if cell.identification is not None:
         from drake_grind.cell.identification import identification_report
 

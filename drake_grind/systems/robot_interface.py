@@ -16,7 +16,8 @@ from pydrake.multibody.inverse_kinematics import (
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import LeafSystem
 
-__all__ = ["RobotInterface", "CLOSED_FORM_MAX_CONDITION", "closed_form_joint_velocities"]
+__all__ = ["RobotInterface", "CLOSED_FORM_MAX_CONDITION", "closed_form_joint_velocities",
+           "limit_correction_step"]
 
 #: Largest condition number ``sigma_max / sigma_min`` of the 6 x 6 Jacobian for which the
 #: interface takes the closed-form step ``J^-1 V``. The solve then loses at most
@@ -284,23 +285,46 @@ class RobotInterface(LeafSystem):
 
     def _limit_motion(self, p_goal, p_prev, v_prev):
         """Next applied correction under the interface's speed and acceleration limits."""
-        dt = self._period
-        step = p_goal - p_prev
-        with np.errstate(over="ignore"):  # a corrupt goal (say 1e200 m): handled below
-            dist = math.sqrt(float(step @ step))
-        if math.isinf(dist) and np.isfinite(step).all():
-            # the square overflowed, the step did not: its norm without the overflow, so
-            # that the interface moves towards it at its speed limit (as for any far goal)
-            dist = math.hypot(*step.tolist())
-        v_want = step / dt
-        speed_cap = min(self._max_step / dt, math.sqrt(2.0 * self._a_max * dist))
-        limited = 0.0
-        if dist / dt > speed_cap:
-            v_want = step * (speed_cap / dist)
-            limited = 1.0
-        dv = v_want - v_prev
-        dv_norm = math.sqrt(float(dv @ dv))
-        if dv_norm > self._a_max * dt:
-            v_want = v_prev + dv * (self._a_max * dt / dv_norm)
-            limited = 1.0
-        return p_prev + dt * v_want, v_want, limited
+        return limit_correction_step(p_goal, p_prev, v_prev, self._period, self._max_step,
+                                     self._a_max)
+
+
+def limit_correction_step(p_goal, p_prev, v_prev, dt: float, max_step: float,
+                          a_max: float):
+    """One cycle of a robot interface's correction limits (the law of :class:`RobotInterface`).
+
+    Parameters
+    ----------
+    p_goal, p_prev, v_prev : ndarray (3,)
+        Requested correction, the one applied last cycle (m) and its rate (m/s).
+    dt : float
+        The interface cycle, s.
+    max_step : float
+        Largest correction step a cycle, m.
+    a_max : float
+        Largest change of the correction's rate, m/s^2.
+
+    Returns
+    -------
+    (ndarray (3,), ndarray (3,), float)
+        The correction applied this cycle (m), its rate (m/s) and 1.0 if a limit bound it.
+    """
+    step = p_goal - p_prev
+    with np.errstate(over="ignore"):  # a corrupt goal (say 1e200 m): handled below
+        dist = math.sqrt(float(step @ step))
+    if math.isinf(dist) and np.isfinite(step).all():
+        # the square overflowed, the step did not: its norm without the overflow, so
+        # that the interface moves towards it at its speed limit (as for any far goal)
+        dist = math.hypot(*step.tolist())
+    v_want = step / dt
+    speed_cap = min(max_step / dt, math.sqrt(2.0 * a_max * dist))
+    limited = 0.0
+    if dist / dt > speed_cap:
+        v_want = step * (speed_cap / dist)
+        limited = 1.0
+    dv = v_want - v_prev
+    dv_norm = math.sqrt(float(dv @ dv))
+    if dv_norm > a_max * dt:
+        v_want = v_prev + dv * (a_max * dt / dv_norm)
+        limited = 1.0
+    return p_prev + dt * v_want, v_want, limited

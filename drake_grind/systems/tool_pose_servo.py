@@ -1,0 +1,242 @@
+"""The reduced engine's robot: the TCP goes where the robot interface sends it, no arm.
+
+Frames (monogram notation): W world, S the F/T sensor's measuring frame (the tool body's
+frame), T the TCP. A wrench is ``[F; tau]``; Drake's ``SpatialForce`` is ``[tau; F]``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.common.eigen_geometry import AngleAxis, Quaternion
+from pydrake.multibody.math import SpatialForce, SpatialVelocity
+from pydrake.multibody.plant import ExternallyAppliedSpatialForce
+from pydrake.systems.framework import LeafSystem, ValueProducer
+
+from drake_grind.models.gravity import ToolGravityModel
+from drake_grind.systems._common import zero_spatial_acceleration, zero_spatial_velocity
+from drake_grind.systems.robot_interface import limit_correction_step
+
+__all__ = ["ToolPoseServo"]
+
+
+class ToolPoseServo(LeafSystem):
+    """The robot interface and the arm of the reduced job engine: an ideal TCP servo.
+
+    .. pydrake_system::
+
+        name: ToolPoseServo
+        input_ports:
+        - X_WT_nominal
+        - correction_T
+        - applied_spatial_force
+        output_ports:
+        - body_poses
+        - body_spatial_velocities
+        - body_spatial_accelerations
+        - reaction_forces
+        - correction_applied
+        - limited_cycles
+
+    Every ``period`` (the robot interface's cycle), with ``d`` the requested correction
+    in the nominal tool frame, the correction is limited as
+    :class:`~drake_grind.systems.robot_interface.RobotInterface` limits it
+    (:func:`~drake_grind.systems.robot_interface.limit_correction_step`), and the target
+    ``X_k = X_WT_nominal(t_k) * translation(d_k)`` is set. Between updates the TCP ramps
+    from the previous target to this one over the cycle, as the arm's interpolated
+    set-point does, and is exactly there (no joint dynamics, no DiffIK, no compliance)::
+
+        s      = clip((t - t_k) / T, 0, 1)
+        p_WT   = p_{k-1} + s (p_k - p_{k-1}),   R_WT = exp(s log(R_k R_{k-1}^T)) R_{k-1}
+        v, w   = (p_k - p_{k-1}) / T, log(R_k R_{k-1}^T) / T   (held until t_{k+1})
+
+    The tool body's pose ``X_WS = X_WT X_ST^-1`` and spatial velocity are published in
+    lists as long as the plant's (``num_bodies``), as its ``body_poses`` and
+    ``body_spatial_velocities`` are (the other entries identity and zero);
+    ``body_spatial_accelerations`` is zero (the tool's inertial load is left out).
+    ``reaction_forces`` (``num_joints`` long) holds at ``measuring_joint_index`` the
+    reaction ``F_CJc_Jc`` that holds the tool against its weight and the contact force
+    applied to it (``applied_spatial_force``, on the tool body), at S in S::
+
+        -F_CJc_Jc = W_G(R_WS) + [F_S; p_SBq x F_S],   F_S = R_WS^T F_Bq_W
+
+    (``W_G`` the tool's weight, :meth:`ToolGravityModel.gravity_wrench_S`, no bias).
+
+    State, one discrete group: ``[p_{k-1} (3), quat_{k-1} (4), p_k (3), quat_k (4), t_k,
+    d (3), u (3), limited_cycles]``; ``correction_applied`` is ``d`` and
+    ``limited_cycles`` counts the cycles a limit bound. At t = 0 both targets are
+    ``X_WT0 * translation(initial_correction)`` and the TCP is at rest there.
+    """
+
+    def __init__(self, X_WT0: RigidTransform, X_ST: RigidTransform, *, tool_body_index,
+                 measuring_joint_index, num_bodies: int, num_joints: int,
+                 gravity: ToolGravityModel, period: float, max_correction_m: float,
+                 max_acceleration: float, initial_correction=(0.0, 0.0, 0.0)):
+        super().__init__()
+        self._body = int(tool_body_index)
+        self._joint = int(measuring_joint_index)
+        self._n_bodies = int(num_bodies)
+        self._n_joints = int(num_joints)
+        if not (0 <= self._body < self._n_bodies and 0 <= self._joint < self._n_joints):
+            raise ValueError(f"tool body {self._body} / measuring joint {self._joint} outside "
+                             f"the plant's {self._n_bodies} bodies / {self._n_joints} joints")
+        self._X_TS = X_ST.inverse()
+        self._gravity = gravity
+        self._period = float(period)
+        self._max_step = float(max_correction_m)
+        self._a_max = float(max_acceleration)
+        d0 = np.asarray(initial_correction, dtype=float)
+        X0 = X_WT0 @ RigidTransform(p=d0)
+        pose0 = list(X0.translation()) + list(X0.rotation().ToQuaternion().wxyz())
+        # The published lists (set_value copies them out): one entry each is the tool's.
+        self._poses = [RigidTransform()] * self._n_bodies
+        self._vels = [zero_spatial_velocity()] * self._n_bodies
+        self._accs = [zero_spatial_acceleration()] * self._n_bodies
+        self._reactions = [SpatialForce(np.zeros(3), np.zeros(3))] * self._n_joints
+        self._state = self.DeclareDiscreteState(
+            np.array(pose0 + pose0 + [-self._period] + list(d0) + [0.0] * 3 + [0.0]))
+        self._nominal_port = self.DeclareAbstractInputPort(
+            "X_WT_nominal", AbstractValue.Make(RigidTransform()))
+        self._correction_port = self.DeclareVectorInputPort("correction_T", 3)
+        self._applied_port = self.DeclareAbstractInputPort(
+            "applied_spatial_force", AbstractValue.Make([ExternallyAppliedSpatialForce()]))
+        self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
+        xd_t = {self.xd_ticket(), self.time_ticket()}
+        # The tool's motion at t: (X_WS, V_WS, R_WS), from the state and the time only, so
+        # that the contact fed from it and fed back as applied force closes no loop.
+        self._motion = self.DeclareCacheEntry(
+            "motion", ValueProducer(allocate=AbstractValue.Make(
+                (RigidTransform(), SpatialVelocity(np.zeros(3), np.zeros(3)))).Clone,
+                calc=self._calc_motion), prerequisites_of_calc=xd_t)
+        dep = {self._motion.ticket()}
+        self._poses_port = self.DeclareAbstractOutputPort(
+            "body_poses", lambda: AbstractValue.Make([RigidTransform()] * self._n_bodies),
+            self._calc_poses, prerequisites_of_calc=dep)
+        self._vel_port = self.DeclareAbstractOutputPort(
+            "body_spatial_velocities",
+            lambda: AbstractValue.Make([zero_spatial_velocity()] * self._n_bodies),
+            self._calc_velocities, prerequisites_of_calc=dep)
+        self._acc_port = self.DeclareAbstractOutputPort(
+            "body_spatial_accelerations",
+            lambda: AbstractValue.Make([zero_spatial_acceleration()] * self._n_bodies),
+            self._calc_accelerations, prerequisites_of_calc={self.nothing_ticket()})
+        self._reaction_port = self.DeclareAbstractOutputPort(
+            "reaction_forces",
+            lambda: AbstractValue.Make([SpatialForce(np.zeros(3), np.zeros(3))]
+                                       * self._n_joints),
+            self._calc_reaction,
+            prerequisites_of_calc=dep | {self.input_port_ticket(self._applied_port.get_index())})
+        self._correction_out = self.DeclareVectorOutputPort(
+            "correction_applied", 3,
+            lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).value()[15:18]),
+            prerequisites_of_calc={self.xd_ticket()})
+        self._limited_port = self.DeclareVectorOutputPort(
+            "limited_cycles", 1,
+            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._state).value()[21]),
+            prerequisites_of_calc={self.xd_ticket()})
+
+    # Port getters, named as the plant's and the robot interface's.
+    def get_X_WT_nominal_input_port(self):
+        return self._nominal_port
+
+    def get_correction_T_input_port(self):
+        return self._correction_port
+
+    def get_applied_spatial_force_input_port(self):
+        return self._applied_port
+
+    def get_body_poses_output_port(self):
+        return self._poses_port
+
+    def get_body_spatial_velocities_output_port(self):
+        return self._vel_port
+
+    def get_body_spatial_accelerations_output_port(self):
+        return self._acc_port
+
+    def get_reaction_forces_output_port(self):
+        return self._reaction_port
+
+    def get_correction_applied_output_port(self):
+        return self._correction_out
+
+    def get_limited_cycles_output_port(self):
+        return self._limited_port
+
+    def _update(self, context, discrete_state):
+        s = context.get_discrete_state(self._state).value()
+        request = self._correction_port.Eval(context)
+        t = context.get_time()
+        if not np.isfinite(request).all():
+            raise RuntimeError(f"robot interface: the requested correction is not finite at "
+                               f"t = {t:.3f} s ({request.tolist()} m)")
+        d, u, limited = limit_correction_step(request, s[15:18], s[18:21], self._period,
+                                              self._max_step, self._a_max)
+        X_k = self._nominal_port.Eval(context) @ RigidTransform(p=d)
+        new = s.copy()
+        new[0:7] = s[7:14]
+        new[7:10] = X_k.translation()
+        new[10:14] = X_k.rotation().ToQuaternion().wxyz()
+        new[14] = t
+        new[15:18] = d
+        new[18:21] = u
+        new[21] = s[21] + limited
+        discrete_state.get_mutable_vector(self._state).SetFromVector(new)
+
+    def _calc_motion(self, context, abstract_value):
+        s = context.get_discrete_state(self._state).value()
+        T = self._period
+        frac = (context.get_time() - s[14]) / T
+        frac = 0.0 if frac < 0.0 else 1.0 if frac > 1.0 else frac
+        p_a, p_b = s[0:3], s[7:10]
+        R_a = RotationMatrix(_quaternion(s[3:7]))
+        R_b = RotationMatrix(_quaternion(s[10:14]))
+        aa = (R_b @ R_a.inverse()).ToAngleAxis()
+        axis, angle = aa.axis(), aa.angle()
+        R = RotationMatrix(_angle_axis(axis, frac * angle)) @ R_a
+        X_WT = RigidTransform(R, p_a + frac * (p_b - p_a))
+        # The ramp's rate holds until the next update (at its end too, as the arm's
+        # set-point velocity does): events at t_k read it before the update.
+        v_T = (p_b - p_a) / T
+        w = axis * (angle / T)
+        X_WS = X_WT @ self._X_TS
+        # The tool body's origin S moves with v_T + w x p_TS (rigid body).
+        v_S = v_T + np.cross(w, X_WS.translation() - X_WT.translation())
+        abstract_value.set_value((X_WS, SpatialVelocity(w, v_S)))
+
+    def _calc_poses(self, context, output):
+        self._poses[self._body] = self._motion.Eval(context)[0]
+        output.set_value(self._poses)
+
+    def _calc_velocities(self, context, output):
+        self._vels[self._body] = self._motion.Eval(context)[1]
+        output.set_value(self._vels)
+
+    def _calc_accelerations(self, context, output):
+        output.set_value(self._accs)
+
+    def _calc_reaction(self, context, output):
+        X_WS = self._motion.Eval(context)[0]
+        R_SW = X_WS.rotation().inverse()
+        w = self._gravity.gravity_wrench_S(X_WS.rotation()).tolist()
+        for f in self._applied_port.Eval(context):
+            if int(f.body_index) != self._body:
+                continue
+            F_S = R_SW @ f.F_Bq_W.translational()
+            tau_S = R_SW @ f.F_Bq_W.rotational() + np.cross(f.p_BoBq_B, F_S)
+            w = [w[0] + F_S[0], w[1] + F_S[1], w[2] + F_S[2],
+                 w[3] + tau_S[0], w[4] + tau_S[1], w[5] + tau_S[2]]
+        self._reactions[self._joint] = SpatialForce(-np.array(w[3:]), -np.array(w[:3]))
+        output.set_value(self._reactions)
+
+
+def _quaternion(wxyz) -> Quaternion:
+    q = np.asarray(wxyz, dtype=float)
+    return Quaternion(q / math.sqrt(float(q @ q)))
+
+
+def _angle_axis(axis, angle) -> AngleAxis:
+    return AngleAxis(angle, axis)
