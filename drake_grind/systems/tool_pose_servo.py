@@ -11,7 +11,6 @@ import math
 import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.common.eigen_geometry import AngleAxis, Quaternion
 from pydrake.multibody.math import SpatialForce, SpatialVelocity
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
 from pydrake.systems.framework import LeafSystem, ValueProducer
@@ -65,8 +64,8 @@ class ToolPoseServo(LeafSystem):
 
     (``W_G`` the tool's weight, :meth:`ToolGravityModel.gravity_wrench_S`, no bias).
 
-    State, one discrete group: ``[p_{k-1} (3), quat_{k-1} (4), p_k (3), quat_k (4), t_k,
-    d (3), u (3), limited_cycles]``; ``correction_applied`` is ``d`` and
+    State, one discrete group: ``[p_{k-1} (3), p_k (3), R_{k-1} (9, row-major), the axis (3)
+    and angle (1) of R_k R_{k-1}^T, t_k, d (3), u (3), limited_cycles]``; ``correction_applied`` is ``d`` and
     ``limited_cycles`` counts the cycles a limit bound. At t = 0 both targets are
     ``X_WT0 * translation(initial_correction)`` and the TCP is at rest there.
     """
@@ -90,14 +89,15 @@ class ToolPoseServo(LeafSystem):
         self._a_max = float(max_acceleration)
         d0 = np.asarray(initial_correction, dtype=float)
         X0 = X_WT0 @ RigidTransform(p=d0)
-        pose0 = list(X0.translation()) + list(X0.rotation().ToQuaternion().wxyz())
+        p0 = list(X0.translation())
         # The published lists (set_value copies them out): one entry each is the tool's.
         self._poses = [RigidTransform()] * self._n_bodies
         self._vels = [zero_spatial_velocity()] * self._n_bodies
         self._accs = [zero_spatial_acceleration()] * self._n_bodies
         self._reactions = [SpatialForce(np.zeros(3), np.zeros(3))] * self._n_joints
-        self._state = self.DeclareDiscreteState(
-            np.array(pose0 + pose0 + [-self._period] + list(d0) + [0.0] * 3 + [0.0]))
+        self._state = self.DeclareDiscreteState(np.array(
+            p0 + p0 + list(X0.rotation().matrix().ravel()) + [0.0, 0.0, 1.0, 0.0]
+            + [-self._period] + list(d0) + [0.0] * 3 + [0.0]))
         self._nominal_port = self.DeclareAbstractInputPort(
             "X_WT_nominal", AbstractValue.Make(RigidTransform()))
         self._correction_port = self.DeclareVectorInputPort("correction_T", 3)
@@ -131,11 +131,11 @@ class ToolPoseServo(LeafSystem):
             prerequisites_of_calc=dep | {self.input_port_ticket(self._applied_port.get_index())})
         self._correction_out = self.DeclareVectorOutputPort(
             "correction_applied", 3,
-            lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).value()[15:18]),
+            lambda c, o: o.SetFromVector(c.get_discrete_state(self._state).value()[20:23]),
             prerequisites_of_calc={self.xd_ticket()})
         self._limited_port = self.DeclareVectorOutputPort(
             "limited_cycles", 1,
-            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._state).value()[21]),
+            lambda c, o: o.SetAtIndex(0, c.get_discrete_state(self._state).value()[26]),
             prerequisites_of_calc={self.xd_ticket()})
 
     # Port getters, named as the plant's and the robot interface's.
@@ -173,39 +173,41 @@ class ToolPoseServo(LeafSystem):
         if not np.isfinite(request).all():
             raise RuntimeError(f"robot interface: the requested correction is not finite at "
                                f"t = {t:.3f} s ({request.tolist()} m)")
-        d, u, limited = limit_correction_step(request, s[15:18], s[18:21], self._period,
+        d, u, limited = limit_correction_step(request, s[20:23], s[23:26], self._period,
                                               self._max_step, self._a_max)
         X_k = self._nominal_port.Eval(context) @ RigidTransform(p=d)
+        R_a = _ramp_rotation(s)  # where the last ramp ended: the new one's start
+        R_b = X_k.rotation().matrix()
+        aa = RotationMatrix(R_b @ R_a.T).ToAngleAxis()
         new = s.copy()
-        new[0:7] = s[7:14]
-        new[7:10] = X_k.translation()
-        new[10:14] = X_k.rotation().ToQuaternion().wxyz()
-        new[14] = t
-        new[15:18] = d
-        new[18:21] = u
-        new[21] = s[21] + limited
+        new[0:3] = s[3:6]
+        new[3:6] = X_k.translation()
+        new[6:15] = R_a.ravel()
+        new[15:18] = aa.axis()
+        new[18] = aa.angle()
+        new[19] = t
+        new[20:23] = d
+        new[23:26] = u
+        new[26] = s[26] + limited
         discrete_state.get_mutable_vector(self._state).SetFromVector(new)
 
     def _calc_motion(self, context, abstract_value):
         s = context.get_discrete_state(self._state).value()
         T = self._period
-        frac = (context.get_time() - s[14]) / T
+        frac = (context.get_time() - s[19]) / T
         frac = 0.0 if frac < 0.0 else 1.0 if frac > 1.0 else frac
-        p_a, p_b = s[0:3], s[7:10]
-        R_a = RotationMatrix(_quaternion(s[3:7]))
-        R_b = RotationMatrix(_quaternion(s[10:14]))
-        aa = (R_b @ R_a.inverse()).ToAngleAxis()
-        axis, angle = aa.axis(), aa.angle()
-        R = RotationMatrix(_angle_axis(axis, frac * angle)) @ R_a
-        X_WT = RigidTransform(R, p_a + frac * (p_b - p_a))
+        p = s[0:3] + frac * (s[3:6] - s[0:3])
+        R = _ramp_rotation(s, frac)
+        X_WS = RigidTransform(RotationMatrix(R), p) @ self._X_TS
         # The ramp's rate holds until the next update (at its end too, as the arm's
         # set-point velocity does): events at t_k read it before the update.
-        v_T = (p_b - p_a) / T
-        w = axis * (angle / T)
-        X_WS = X_WT @ self._X_TS
+        v0, v1, v2 = ((s[3:6] - s[0:3]) / T).tolist()
+        w0, w1, w2 = (s[15:18] * (s[18] / T)).tolist()
         # The tool body's origin S moves with v_T + w x p_TS (rigid body).
-        v_S = v_T + np.cross(w, X_WS.translation() - X_WT.translation())
-        abstract_value.set_value((X_WS, SpatialVelocity(w, v_S)))
+        r0, r1, r2 = (X_WS.translation() - p).tolist()
+        v_S = [v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0]
+        abstract_value.set_value((X_WS, SpatialVelocity(np.array([w0, w1, w2]),
+                                                        np.array(v_S))))
 
     def _calc_poses(self, context, output):
         self._poses[self._body] = self._motion.Eval(context)[0]
@@ -220,23 +222,28 @@ class ToolPoseServo(LeafSystem):
 
     def _calc_reaction(self, context, output):
         X_WS = self._motion.Eval(context)[0]
-        R_SW = X_WS.rotation().inverse()
-        w = self._gravity.gravity_wrench_S(X_WS.rotation()).tolist()
+        R_WS = X_WS.rotation().matrix()
+        w = self._gravity.gravity_wrench_S(R_WS).tolist()
         for f in self._applied_port.Eval(context):
             if int(f.body_index) != self._body:
                 continue
-            F_S = R_SW @ f.F_Bq_W.translational()
-            tau_S = R_SW @ f.F_Bq_W.rotational() + np.cross(f.p_BoBq_B, F_S)
+            F_S = (R_WS.T @ f.F_Bq_W.translational()).tolist()
+            t_S = (R_WS.T @ f.F_Bq_W.rotational()).tolist()
+            q0, q1, q2 = f.p_BoBq_B.tolist()
             w = [w[0] + F_S[0], w[1] + F_S[1], w[2] + F_S[2],
-                 w[3] + tau_S[0], w[4] + tau_S[1], w[5] + tau_S[2]]
+                 w[3] + t_S[0] + q1 * F_S[2] - q2 * F_S[1],
+                 w[4] + t_S[1] + q2 * F_S[0] - q0 * F_S[2],
+                 w[5] + t_S[2] + q0 * F_S[1] - q1 * F_S[0]]
         self._reactions[self._joint] = SpatialForce(-np.array(w[3:]), -np.array(w[:3]))
         output.set_value(self._reactions)
 
 
-def _quaternion(wxyz) -> Quaternion:
-    q = np.asarray(wxyz, dtype=float)
-    return Quaternion(q / math.sqrt(float(q @ q)))
-
-
-def _angle_axis(axis, angle) -> AngleAxis:
-    return AngleAxis(angle, axis)
+def _ramp_rotation(s, frac: float = 1.0) -> np.ndarray:
+    """``exp(frac angle [axis]x) R_a`` (Rodrigues), the ramp's orientation at ``frac``."""
+    R_a = s[6:15].reshape(3, 3)
+    theta = frac * s[18]
+    if theta == 0.0:
+        return R_a.copy()
+    k0, k1, k2 = s[15:18].tolist()
+    K = np.array([[0.0, -k2, k1], [k2, 0.0, -k0], [-k1, k0, 0.0]])
+    return (np.eye(3) + math.sin(theta) * K + (1.0 - math.cos(theta)) * (K @ K)) @ R_a
