@@ -83,17 +83,23 @@ def test_servo_limits_the_correction_as_the_robot_interface_does():
 def test_servo_rotates_the_tool_along_the_nominal():
     servo = _servo()
     ctx = _context(servo, D0)
-    R_new = RotationMatrix.MakeZRotation(0.004) @ R_DOWN  # 4 mrad about world z
+    R_new = RotationMatrix.MakeXRotation(0.004) @ R_DOWN  # 4 mrad about world x
     servo.get_X_WT_nominal_input_port().FixValue(ctx, RigidTransform(R_new, [0.5, 0, 0.3]))
     sim = Simulator(servo, ctx)
     sim.AdvanceTo(0.002)
     X_WS = servo.get_body_poses_output_port().Eval(ctx)[2]
-    half = RotationMatrix.MakeZRotation(0.002) @ R_DOWN
+    half = RotationMatrix.MakeXRotation(0.002) @ R_DOWN
     np.testing.assert_allclose(X_WS.rotation().matrix(), half.matrix(), atol=1e-15)
     V = servo.get_body_spatial_velocities_output_port().Eval(ctx)[2]
-    np.testing.assert_allclose(V.rotational(), [0.0, 0.0, 1.0], atol=1e-12)  # 4e-3 rad / T
-    # S lies on the TCP's vertical: the rotation about world z moves it not at all
-    np.testing.assert_allclose(V.translational(), np.zeros(3), atol=1e-15)
+    np.testing.assert_allclose(V.rotational(), [1.0, 0.0, 0.0], atol=1e-12)  # 4e-3 rad / T
+    # the corrected TCP, 1 mm up the tool axis from the nominal, moves on the chord
+    # (R_new - R) d0 / T; S, 0.2 m further up, swings with it: v_S = v_T + w x r,
+    # r = R(t) [0, 0, -0.2]
+    v_T = (R_new.matrix() - R_DOWN.matrix()) @ D0 / T
+    r = half.matrix() @ [0.0, 0.0, -0.2]
+    np.testing.assert_allclose(V.translational(), v_T + np.cross([1.0, 0.0, 0.0], r),
+                               rtol=0, atol=1e-12)
+    np.testing.assert_allclose(V.translational()[1], -0.201, rtol=0, atol=1e-6)
 
 
 def test_reaction_holds_the_weight_and_the_contact_force():
