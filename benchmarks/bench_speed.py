@@ -5,7 +5,9 @@ Measures, each in a fresh process and alternating between this tree and ``--base
 
 1. **job**: ``blade-patch``, one pass over a 100 x 100 mm patch with
    ``compensation.mode=model`` (no tool identification): microseconds of wall time per
-   simulated millisecond of the simulation (``metrics["wall_time_s"]``);
+   simulated millisecond of the simulation (``metrics["wall_time_s"]``), with the arm
+   engine and, where the tree has it, the reduced engine (``engine="reduced"``: no arm
+   dynamics, no DiffIK);
 2. **cell**: ``arm-position-step``, 3 s, the full cell;
 3. **ceiling**: the same arm, plant step and servos with the robot interface (DiffIK at
    the RSI rate) and every other system replaced by constants. The ceiling is measured
@@ -17,7 +19,8 @@ Measures, each in a fresh process and alternating between this tree and ``--base
 then the ratios (baseline / this tree; cell / ceiling as real-time factors), a 20-pass
 estimate (the job's cost per simulated millisecond times the simulated time of the
 paper's 20 passes over the full blade patch: approach, dwell, passes, the 19 reversals,
-retract), and with ``--profile`` this tree's job broken down by system (every Python
+retract) for each engine, and with ``--profile`` this tree's job (both engines) broken
+down by system (every Python
 callback of ``drake_grind.systems`` timed where it is entered from C++, exclusive of the
 callbacks it triggers; the rest is the plant, the framework and the loggers).
 
@@ -70,14 +73,23 @@ def _import_cell():
     return gc, add_arm_plant
 
 
-def _measure_job(quick: bool) -> dict:
+def _has_reduced_engine() -> bool:
+    import inspect
+
+    return "engine" in inspect.signature(_import_job()).parameters
+
+
+def _measure_job(quick: bool, engine: str = "arm") -> dict:
     from drake_grind.scenarios import load_scenario
 
     run_job = _import_job()
     ov = list(JOB_OVERRIDES)
     if quick:
         ov[0] = "workpiece.patch_mm=[780, 290, 50, 50]"
-    r = run_job(load_scenario("blade-patch", ov))
+    if engine != "arm" and not _has_reduced_engine():
+        return {"us_per_ms": None}
+    kwargs = {} if engine == "arm" else {"engine": engine}
+    r = run_job(load_scenario("blade-patch", ov), **kwargs)
     t_end = float(r.t[-1])
     return {"sim_s": t_end, "wall_s": float(r.metrics["wall_time_s"]),
             "us_per_ms": 1e3 * float(r.metrics["wall_time_s"]) / t_end}
@@ -148,7 +160,7 @@ def _measure_cell() -> dict:
     return out
 
 
-def _profile_job(quick: bool) -> dict:
+def _profile_job(quick: bool, engine: str = "arm") -> dict:
     """This tree's job, the time of each system's Python callbacks (exclusive)."""
     import collections
     import functools
@@ -183,7 +195,7 @@ def _profile_job(quick: bool) -> dict:
             for attr, fn in list(vars(cls).items()):
                 if inspect.isfunction(fn) and attr.startswith(("_calc", "_update", "_sample")):
                     setattr(cls, attr, wrap(info.name, fn))
-    res = _measure_job(quick)
+    res = _measure_job(quick, engine)
     sim_ms = 1e3 * res["sim_s"]
     res["systems_us_per_ms"] = {k: 1e6 * v / sim_ms for k, v in spent.most_common()}
     return res
@@ -191,7 +203,9 @@ def _profile_job(quick: bool) -> dict:
 
 def _worker(kind: str, quick: bool) -> None:
     result = {"job": lambda: _measure_job(quick), "cell": _measure_cell,
-              "profile": lambda: _profile_job(quick)}[kind]()
+              "job_reduced": lambda: _measure_job(quick, "reduced"),
+              "profile": lambda: _profile_job(quick),
+              "profile_reduced": lambda: _profile_job(quick, "reduced")}[kind]()
     print("RESULT " + json.dumps(result))
 
 
@@ -248,10 +262,11 @@ def main(argv=None) -> int:
     trees = {"this": HERE}
     if args.baseline is not None:
         trees = {"baseline": args.baseline.resolve(), "this": HERE}
-    rows = {name: {"job": [], "cell": []} for name in trees}
+    kinds = ("job", "job_reduced", "cell")
+    rows = {name: {kind: [] for kind in kinds} for name in trees}
     t0 = time.perf_counter()
     for k in range(args.repeats):
-        for kind in ("job", "cell"):
+        for kind in kinds:
             for name, tree in trees.items():
                 rows[name][kind].append(_run(tree, kind, args.quick))
         print(f"  repeat {k + 1}/{args.repeats} done ({time.perf_counter() - t0:.0f} s)",
@@ -266,6 +281,7 @@ def main(argv=None) -> int:
     for name in trees:
         fig[name] = {
             "job": _median(rows[name]["job"], "us_per_ms"),
+            "job_reduced": _median(rows[name]["job_reduced"], "us_per_ms"),
             "cell": _median(rows[name]["cell"], "cell_us_per_ms"),
             "ceiling": _median(rows[name]["cell"], "ceiling_us_per_ms"),
             "ceiling_cf": _median(rows[name]["cell"], "ceiling_closed_form_us_per_ms"),
@@ -284,7 +300,8 @@ def main(argv=None) -> int:
             s += f"{vals[0] / vals[1]:>9.2f}x"
         print(s)
 
-    line("job (the simulation)", "job")
+    line("job (the simulation), arm engine", "job")
+    line("job, reduced engine", "job_reduced", ratio=False)
     line("cell, full", "cell")
     line("ceiling: plant, servos, interface (QP)", "ceiling")
     line("  the same with this tree's interface", "ceiling_cf", ratio=False)
@@ -292,18 +309,25 @@ def main(argv=None) -> int:
         f = fig[n]
         print(f"{n}: cell at {f['ceiling'] / f['cell']:.2f} of its ceiling (target >= 0.5); "
               f"20 passes ({sim20:.0f} s simulated) take about "
-              f"{f['job'] * sim20 / 1e3 / 60:.1f} min")
+              f"{f['job'] * sim20 / 1e3 / 60:.1f} min (arm engine)" +
+              ("" if f["job_reduced"] is None else
+               f", {f['job_reduced'] * sim20 / 1e3 / 60:.1f} min (reduced engine, "
+               f"{f['job'] / f['job_reduced']:.2f}x faster)"))
     if "baseline" in trees:
         print(f"this cell against the baseline's ceiling (the same plant, servos and QP "
               f"interface as then): {fig['baseline']['ceiling'] / fig['this']['cell']:.2f}")
     if args.profile:
-        prof = _run(HERE, "profile", args.quick)
-        total = prof["us_per_ms"]
-        py = sum(prof["systems_us_per_ms"].values())
-        print(f"\nprofile of this tree's job (instrumented: {total:.0f} us/ms in all)")
-        for name, us in prof["systems_us_per_ms"].items():
-            print(f"  {us:7.1f} us/ms  systems/{name}.py")
-        print(f"  {total - py:7.1f} us/ms  the plant step, the framework, the loggers (C++)")
+        for kind, label in (("profile", "arm engine"), ("profile_reduced", "reduced engine")):
+            prof = _run(HERE, kind, args.quick)
+            total = prof["us_per_ms"]
+            py = sum(prof["systems_us_per_ms"].values())
+            print(f"\nprofile of this tree's job, {label} (instrumented: {total:.0f} us/ms "
+                  "in all)")
+            for name, us in prof["systems_us_per_ms"].items():
+                print(f"  {us:7.1f} us/ms  systems/{name}.py")
+            rest = ("the plant step, the framework, the loggers (C++)" if kind == "profile"
+                    else "the framework and the loggers (C++; no plant)")
+            print(f"  {total - py:7.1f} us/ms  {rest}")
     print(f"benchmark wall time {time.perf_counter() - t0:.0f} s")
     return 0
 
