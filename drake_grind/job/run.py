@@ -224,12 +224,14 @@ def _in_memory(result: JobResult) -> JobResult:
 
 
 def _run_job_task(task, progress=None) -> JobResult:
-    scenario, identification = task
-    return _in_memory(run_job(scenario, identification=identification, progress=progress))
+    scenario, identification, engine = task
+    return _in_memory(run_job(scenario, identification=identification, progress=progress,
+                              engine=engine))
 
 
 def run_jobs(scenarios, *, jobs: int | None = None, identification=None,
-             progress: Callable[[int, float], None] | None = None) -> list[JobResult]:
+             progress: Callable[[int, float], None] | None = None,
+             engine: str = "arm") -> list[JobResult]:
     """Run independent jobs, in up to ``jobs`` processes (:func:`drake_grind.parallel.run_tasks`).
 
     Parameters
@@ -246,6 +248,8 @@ def run_jobs(scenarios, *, jobs: int | None = None, identification=None,
     progress : callable, optional
         ``progress(i, fraction)`` as job ``i`` goes (relayed from its worker; e.g.
         ``ProgressBar.part``).
+    engine : {"arm", "reduced"}
+        :func:`run_job`'s, for every job.
 
     Returns
     -------
@@ -260,7 +264,7 @@ def run_jobs(scenarios, *, jobs: int | None = None, identification=None,
     if identification is None:
         first = next((s for s in scenarios if s.compensation.mode == "identified"), None)
         identification = identify_once(first) if first is not None else None
-    results, _ = run_tasks(_run_job_task, [(s, identification) for s in scenarios],
+    results, _ = run_tasks(_run_job_task, [(s, identification, engine) for s in scenarios],
                            jobs=jobs, on_progress=progress,
                            interrupted_by=lambda r: not r.completed and
                            str(r.run_status).startswith("interrupted"))

@@ -180,6 +180,17 @@ def test_reduced_engine_grinds_as_the_arm(both):
     assert rms <= 0.25 * float(da[da > 0].mean())
 
 
+def test_run_jobs_takes_the_engine(both):
+    """A job sweep's runner runs the reduced engine: the samples of run_job's."""
+    from drake_grind.job.run import run_jobs
+    from drake_grind.scenarios import load_scenario
+
+    [r] = run_jobs([load_scenario("blade-patch", PATCH)], jobs=1, engine="reduced")
+    assert r.metrics["engine"] == "reduced"
+    np.testing.assert_array_equal(r.force, both[1].force)
+    np.testing.assert_array_equal(r.tcp_position, both[1].tcp_position)
+
+
 def test_print_validation(both, capsys):  # the README's numbers (-s to see them)
     arm, red = both
     da, dr = arm.removal_map.removal_depth, red.removal_map.removal_depth
