@@ -16,6 +16,8 @@ The grinding cell and the job:
 - :class:`~drake_grind.systems.robot_interface.RobotInterface`
 - :class:`~drake_grind.systems.trajectory_manager.TrajectoryManager`
 - :class:`~drake_grind.systems.material_removal.MaterialRemoval`
+- :class:`~drake_grind.systems.tool_pose_servo.ToolPoseServo` (the reduced job engine's
+  robot: the TCP exactly where the interface sends it, no arm)
 
 Each is importable from its module or from here. Sign convention (EQUATIONS.md): ``x``
 along the contact normal, positive INTO the workpiece; ``f = k_e max(x - x_e, 0)``;
@@ -34,6 +36,7 @@ from drake_grind.systems.material_removal import MaterialRemoval
 from drake_grind.systems.robot_interface import RobotInterface
 from drake_grind.systems.robot_position_loop import RobotPositionLoop, RobotPositionLoop_
 from drake_grind.systems.tool_axis_target import ToolAxisTarget
+from drake_grind.systems.tool_pose_servo import ToolPoseServo
 from drake_grind.systems.trajectory_manager import PathTiming, TrajectoryManager
 
 __all__ = [
@@ -50,6 +53,7 @@ __all__ = [
     "RobotPositionLoop",
     "RobotPositionLoop_",
     "ToolAxisTarget",
+    "ToolPoseServo",
     "TrajectoryManager",
     "WorkpieceSpring3D",
 ]
