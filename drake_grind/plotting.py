@@ -240,7 +240,11 @@ def plot_job_force(result, *, title: str | None = None) -> Figure:
     ax_c.set_xlim(-0.02 * 1e3 * total, 1.02 * 1e3 * total)
     ax_c.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0, fontsize=8)
     ax_c.grid(True, alpha=0.3)
-    fig.suptitle(title if title is not None else sc.description)
+    if title is None:
+        title = sc.description
+        if result.metrics.get("engine") == "reduced":
+            title += " (reduced engine: no arm dynamics)"
+    fig.suptitle(title)
     return fig
 
 
