@@ -113,7 +113,9 @@ def MakeGrindingJob(scenario: JobScenario, controller=None, meshcat=None, *,
     force loop); the sensor, compensator, controller, supervisor, trajectory manager,
     contact and removal are the same systems, under the same names. The arm's plant is
     still built (not simulated) for the start pose, the reach check and the tool's
-    weight. It has no Meshcat replay.
+    weight. It has no Meshcat replay, no joint limits or tracking-error stop while it runs
+    (every taught point's reach is checked before), and leaves out the arm's compliance
+    and the tool's inertial load on the sensor.
 
     ``controller`` (a System honouring the contract of
     :mod:`drake_grind.systems.force_controller`; its first command must be
