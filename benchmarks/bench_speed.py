@@ -48,6 +48,9 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parents[1]
 JOB_OVERRIDES = ["workpiece.patch_mm=[780, 290, 100, 100]", "compensation.mode=model"]
 CELL_DURATION = 3.0
+#: The job's metrics printed for each engine (the reduced engine against the arm's).
+VALIDATION_KEYS = ("force_mean_N", "force_error_rms_N", "force_fluctuation_max_N",
+                   "impact_peak_N", "removed_volume_mm3", "removal_depth_mean_um")
 
 
 # --------------------------------------------------------------------------------------
@@ -91,8 +94,10 @@ def _measure_job(quick: bool, engine: str = "arm") -> dict:
     kwargs = {} if engine == "arm" else {"engine": engine}
     r = run_job(load_scenario("blade-patch", ov), **kwargs)
     t_end = float(r.t[-1])
-    return {"sim_s": t_end, "wall_s": float(r.metrics["wall_time_s"]),
-            "us_per_ms": 1e3 * float(r.metrics["wall_time_s"]) / t_end}
+    m = r.metrics
+    return {"sim_s": t_end, "wall_s": float(m["wall_time_s"]),
+            "us_per_ms": 1e3 * float(m["wall_time_s"]) / t_end,
+            "agreement": {k: float(m[k]) for k in VALIDATION_KEYS if k in m}}
 
 
 def _simulate(diagram, init, duration: float) -> float:
@@ -313,6 +318,11 @@ def main(argv=None) -> int:
               ("" if f["job_reduced"] is None else
                f", {f['job_reduced'] * sim20 / 1e3 / 60:.1f} min (reduced engine, "
                f"{f['job'] / f['job_reduced']:.2f}x faster)"))
+    arm, red = rows["this"]["job"][-1], rows["this"]["job_reduced"][-1]
+    if red.get("agreement"):
+        print("this tree's job, arm vs reduced engine: " + "; ".join(
+            f"{k} {arm['agreement'][k]:.3f} vs {red['agreement'][k]:.3f}"
+            for k in VALIDATION_KEYS if k in red["agreement"]))
     if "baseline" in trees:
         print(f"this cell against the baseline's ceiling (the same plant, servos and QP "
               f"interface as then): {fig['baseline']['ceiling'] / fig['this']['cell']:.2f}")
