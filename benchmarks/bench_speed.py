@@ -264,6 +264,7 @@ def main(argv=None) -> int:
     ap.add_argument("--profile", action="store_true", help="this tree's job by system")
     ap.add_argument("--quick", action="store_true", help="a 50 x 50 mm job patch")
     args = ap.parse_args(argv)
+    sys.path.insert(0, str(HERE))  # the driver's own figures (the 20 passes) from this tree
     trees = {"this": HERE}
     if args.baseline is not None:
         trees = {"baseline": args.baseline.resolve(), "this": HERE}
