@@ -104,14 +104,13 @@ class ToolPoseServo(LeafSystem):
         self._applied_port = self.DeclareAbstractInputPort(
             "applied_spatial_force", AbstractValue.Make([ExternallyAppliedSpatialForce()]))
         self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._update)
-        xd_t = {self.xd_ticket(), self.time_ticket()}
-        # The tool's motion at t: (X_WS, V_WS, R_WS), from the state and the time only, so
-        # that the contact fed from it and fed back as applied force closes no loop.
-        self._motion = self.DeclareCacheEntry(
-            "motion", ValueProducer(allocate=AbstractValue.Make(
-                (RigidTransform(), SpatialVelocity(np.zeros(3), np.zeros(3)))).Clone,
-                calc=self._calc_motion), prerequisites_of_calc=xd_t)
-        dep = {self._motion.ticket()}
+        # The tool's motion at t is computed from the state and the time only (plain floats,
+        # in each output: a cache entry would cost a callback more), so that the contact fed
+        # from it and fed back as applied force closes no loop.
+        dep = {self.xd_ticket(), self.time_ticket()}
+        R_TS = X_ST.inverse().rotation().matrix()
+        self._R_TS = None if np.array_equal(R_TS, np.eye(3)) else R_TS
+        self._p_TS = X_ST.inverse().translation().tolist()
         self._poses_port = self.DeclareAbstractOutputPort(
             "body_poses", lambda: AbstractValue.Make([RigidTransform()] * self._n_bodies),
             self._calc_poses, prerequisites_of_calc=dep)
@@ -176,7 +175,7 @@ class ToolPoseServo(LeafSystem):
         d, u, limited = limit_correction_step(request, s[20:23], s[23:26], self._period,
                                               self._max_step, self._a_max)
         X_k = self._nominal_port.Eval(context) @ RigidTransform(p=d)
-        R_a = _ramp_rotation(s)  # where the last ramp ended: the new one's start
+        R_a = np.array(_ramp_rotation(s.tolist(), 1.0)).reshape(3, 3)  # the last ramp's end
         R_b = X_k.rotation().matrix()
         aa = RotationMatrix(R_b @ R_a.T).ToAngleAxis()
         new = s.copy()
@@ -191,59 +190,85 @@ class ToolPoseServo(LeafSystem):
         new[26] = s[26] + limited
         discrete_state.get_mutable_vector(self._state).SetFromVector(new)
 
-    def _calc_motion(self, context, abstract_value):
-        s = context.get_discrete_state(self._state).value()
-        T = self._period
-        frac = (context.get_time() - s[19]) / T
+    def _motion(self, context):
+        """``(s, frac, p_WT, R_WT)`` at the context's time (plain floats; R row-major)."""
+        s = context.get_discrete_state(self._state).value().tolist()
+        frac = (context.get_time() - s[19]) / self._period
         frac = 0.0 if frac < 0.0 else 1.0 if frac > 1.0 else frac
-        p = s[0:3] + frac * (s[3:6] - s[0:3])
-        R = _ramp_rotation(s, frac)
-        X_WS = RigidTransform(RotationMatrix(R), p) @ self._X_TS
-        # The ramp's rate holds until the next update (at its end too, as the arm's
-        # set-point velocity does): events at t_k read it before the update.
-        v0, v1, v2 = ((s[3:6] - s[0:3]) / T).tolist()
-        w0, w1, w2 = (s[15:18] * (s[18] / T)).tolist()
-        # The tool body's origin S moves with v_T + w x p_TS (rigid body).
-        r0, r1, r2 = (X_WS.translation() - p).tolist()
-        v_S = [v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0]
-        abstract_value.set_value((X_WS, SpatialVelocity(np.array([w0, w1, w2]),
-                                                        np.array(v_S))))
+        p = [s[i] + frac * (s[3 + i] - s[i]) for i in range(3)]
+        return s, frac, p, _ramp_rotation(s, frac)
+
+    def _R_WS(self, R: list) -> list:
+        if self._R_TS is None:
+            return R
+        return (np.array(R).reshape(3, 3) @ self._R_TS).ravel().tolist()
 
     def _calc_poses(self, context, output):
-        self._poses[self._body] = self._motion.Eval(context)[0]
+        _, _, p, R = self._motion(context)
+        q0, q1, q2 = self._p_TS
+        p_WS = np.array([p[0] + R[0] * q0 + R[1] * q1 + R[2] * q2,
+                         p[1] + R[3] * q0 + R[4] * q1 + R[5] * q2,
+                         p[2] + R[6] * q0 + R[7] * q1 + R[8] * q2])
+        R_WS = np.array(self._R_WS(R)).reshape(3, 3)
+        self._poses[self._body] = RigidTransform(RotationMatrix(R_WS), p_WS)
         output.set_value(self._poses)
 
     def _calc_velocities(self, context, output):
-        self._vels[self._body] = self._motion.Eval(context)[1]
+        s, _, _, R = self._motion(context)
+        T = self._period
+        # The ramp's rate holds until the next update (at its end too, as the arm's
+        # set-point velocity does): events at t_k read it before the update.
+        v0, v1, v2 = [(s[3 + i] - s[i]) / T for i in range(3)]
+        g = s[18] / T
+        w0, w1, w2 = s[15] * g, s[16] * g, s[17] * g
+        # The tool body's origin S moves with v_T + w x r, r = R_WT p_TS (rigid body).
+        q0, q1, q2 = self._p_TS
+        r0 = R[0] * q0 + R[1] * q1 + R[2] * q2
+        r1 = R[3] * q0 + R[4] * q1 + R[5] * q2
+        r2 = R[6] * q0 + R[7] * q1 + R[8] * q2
+        self._vels[self._body] = SpatialVelocity(
+            np.array([w0, w1, w2]),
+            np.array([v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0]))
         output.set_value(self._vels)
 
     def _calc_accelerations(self, context, output):
         output.set_value(self._accs)
 
     def _calc_reaction(self, context, output):
-        X_WS = self._motion.Eval(context)[0]
-        R_WS = X_WS.rotation().matrix()
-        w = self._gravity.gravity_wrench_S(R_WS).tolist()
+        R = self._R_WS(self._motion(context)[3])  # R_WS, row-major
+        w = self._gravity.gravity_wrench_S([R[0:3], R[3:6], R[6:9]]).tolist()
         for f in self._applied_port.Eval(context):
             if int(f.body_index) != self._body:
                 continue
-            F_S = (R_WS.T @ f.F_Bq_W.translational()).tolist()
-            t_S = (R_WS.T @ f.F_Bq_W.rotational()).tolist()
+            F0, F1, F2 = f.F_Bq_W.translational().tolist()
+            t0, t1, t2 = f.F_Bq_W.rotational().tolist()
+            # R_WS^T times the force and the torque: S's axes are the columns of R_WS
+            F_S = [R[0] * F0 + R[3] * F1 + R[6] * F2, R[1] * F0 + R[4] * F1 + R[7] * F2,
+                   R[2] * F0 + R[5] * F1 + R[8] * F2]
+            t_S = [R[0] * t0 + R[3] * t1 + R[6] * t2, R[1] * t0 + R[4] * t1 + R[7] * t2,
+                   R[2] * t0 + R[5] * t1 + R[8] * t2]
             q0, q1, q2 = f.p_BoBq_B.tolist()
             w = [w[0] + F_S[0], w[1] + F_S[1], w[2] + F_S[2],
                  w[3] + t_S[0] + q1 * F_S[2] - q2 * F_S[1],
                  w[4] + t_S[1] + q2 * F_S[0] - q0 * F_S[2],
                  w[5] + t_S[2] + q0 * F_S[1] - q1 * F_S[0]]
-        self._reactions[self._joint] = SpatialForce(-np.array(w[3:]), -np.array(w[:3]))
+        self._reactions[self._joint] = SpatialForce(np.array([-w[3], -w[4], -w[5]]),
+                                                    np.array([-w[0], -w[1], -w[2]]))
         output.set_value(self._reactions)
 
 
-def _ramp_rotation(s, frac: float = 1.0) -> np.ndarray:
-    """``exp(frac angle [axis]x) R_a`` (Rodrigues), the ramp's orientation at ``frac``."""
-    R_a = s[6:15].reshape(3, 3)
+def _ramp_rotation(s: list, frac: float) -> list:
+    """``exp(frac angle [k]x) R_a`` (Rodrigues, plain floats, row-major), the ramp's
+    orientation at ``frac``; ``s`` the state as a list."""
+    R_a = s[6:15]
     theta = frac * s[18]
     if theta == 0.0:
-        return R_a.copy()
-    k0, k1, k2 = s[15:18].tolist()
-    K = np.array([[0.0, -k2, k1], [k2, 0.0, -k0], [-k1, k0, 0.0]])
-    return (np.eye(3) + math.sin(theta) * K + (1.0 - math.cos(theta)) * (K @ K)) @ R_a
+        return R_a
+    k0, k1, k2 = s[15], s[16], s[17]
+    c, sn = math.cos(theta), math.sin(theta)
+    C = 1.0 - c
+    E = [c + C * k0 * k0, C * k0 * k1 - sn * k2, C * k0 * k2 + sn * k1,
+         C * k1 * k0 + sn * k2, c + C * k1 * k1, C * k1 * k2 - sn * k0,
+         C * k2 * k0 - sn * k1, C * k2 * k1 + sn * k0, c + C * k2 * k2]
+    return [E[3 * i] * R_a[j] + E[3 * i + 1] * R_a[3 + j] + E[3 * i + 2] * R_a[6 + j]
+            for i in range(3) for j in range(3)]
