@@ -128,8 +128,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--engine", choices=("arm", "reduced"), default="arm",
                    help="arm: the KR 16's dynamics and DiffIK (the reference, default); "
                         "reduced: the TCP exactly on its corrected path, same sensor, "
-                        "controller, supervisor, contact and removal (~Nx faster, for "
-                        "many passes; no replay)")
+                        "controller, supervisor, contact and removal (about 1.3x faster; "
+                        "no replay)")
     add_set(r)
     r.set_defaults(func=cmd_run)
 
