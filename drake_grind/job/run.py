@@ -114,14 +114,18 @@ def _removal_of(cell, context):
 def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None = None,
             meshcat_html: str | Path | None = None, chunk_s: float = 0.5,
             identification=None, identification_progress=None,
-            signals_dir: str | Path | None = None, controller=None) -> JobResult:
+            signals_dir: str | Path | None = None, controller=None,
+            engine: str = "arm") -> JobResult:
     """Run a grinding job (all passes) and collect its logs, removal map and metrics.
 
     Interrupting it (KeyboardInterrupt) or a failure keeps what was computed:
     the result has ``completed=False`` and ``error`` says where it stopped. Every
     ``chunk_s`` of simulated time the loggers are emptied into files (in ``signals_dir``,
     default a temporary folder): the run's memory stays flat in its length. ``controller``
-    replaces the scenario's own (:func:`MakeGrindingJob`).
+    replaces the scenario's own (:func:`MakeGrindingJob`). ``engine`` is
+    :func:`MakeGrindingJob`'s: ``"arm"`` (the reference) or ``"reduced"`` (the TCP exactly
+    on its commanded path, no arm dynamics: for many passes and job sweeps; its metrics
+    say ``engine``).
     """
     meshcat = None
     if meshcat_html is not None:
@@ -130,7 +134,8 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
         meshcat = Meshcat()
     cell, plan = MakeGrindingJob(scenario, controller, meshcat=meshcat,
                                  identification=identification,
-                                 identification_progress=identification_progress)
+                                 identification_progress=identification_progress,
+                                 engine=engine)
     target = cell.subsystem("target")
     t_end = target.timing.end_time + 0.2
     ap = scenario.approach
@@ -194,6 +199,7 @@ def run_job(scenario: JobScenario, *, progress: Callable[[float], None] | None =
         spool=spool)
     result.metrics = job_metrics(result, wall)
     result.metrics["completed"] = completed
+    result.metrics["engine"] = engine
     if cell.identification is not None:
         from drake_grind.cell.identification import identification_report
 
@@ -220,12 +226,14 @@ def _in_memory(result: JobResult) -> JobResult:
 
 
 def _run_job_task(task, progress=None) -> JobResult:
-    scenario, identification = task
-    return _in_memory(run_job(scenario, identification=identification, progress=progress))
+    scenario, identification, engine = task
+    return _in_memory(run_job(scenario, identification=identification, progress=progress,
+                              engine=engine))
 
 
 def run_jobs(scenarios, *, jobs: int | None = None, identification=None,
-             progress: Callable[[int, float], None] | None = None) -> list[JobResult]:
+             progress: Callable[[int, float], None] | None = None,
+             engine: str = "arm") -> list[JobResult]:
     """Run independent jobs, in up to ``jobs`` processes (:func:`drake_grind.parallel.run_tasks`).
 
     Parameters
@@ -242,6 +250,8 @@ def run_jobs(scenarios, *, jobs: int | None = None, identification=None,
     progress : callable, optional
         ``progress(i, fraction)`` as job ``i`` goes (relayed from its worker; e.g.
         ``ProgressBar.part``).
+    engine : {"arm", "reduced"}
+        :func:`run_job`'s, for every job.
 
     Returns
     -------
@@ -256,7 +266,7 @@ def run_jobs(scenarios, *, jobs: int | None = None, identification=None,
     if identification is None:
         first = next((s for s in scenarios if s.compensation.mode == "identified"), None)
         identification = identify_once(first) if first is not None else None
-    results, _ = run_tasks(_run_job_task, [(s, identification) for s in scenarios],
+    results, _ = run_tasks(_run_job_task, [(s, identification, engine) for s in scenarios],
                            jobs=jobs, on_progress=progress,
                            interrupted_by=lambda r: not r.completed and
                            str(r.run_status).startswith("interrupted"))
