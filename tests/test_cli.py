@@ -85,13 +85,12 @@ def test_experiment_table(tmp_path, capsys):
     # The adaptive law beats the fixed impedance on the same displaced part.
     assert rows[0]["adaptive_force_error_rms_N"] < rows[0]["fixed_force_error_rms_N"]
     # Beside the paper's 0.89 cm2/s for 20 passes: this path's measure for 20 passes, the
-    # one pass's covered area over 20 pass times and 19 reversals of v / a = 0.18 s each.
+    # one pass's covered area over 20 pass times (a timed pass runs from rest to rest, its
+    # reversal inside it): with one pass run, a twentieth of the pass's own efficiency.
     assert rows[0]["paper_efficiency_cm2_per_s"] == 0.89
     assert rows[0]["adaptive_passes_completed"] == 1
-    g = rows[0]["adaptive_grinding_time_s"]
     np.testing.assert_allclose(rows[0]["adaptive_efficiency_20_passes_cm2_per_s"],
-                               rows[0]["adaptive_efficiency_cm2_per_s"] * g
-                               / (20 * g + 19 * 0.09 / 0.5), rtol=1e-9)
+                               rows[0]["adaptive_efficiency_cm2_per_s"] / 20, rtol=1e-9)
     assert "paper efficiency" in capsys.readouterr().out
 
 

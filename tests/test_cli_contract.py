@@ -205,5 +205,18 @@ def test_ctrl_c_inside_an_import_waits_for_it(monkeypatch):
         plain = types.SimpleNamespace(f_code=user.f_code, f_back=None)
         with pytest.raises(KeyboardInterrupt):
             handler(signal.SIGINT, plain)
+        # inside numba's compiler (llvmlite's ctypes callbacks): deferred as well
+        for where in ("/venv/site-packages/llvmlite/binding/executionengine.py",
+                      "/venv/site-packages/numba/core/compiler.py"):
+            compiling = types.SimpleNamespace(
+                f_code=types.SimpleNamespace(co_filename=where), f_back=None)
+            handler(signal.SIGINT, types.SimpleNamespace(f_code=user.f_code,
+                                                         f_back=compiling))
+        time.sleep(0.2)
+        assert len(sent) == 3
+        # a module merely named like them is not the compiler
+        with pytest.raises(KeyboardInterrupt):
+            handler(signal.SIGINT, types.SimpleNamespace(
+                f_code=types.SimpleNamespace(co_filename="/home/u/numba_notes.py"), f_back=None))
     finally:
         signal.signal(signal.SIGINT, previous)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import math
+import re
 import sys
 import time
 from pathlib import Path
@@ -106,12 +107,17 @@ def _setup_logging(verbosity: int) -> None:
     logging.getLogger("drake").setLevel(logging.INFO if verbosity > 0 else logging.WARNING)
 
 
+#: Source files of numba's compiler and llvmlite: a Ctrl-C there waits for them.
+_COMPILING = re.compile(r"[/\\](numba|llvmlite)[/\\]")
+
+
 def _install_interrupt_handler() -> None:
-    """Ctrl-C as KeyboardInterrupt, but never in the middle of an import: pydrake's C++
-    modules turn an interruption of their initialisation into ``ImportError:
-    initialization failed`` and print a 30-line trace. Inside an import the signal is
-    deferred (sent again 50 ms later) until the import has finished. A SIGINT the parent
-    ignores stays ignored."""
+    """Ctrl-C as KeyboardInterrupt, but never in the middle of an import or of numba's
+    compilation: pydrake's C++ modules turn an interruption of their initialisation into
+    ``ImportError: initialization failed`` and print a 30-line trace, and an interrupt
+    inside llvmlite's ctypes callbacks prints "Exception ignored ..." traces. There the
+    signal is deferred (sent again 50 ms later) until the import or the compilation has
+    finished. A SIGINT the parent ignores stays ignored."""
     import os
     import signal
     import threading
@@ -122,7 +128,8 @@ def _install_interrupt_handler() -> None:
     def handler(signum, frame):
         f = frame
         while f is not None:
-            if f.f_code.co_filename.startswith("<frozen importlib"):
+            name = f.f_code.co_filename
+            if name.startswith("<frozen importlib") or _COMPILING.search(name):
                 threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT)).start()
                 return
             f = f.f_back

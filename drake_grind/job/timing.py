@@ -106,6 +106,10 @@ def joint_limits(plant, arm_model, path, q_start, qd_max, qdd_max,
         The programmed speed, m/s.
     """
     s, q = _joint_path(plant, arm_model, path, q_start)
+    # a sample repeated where two pieces meet (a zero-length step) has no derivative: one
+    # of each (it made NaN caps on Hilbert and slicer paths, which np.minimum kept)
+    keep = np.concatenate([[True], np.diff(s) > 0.0])
+    s, q = s[keep], q[keep]
     qd_max = np.asarray(qd_max, dtype=float)
     qdd_max = np.asarray(qdd_max, dtype=float)
     dq = np.abs(np.gradient(q, s, axis=0, edge_order=1))

@@ -48,9 +48,17 @@ def test_blade_mesh_job_holds_the_analytic_blade_jobs_force():
     c = (0.83, 0.32)
     p_mm = 1e3 * np.asarray(b.point(*c), dtype=float)
     n = np.asarray(b.normal(*c), dtype=float)
-    mesh = run_job(load_scenario("blade-mesh", _mesh_keys(p_mm, n)))
-    blade = run_job(load_scenario("blade-patch", QUIET + ["workpiece.patch_mm=[800, 300, 60, 40]"]))
+    # 5 mm corner zones: the mesh's segments are exactly 20 mm (its patch lies in the
+    # tangent plane), so 10 mm zones would leave no straight piece between two blends and
+    # job.timing, which changes speed only on straight pieces, would crawl at ~20 mm/s
+    # there (a limit of the timing, not of the mesh route; see the README): both routes
+    # are timed alike here
+    zone = ["path.blend_zone_mm=5"]
+    mesh = run_job(load_scenario("blade-mesh", _mesh_keys(p_mm, n, extra=zone)))
+    blade = run_job(load_scenario("blade-patch", QUIET + zone + [
+        "workpiece.patch_mm=[800, 300, 60, 40]"]))
     a, m = blade.metrics, mesh.metrics
+    np.testing.assert_allclose(m["grinding_time_s"], a["grinding_time_s"], rtol=0.05)
     assert mesh.completed and m["contact_lost_samples"] == 0
     # Measured (mesh vs analytic): mean force 15.912 vs 15.916 N, max fluctuation 1.18 vs
     # 0.93 N, RMS error 0.178 vs 0.167 N, first contact 0.189 vs 0.192 s, impact 18.98 vs
