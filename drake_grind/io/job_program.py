@@ -150,6 +150,11 @@ def tool_data(scenario=None) -> ToolData:
 
         plant, _, arm = add_arm_plant(DiagramBuilder(), scenario)
     plant.Finalize()
+    return _tool_of(arm)
+
+
+def _tool_of(arm) -> ToolData:
+    """The :class:`ToolData` of a finalised plant's arm handles."""
     com_S = np.asarray(arm.tool_com_S, dtype=float)
     offset = np.array([0.0, 0.0, SENSOR_MEASURING_OFFSET])
     X_FT = RigidTransform(RotationMatrix(), offset + [0.0, 0.0, TCP_OFFSET])
@@ -258,7 +263,7 @@ def job_program(scenario: JobScenario, *, blend_mm: float | None = None) -> JobP
     return JobProgram(name=scenario.name, t=np.array(t), X_BT=X, tilt=np.array(tilt),
                       f_d=np.array(force), speed=np.array(speed), blend=np.array(blend),
                       kind=tuple(kind), dwell=pc.dwell, acceleration=pc.max_acceleration,
-                      controller=scenario.controller, tool=tool_data(scenario),
+                      controller=scenario.controller, tool=_tool_of(arm),
                       k_nominal=pc.k_nominal)
 
 
