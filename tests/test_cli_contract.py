@@ -220,3 +220,20 @@ def test_ctrl_c_inside_an_import_waits_for_it(monkeypatch):
                 f_code=types.SimpleNamespace(co_filename="/home/u/numba_notes.py"), f_back=None))
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def test_a_reader_that_stops_reading_gets_no_error_line(tmp_path):
+    """``drake-grind list | head -1``: the listing is cut, which is no error to report, but
+    the output is not all there is (exit 1), and no 'Broken pipe' line nor traceback. The
+    reader goes away before the command prints (it imports for a second first), so that
+    the write always finds the pipe closed."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "drake_grind", "list"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    proc.stdout.close()
+    err = proc.stderr.read().decode()
+    proc.stderr.close()
+    assert proc.wait(timeout=60) == 1
+    assert err == "", err

@@ -23,6 +23,7 @@ stopped the run (single runs; a campaign with ``--strict``).
 from __future__ import annotations
 
 import contextlib
+import os
 import signal
 import sys
 
@@ -65,6 +66,14 @@ def main(argv=None) -> int:
                                                          KeyboardInterrupt):
             raise  # a real ImportError: a broken install, not an interruption
         log.error("drake-grind: interrupted; nothing was left looking complete")
+        return EXIT_INCOMPLETE
+    except BrokenPipeError:
+        # The reader of stdout stopped reading (``drake-grind list | head``): not an error
+        # to report on stderr, but what was printed is not all there is (exit 1). Point
+        # stdout at /dev/null so that the interpreter's last flush does not raise again.
+        with contextlib.suppress(OSError, ValueError):
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
         return EXIT_INCOMPLETE
     except OutputWriteError as e:  # the run's outputs could not be written: incomplete
         log.error("drake-grind: error: %s", e.strerror or e)
