@@ -177,6 +177,8 @@ def plot_job_force(result, *, title: str | None = None) -> Figure:
     ----------
     result : drake_grind.job.run.JobResult
     title : str, optional
+        Figure title; defaults to the run's facts (scenario name, path kind, path length,
+        passes, F_d).
     """
     fig = Figure(figsize=(11, 6.5), layout="constrained")
     ax_f, ax_c = fig.subplots(2, 1, sharex=True, height_ratios=[2, 1])
@@ -241,7 +243,10 @@ def plot_job_force(result, *, title: str | None = None) -> Figure:
     ax_c.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0, fontsize=8)
     ax_c.grid(True, alpha=0.3)
     if title is None:
-        title = sc.description
+        # From what was run, not the scenario's description: a patch or pass count
+        # overridden on the command line must not leave the figure naming the shipped one.
+        title = (f"{sc.name}: {sc.path.kind}, {1e3 * total:.0f} mm of path in {sc.passes} "
+                 f"pass{'es' if sc.passes != 1 else ''} at F_d = {f_d:g} N")
         if result.metrics.get("engine") == "reduced":
             title += " (reduced engine: no arm dynamics)"
     fig.suptitle(title)

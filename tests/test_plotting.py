@@ -47,7 +47,8 @@ def _job_like():
     force = np.where(t < 1.0, 0.0, 16.0) + 0.5 * np.exp(-((t - 2.0) / 0.05) ** 2)
     force = np.where(t > 3.0, 16.0 * np.clip(1 - (t - 3.0) / 0.2, 0, 1), force)
     sc = NS(controller=NS(f_d=16.0, estimates_environment=True), settle_band=0.02, passes=1,
-            path=NS(compensate_next=False), description="by hand")
+            path=NS(compensate_next=False, kind="zigzag"), name="by-hand",
+            description="a 200 x 300 mm patch (stale: the run was overridden)")
     return NS(scenario=sc, plan=NS(pass_lengths=[0.2]), t=t, progress=progress,
               motion_start_s=1.0, force=force, force_measured=force.copy(),
               metrics={"force_fluctuation_max_N": 0.5, "force_fluctuation_pct": 3.125,
@@ -73,6 +74,14 @@ def test_job_force_is_scaled_to_the_grinding_phase():
     assert "F_d ± 2 % (± 0.32 N)" in labels
     assert ax_f.get_ylabel() == "normal force (N)"
     assert ax_f.get_legend().get_bbox_to_anchor().x0 > ax_f.get_window_extent().x1 - 1
+    # the title says what was run (0.2 m of path), not the scenario's description
+    assert fig.get_suptitle() == "by-hand: zigzag, 200 mm of path in 1 pass at F_d = 16 N"
+    job = _job_like()
+    job.scenario.passes, job.plan.pass_lengths = 2, [0.2, 0.2]
+    job.metrics["engine"] = "reduced"
+    assert plot_job_force(job).get_suptitle() == ("by-hand: zigzag, 400 mm of path in 2 "
+                                                  "passes at F_d = 16 N (reduced engine: "
+                                                  "no arm dynamics)")
 
 
 def test_job_path_shows_the_radius_in_mm_with_labelled_zone_bounds():
