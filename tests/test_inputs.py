@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from drake_grind.cli import main
-from drake_grind.models.workpiece import HeightGridSurface
+from drake_grind.models.height_grid import HeightGridSurface
 from drake_grind.scenarios import ScenarioError, load_scenario
 
 

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from drake_grind.cli import build_parser, main
-from drake_grind.models.workpiece import HeightGridSurface
+from drake_grind.models.height_grid import HeightGridSurface
 from drake_grind.scenarios import load_scenario
 
 README = Path(__file__).resolve().parents[1] / "README.md"

@@ -16,8 +16,9 @@ from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS
 from drake_grind.config import JobScenario
 from drake_grind.job.paths import hilbert_path, spiral_path, tcp_poses, zigzag_path
 from drake_grind.job.slicer import plane_slicer_path
+from drake_grind.models.height_grid import HeightGridSurface
 from drake_grind.models.mesh_surface import MeshPatchSurface
-from drake_grind.models.workpiece import BladeSurface, HeightGridSurface, Plane
+from drake_grind.models.workpiece import BladeSurface, Plane
 
 __all__ = ["JobPlan", "plan_job"]
 

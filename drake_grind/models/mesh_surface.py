@@ -51,8 +51,8 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_grind.models.height_grid import SplineGraphSurface
 from drake_grind.models.mesh_files import load_mesh
-from drake_grind.models.workpiece import SplineGraphSurface
 from drake_grind.validation import check_finite_array, check_positive, check_range
 
 __all__ = ["MAX_FACE_TILT_DEG", "MeshPatchSurface"]

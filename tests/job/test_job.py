@@ -263,7 +263,7 @@ def test_missing_height_grid_names_the_field():
 
 def test_user_height_grid_runs_through_the_planner(tmp_path):
     # A user's surface: a gentle 2 m-radius trough sampled every 10 mm, in mm.
-    from drake_grind.models.workpiece import HeightGridSurface
+    from drake_grind.models.height_grid import HeightGridSurface
 
     x = np.arange(0.0, 301.0, 10.0)
     y = np.arange(0.0, 201.0, 10.0)

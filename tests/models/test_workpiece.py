@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
+from drake_grind.models.height_grid import HeightGridSurface
 from drake_grind.models.workpiece import (
     CURVATURE_ZONES_PER_MM,
     BladeSurface,
     Cylinder,
     GraphSurface,
-    HeightGridSurface,
     Plane,
     Sphere,
     plot_zones,
