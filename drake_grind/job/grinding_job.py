@@ -223,7 +223,7 @@ def motion_start_time(scenario: JobScenario) -> float:
 
 def _check_path_reach(plant, arm_model, plan: JobPlan, q_start) -> None:
     """Every taught point of one pass must be reachable (IK within the joint limits)."""
-    from drake_grind.job.paths import check_reach
+    from drake_grind.job.taught_path import check_reach
 
     guess = {"q": q_start}
 

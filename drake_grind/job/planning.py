@@ -14,8 +14,9 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 
 from drake_grind.cell.robot_models import WHEEL_OUTER_RADIUS
 from drake_grind.config import JobScenario
-from drake_grind.job.paths import hilbert_path, spiral_path, tcp_poses, zigzag_path
+from drake_grind.job.paths import hilbert_path, spiral_path, zigzag_path
 from drake_grind.job.slicer import plane_slicer_path
+from drake_grind.job.taught_path import tcp_poses
 from drake_grind.models.height_grid import HeightGridSurface
 from drake_grind.models.mesh_surface import MeshPatchSurface
 from drake_grind.models.workpiece import BladeSurface, Plane
@@ -33,7 +34,7 @@ class JobPlan:
     X_WP: RigidTransform  # nominal pose of the workpiece frame P in the robot base
     X_WP_real: RigidTransform  # where the part really is (teaching/clamping error)
     path: object  # paths.ScanPath of one pass
-    taught: object  # paths.TaughtPath of one pass (nominal)
+    taught: object  # taught_path.TaughtPath of one pass (nominal)
     X_WT_all: list  # taught poses of all passes (alternating direction)
     pass_lengths: list  # path length of each pass, m
     exact_stops: list = dc.field(default_factory=list)  # indices into X_WT_all passed at rest

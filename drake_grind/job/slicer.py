@@ -17,7 +17,7 @@ steps of its **3-D arc length** no longer than ``step`` (the grinding step
 along the surface, where a zigzag spaces its points in the plane), both ends
 kept. Consecutive cuts are joined alternately at their ends (a raster with
 connections), by a straight feed move split at ``feed_step``. The tool axis and
-the tilt at every point are then :func:`drake_grind.job.paths.tcp_poses`'s, as
+the tilt at every point are then :func:`drake_grind.job.taught_path.tcp_poses`'s, as
 for every path.
 """
 

@@ -11,17 +11,14 @@ from pydrake.math import RigidTransform, RollPitchYaw
 
 from drake_grind.job.paths import (
     PAPER_PATCH,
-    GrindSurface,
     ScanPath,
-    TaughtPath,
-    check_reach,
     hilbert_path,
     plot_path,
     spiral_path,
-    tcp_poses,
     zigzag_path,
     zigzag_path_mm,
 )
+from drake_grind.job.taught_path import GrindSurface, TaughtPath, check_reach, tcp_poses
 from drake_grind.models.contact import min_tilt_angle
 
 D75 = 0.075
