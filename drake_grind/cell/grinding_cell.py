@@ -389,8 +389,13 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
     elif controller is None:
         from drake_grind.models.faults import apply_estimator_faults
 
+        # Compiled (C++): the builder says which optional inputs it will connect.
+        connected = {"engaged"} if scenario.safety.enabled else set()
+        if target.HasOutputPort("reference_offset"):
+            connected.add("reference_offset")
         controller = MakeForceController(
-            apply_estimator_faults(scenario.controller, scenario.faults), initial_position)
+            apply_estimator_faults(scenario.controller, scenario.faults), initial_position,
+            connected_inputs=connected)
     else:
         check_force_controller(controller)
     if controller is not None:

@@ -17,6 +17,8 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from drake_grind.config import ControllerConfig
 from drake_grind.models.adaptive import estimator_step, reference_from_estimates
 from drake_grind.models.impedance import discrete_coefficients, printed_eq38_coefficients
+from drake_grind.models.scalar import if_then_else
+from drake_grind.systems.compiled_law import CompiledLaw
 from drake_grind.systems._common import (
     ForceControllerPorts,
     check_measurement,
@@ -24,7 +26,8 @@ from drake_grind.systems._common import (
     vector,
 )
 
-__all__ = ["AdaptiveImpedanceController", "AdaptiveImpedanceController_"]
+__all__ = ["AdaptiveImpedanceController", "AdaptiveImpedanceController_",
+           "CompiledAdaptiveImpedanceController", "OPTIONAL_INPUTS"]
 
 
 @TemplateSystem.define("AdaptiveImpedanceController_")
@@ -164,28 +167,38 @@ def AdaptiveImpedanceController_(T):
                 x_p1, x_p2, k_e_hat, x_e_hat = self._read(context, self._state)
             check_measurement(f, "force_measured", context.get_time())
             check_measurement(x, "position_measured", context.get_time())
-            if self._engaged_port.HasValue(context) and \
-                    not self._engaged_port.Eval(context)[0] > 0.5:
-                # Tracking the tool while the supervisor moves it (bumpless transfer):
-                # the surface is where the measured force says it is, and the command is
-                # where the tool is.
-                if self._adaptive:
-                    x_e_hat = x - f / k_e_hat
-                x_p = x - self._reference(context, k_e_hat, x_e_hat)
+            engaged = (self._engaged_port.Eval(context)[0]
+                       if self._engaged_port.HasValue(context) else 1.0)
+            if self._float and not engaged > 0.5:
                 discrete_state.get_mutable_vector(self._state).SetFromVector(
-                    vector([x_p, x_p, k_e_hat, x_e_hat], x_p))
+                    self._tracking(context, x, f, k_e_hat, x_e_hat))
                 return
             cfg = self._config
             ad = cfg.adaptation
+            k_new, x_e_new = k_e_hat, x_e_hat
             if self._adaptive:
-                k_e_hat, x_e_hat = estimator_step(
+                k_new, x_e_new = estimator_step(
                     k_e_hat, x_e_hat, x, f, r1=ad.r1, r2=ad.r2, T=cfg.period,
                     k_e_min=ad.k_e_min, contact_force_threshold=ad.contact_force_threshold,
                     gate_on_contact=ad.gate_on_contact)
             e = cfg.f_d - f
             x_p = self._a1 * x_p1 + self._a2 * x_p2 + self._b0 * e
-            discrete_state.get_mutable_vector(self._state).SetFromVector(
-                vector([x_p, x_p1, k_e_hat, x_e_hat], x_p))
+            new = [x_p, x_p1, k_new, x_e_new]
+            if not self._float:
+                # The same branch as a Formula (AutoDiffXd, symbolic.Expression), so that
+                # the law compiles to one expression (drake_grind.systems.compiled_law).
+                track = self._tracking(context, x, f, k_e_hat, x_e_hat)
+                new = [if_then_else(engaged > 0.5, a, b) for a, b in zip(new, track)]
+            discrete_state.get_mutable_vector(self._state).SetFromVector(vector(new, x_p))
+
+        def _tracking(self, context, x, f, k_e_hat, x_e_hat):
+            """The state while ``engaged`` is 0: tracking the tool while the supervisor
+            moves it (bumpless transfer): the surface is where the measured force says it
+            is, and the command is where the tool is."""
+            if self._adaptive:
+                x_e_hat = x - f / k_e_hat
+            x_p = x - self._reference(context, k_e_hat, x_e_hat)
+            return vector([x_p, x_p, k_e_hat, x_e_hat], x_p)
 
         def _calc_command(self, context, output):
             x_p1, _, k_e_hat, x_e_hat = self._read(context, self._state)
@@ -204,3 +217,91 @@ def AdaptiveImpedanceController_(T):
 
 
 AdaptiveImpedanceController = AdaptiveImpedanceController_[None]
+
+
+#: The optional inputs and the value the law assumes while each is unconnected.
+OPTIONAL_INPUTS = {"reference_offset": 0.0, "engaged": 1.0}
+
+
+class CompiledAdaptiveImpedanceController(CompiledLaw):
+    """:class:`AdaptiveImpedanceController`'s law evaluated in C++ (no Python callback).
+
+    A Diagram of a ``SymbolicVectorSystem`` holding the expressions of the LeafSystem's
+    update and outputs (:class:`~drake_grind.systems.compiled_law.CompiledLaw`), with the
+    same port names, sizes, initial command, event times and direct feedthrough; it
+    converts to AutoDiffXd (``Linearize``). The LeafSystem stays the reference law (the
+    tests hold the two to 1e-12).
+
+    .. pydrake_system::
+
+        name: AdaptiveImpedanceController
+        input_ports:
+        - force_measured
+        - position_measured
+        - reference_offset (if in connected_inputs)
+        - engaged (if in connected_inputs)
+        output_ports:
+        - position_command
+        - estimates
+        - reference
+
+    Parameters
+    ----------
+    config : ControllerConfig
+        ``kind`` 'fixed' or 'paper-adaptive' (as the LeafSystem).
+    initial_position : float
+        The first command, m along the tool axis.
+    connected_inputs : collection of str
+        The optional inputs (``reference_offset``, ``engaged``) the caller WILL connect:
+        a Diagram's exported input cannot stay unconnected, so the others are not
+        exported and are held at their unconnected values (offset 0, engaged 1). An
+        exported input the law does not read (``reference_offset`` of the adaptive law)
+        may stay unconnected.
+
+    The state is ``discrete_state_value(context)`` (``[x_p(k-1), x_p(k-2), k^_e, x^_e]``);
+    the Context holds its deviation from the initial state. A NaN measurement is not
+    raised on here (the LeafSystem raises): it reaches the command, which the robot
+    interface refuses.
+    """
+
+    def __init__(self, config: ControllerConfig, initial_position: float = 0.0, *,
+                 connected_inputs=tuple(OPTIONAL_INPUTS)):
+        unknown = set(connected_inputs) - set(OPTIONAL_INPUTS)
+        if unknown:
+            raise ValueError(f"connected_inputs: {sorted(unknown)} is not an optional "
+                             f"input of the controller (allowed: {sorted(OPTIONAL_INPUTS)})")
+        reference = AdaptiveImpedanceController(config, initial_position)
+        CompiledLaw.__init__(self, reference, held_inputs={
+            k: [v] for k, v in OPTIONAL_INPUTS.items() if k not in connected_inputs},
+            name="AdaptiveImpedanceController")
+        self._config = config
+        self._names = reference.discrete_state_names()
+
+    @property
+    def config(self) -> ControllerConfig:
+        return self._config
+
+    def discrete_state_names(self) -> list[str]:
+        """Names of the law's state (held as deviations from the initial state)."""
+        return list(self._names)
+
+    def get_force_measured_input_port(self):
+        return self.GetInputPort("force_measured")
+
+    def get_position_measured_input_port(self):
+        return self.GetInputPort("position_measured")
+
+    def get_reference_offset_input_port(self):
+        return self.GetInputPort("reference_offset")
+
+    def get_engaged_input_port(self):
+        return self.GetInputPort("engaged")
+
+    def get_position_command_output_port(self):
+        return self.GetOutputPort("position_command")
+
+    def get_estimates_output_port(self):
+        return self.GetOutputPort("estimates")
+
+    def get_reference_output_port(self):
+        return self.GetOutputPort("reference")

@@ -58,12 +58,16 @@ from __future__ import annotations
 
 from drake_grind.config import ArmScenario, ControllerConfig, JobScenario, LineScenario
 from drake_grind.models.faults import apply_estimator_faults
-from drake_grind.systems.adaptive_impedance import AdaptiveImpedanceController
+from drake_grind.systems.adaptive_impedance import (
+    AdaptiveImpedanceController,
+    CompiledAdaptiveImpedanceController,
+)
 from drake_grind.systems.pi_force import PiForceController
 from drake_grind.systems.rls_impedance import RlsImpedanceController
 from drake_grind.systems.variable_impedance import VariableImpedanceController
 
-__all__ = ["CONTROLLER_INPUTS", "CONTROLLER_OUTPUTS", "CONTROLLER_SYSTEMS", "OPEN_PREFIX",
+__all__ = ["COMPILED_SYSTEMS", "CONTROLLER_INPUTS", "CONTROLLER_OUTPUTS", "CONTROLLER_SYSTEMS",
+           "OPEN_PREFIX",
            "check_force_controller", "MakeForceController", "MakeScenarioController",
            "initial_position", "optional_controller_output", "ConnectController"]
 
@@ -84,6 +88,10 @@ CONTROLLER_SYSTEMS = {"fixed": AdaptiveImpedanceController,
                       "rls": RlsImpedanceController,
                       "variable-impedance": VariableImpedanceController,
                       "pi-force": PiForceController}
+#: The kinds whose law also exists compiled (C++, no Python callback): a Diagram with the
+#: same ports (``MakeForceController(..., connected_inputs=...)``).
+COMPILED_SYSTEMS = {"fixed": CompiledAdaptiveImpedanceController,
+                    "paper-adaptive": CompiledAdaptiveImpedanceController}
 
 
 def check_force_controller(system) -> None:
@@ -115,11 +123,24 @@ def check_force_controller(system) -> None:
                              "function of its state), or the loop is algebraic")
 
 
-def MakeForceController(config: ControllerConfig, initial_position: float = 0.0):
+def MakeForceController(config: ControllerConfig, initial_position: float = 0.0, *,
+                        connected_inputs=None):
     """The shipped controller of ``config.kind`` (resolved), its first command at
-    ``initial_position`` (m along the tool axis)."""
+    ``initial_position`` (m along the tool axis).
+
+    With ``connected_inputs`` (the optional inputs, ``reference_offset`` and ``engaged``,
+    that the caller will connect), a law that has a compiled form is returned compiled
+    (:class:`CompiledAdaptiveImpedanceController` for 'fixed' and 'paper-adaptive': the
+    same law, ports and numbers, evaluated in C++); the optional inputs not listed are
+    not exported and are held at their unconnected values. Without it (``None``), or for
+    the other kinds, the LeafSystem, whose optional inputs may stay unconnected.
+    """
     config.validate()
-    return CONTROLLER_SYSTEMS[config.resolved_kind](config, initial_position)
+    kind = config.resolved_kind
+    if connected_inputs is not None and kind in COMPILED_SYSTEMS:
+        return COMPILED_SYSTEMS[kind](config, initial_position,
+                                      connected_inputs=connected_inputs)
+    return CONTROLLER_SYSTEMS[kind](config, initial_position)
 
 
 def initial_position(scenario) -> float:
