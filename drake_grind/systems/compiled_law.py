@@ -8,25 +8,28 @@ LeafSystem (kept as the plain-Python reference), and the tests compare the two.
 
 The Diagram keeps the LeafSystem's port names and sizes::
 
-    exported inputs ──▶ Multiplexer ──▶ law (SymbolicVectorSystem, period T) ──┐
-                                   │                                          │ state
-                                   └──────▶ outputs (stateless, if needed) ◀──┘
-                                                 └──▶ Demultiplexer ──▶ outputs
+    inputs ──▶ step_inputs ──▶ step (SymbolicVectorSystem: x[n+1] = f(x[n], u[n]))
+                    ▲                           │
+                    │ x[n]                      ▼
+                    └────────────────── state (AffineSystem, period T: x[n+1] = v,
+                    │                          default x0)
+    inputs ──▶ output_inputs ──▶ outputs (SymbolicVectorSystem: y = g(x[n], u[n]))
+                                      └──▶ outputs_split (Demultiplexer) ──▶ outputs
 
-- The state is held as its deviation ``z = x - x0`` from the LeafSystem's default state
-  ``x0`` (a ``SymbolicVectorSystem`` starts at zero): ``z[n+1] = f(x0 + z[n], u) - x0``;
-  ``discrete_state_value`` gives ``x``.
+- The state is held by a discrete ``AffineSystem`` (``A = 0, B = I, C = I, D = 0``, the
+  LeafSystem's default state ``x0`` as its default, its update at ``t = 0, T, 2T ...``
+  like the LeafSystem's, which must have one periodic discrete update with offset 0 and
+  one discrete-state group): a ``SymbolicVectorSystem`` would start at zero. The two
+  ``SymbolicVectorSystem`` s are stateless and evaluate exactly the LeafSystem's
+  expressions of the same numbers, so that the results agree to the bit where Drake's
+  symbolic canonical form keeps the order of the operations (to an ulp elsewhere).
 - An input that the caller will not connect (an optional input) is held at the value the
   LeafSystem assumes while it is unconnected (``held_inputs``): a Diagram's exported port
   that is left unconnected cannot be evaluated. An exported input that no expression reads
   is exported from a ``PassThrough`` whose output nobody evaluates, so it may stay unconnected.
-- Outputs that depend only on the state come from the law itself (no direct feedthrough);
-  if some output depends directly on an input, all outputs come from a second, stateless
-  ``SymbolicVectorSystem`` fed with the law's state and those inputs only, so that the
-  Diagram's direct feedthrough is exactly the expressions' (a ``SymbolicVectorSystem`` has
-  one input port, whose feedthrough is all or nothing).
-- The periodic update fires at ``t = 0, T, 2T ...`` like the LeafSystem's (which must have
-  a single periodic discrete update with offset 0 and one discrete-state group).
+- The outputs' system reads only the state and the inputs its expressions contain, so the
+  Diagram's direct feedthrough is exactly the expressions' (a ``SymbolicVectorSystem``
+  has one input port, whose feedthrough is all or nothing).
 
 What the expressions cannot do is raise: a LeafSystem's checks of its inputs (a NaN
 measurement) do not carry over; the compiled law propagates the NaN to its outputs.
@@ -42,8 +45,13 @@ from collections.abc import Mapping
 import numpy as np
 from pydrake.symbolic import Expression, Variables, MakeVectorVariable
 from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import Demultiplexer, Multiplexer, PassThrough, \
-    SymbolicVectorSystem
+from pydrake.systems.primitives import (
+    AffineSystem,
+    Demultiplexer,
+    Multiplexer,
+    PassThrough,
+    SymbolicVectorSystem,
+)
 
 __all__ = ["CompiledLaw", "law_expressions"]
 
@@ -124,61 +132,54 @@ class CompiledLaw(Diagram):
                  name: str | None = None):
         Diagram.__init__(self)
         law = law_expressions(system, held_inputs)
-        x0, x = law["x0"], law["x"]
-        z = MakeVectorVariable(x0.size, "z")
-        shift = {xi: zi + float(c) for xi, zi, c in zip(x, z, x0)}
-        update = [e.Substitute(shift) - float(c) for e, c in zip(law["update"], x0)]
-        outputs = {k: [e.Substitute(shift) for e in v] for k, v in law["outputs"].items()}
+        x0, x, n = law["x0"], law["x"], law["x0"].size
+        update = list(law["update"])
+        outputs = law["outputs"]
         y = [e for v in outputs.values() for e in v]
-        read = _free(list(update) + y)
-        used = {k: v for k, v in law["u"].items() if any(read.include(vi) for vi in v)}
-        feedthrough = [k for k, v in used.items() if any(_free(y).include(vi) for vi in v)]
-        u = np.concatenate([used[k] for k in used]) if used else np.array([], dtype=object)
+        step_vars, out_vars = _free(update), _free(y)
+        step_u = [k for k, v in law["u"].items() if any(step_vars.include(vi) for vi in v)]
+        out_u = [k for k, v in law["u"].items() if any(out_vars.include(vi) for vi in v)]
 
         builder = DiagramBuilder()
-        if feedthrough:
-            core = builder.AddNamedSystem("law", SymbolicVectorSystem(
-                state=z, input=u, dynamics=update, output=z, time_period=law["period"]))
-            u_out = np.concatenate([z] + [used[k] for k in feedthrough])
-            out = builder.AddNamedSystem("outputs", SymbolicVectorSystem(
-                input=u_out, output=y))
-            mux_out = builder.AddNamedSystem("output_inputs", Multiplexer(
-                [x0.size] + [used[k].size for k in feedthrough]))
-            builder.Connect(core.get_output_port(), mux_out.get_input_port(0))
-            builder.Connect(mux_out.get_output_port(), out.get_input_port())
-        else:
-            core = out = builder.AddNamedSystem("law", SymbolicVectorSystem(
-                state=z, input=u, dynamics=update, output=y, time_period=law["period"]))
-        if used:
-            mux = builder.AddNamedSystem("inputs", Multiplexer([v.size for v in used.values()]))
-            builder.Connect(mux.get_output_port(), core.get_input_port())
-        for k in law["u"]:  # exported in the LeafSystem's port order
-            if k not in used:
-                sink = builder.AddNamedSystem(f"{k}_unused", PassThrough(law["u"][k].size))
-                builder.ExportInput(sink.get_input_port(), k)
-                continue
-            i = list(used).index(k)
-            if k in feedthrough:
-                # One exported port feeding two inputs: a PassThrough fans it out.
-                fan = builder.AddNamedSystem(f"{k}_fan", PassThrough(used[k].size))
-                builder.Connect(fan.get_output_port(), mux.get_input_port(i))
-                builder.Connect(fan.get_output_port(),
-                                mux_out.get_input_port(1 + feedthrough.index(k)))
-                builder.ExportInput(fan.get_input_port(), k)
-            else:
-                builder.ExportInput(mux.get_input_port(i), k)
-        demux = builder.AddNamedSystem("outputs_split", Demultiplexer(
+        state = builder.AddNamedSystem("state", AffineSystem(
+            np.zeros((n, n)), np.eye(n), np.zeros(n), np.eye(n), np.zeros((n, n)),
+            np.zeros(n), law["period"]))
+        state.configure_default_state(x0)
+        slots = {k: [] for k in law["u"]}  # each exported input's inputs inside
+
+        def stateless(name, used, expressions):
+            """A stateless SymbolicVectorSystem of ``[x; the inputs used]``."""
+            u = np.concatenate([x] + [law["u"][k] for k in used])
+            svs = builder.AddNamedSystem(name, SymbolicVectorSystem(input=u, output=expressions))
+            mux = builder.AddNamedSystem(f"{name}_inputs", Multiplexer(
+                [n] + [law["u"][k].size for k in used]))
+            builder.Connect(state.get_output_port(), mux.get_input_port(0))
+            builder.Connect(mux.get_output_port(), svs.get_input_port())
+            for i, k in enumerate(used, start=1):
+                slots[k].append(mux.get_input_port(i))
+            return svs
+
+        step = stateless("step", step_u, update)
+        builder.Connect(step.get_output_port(), state.get_input_port())
+        out = stateless("outputs", out_u, y)
+        for k, inside in slots.items():  # exported in the LeafSystem's port order
+            if not inside:  # read by no expression: it may stay unconnected
+                inside = [builder.AddNamedSystem(f"{k}_unused", PassThrough(
+                    law["u"][k].size)).get_input_port()]
+            builder.ExportInput(inside[0], k)
+            for port in inside[1:]:
+                builder.ConnectInput(k, port)
+        split = builder.AddNamedSystem("outputs_split", Demultiplexer(
             [len(v) for v in outputs.values()]))
-        builder.Connect(out.get_output_port(), demux.get_input_port())
+        builder.Connect(out.get_output_port(), split.get_input_port())
         for j, k in enumerate(outputs):
-            builder.ExportOutput(demux.get_output_port(j), k)
+            builder.ExportOutput(split.get_output_port(j), k)
         builder.BuildInto(self)
         self.set_name(name or type(system).__name__)
-        self._x0 = x0
-        self._law = core
+        self._state = state
 
     def discrete_state_value(self, root_context) -> np.ndarray:
-        """The law's state ``x = x0 + z`` (the LeafSystem's state), from the root Context
-        of the diagram this one is part of (or of this Diagram alone)."""
-        sub = self._law.GetMyContextFromRoot(root_context)
-        return self._x0 + sub.get_discrete_state_vector().CopyToVector()
+        """The law's state (the LeafSystem's), from the root Context of the diagram this
+        one is part of (or of this Diagram alone)."""
+        sub = self._state.GetMyContextFromRoot(root_context)
+        return sub.get_discrete_state_vector().CopyToVector()

@@ -50,6 +50,8 @@ def _run(system, inputs, connected):
     fixed = {k: system.GetInputPort(k) for k in ports
              if k in connected or k in ("force_measured", "position_measured")}
     out = {k: [] for k in OUTPUTS}
+    for k, port in fixed.items():
+        port.FixValue(ctx, [ports[k][0]])
     first = {k: system.GetOutputPort(k).Eval(ctx).copy() for k in OUTPUTS}
     for i in range(f.size):
         for k, port in fixed.items():
