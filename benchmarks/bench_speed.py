@@ -25,6 +25,13 @@ callback of ``drake_grind.systems`` timed where it is entered from C++, exclusiv
 callbacks it triggers; the rest is the plant, the framework and the loggers).
 
     python benchmarks/bench_speed.py [--baseline DIR] [--repeats 3] [--profile] [--quick]
+    python benchmarks/bench_speed.py --controllers [--repeats 5]
+
+``--controllers`` times only the bare force controllers (this tree): each shipped law in a
+diagram of constant inputs and a 1 kHz logger of its command, simulated 10 s at 1 kHz, the
+plain-Python LeafSystem beside its compiled form (C++, ``MakeForceController(...,
+connected_inputs=...)``) where it has one, with the largest difference of their logged
+commands.
 
 ``DIR`` is a source tree of another revision, e.g. ``git worktree add /tmp/base <rev>``;
 without it only this tree is measured. The baseline must be a drake_grind tree whose
@@ -206,6 +213,58 @@ def _profile_job(quick: bool, engine: str = "arm") -> dict:
     return res
 
 
+def _controller_diagram(controller):
+    """``controller`` fed constants (16 N, 10 mm, engaged), its command logged at 1 kHz."""
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
+
+    builder = DiagramBuilder()
+    c = builder.AddNamedSystem("controller", controller)
+    for port, value in (("force_measured", 16.0), ("position_measured", 0.010),
+                        ("engaged", 1.0)):
+        if c.HasInputPort(port):
+            src = builder.AddSystem(ConstantVectorSource([value]))
+            builder.Connect(src.get_output_port(), c.GetInputPort(port))
+    log = LogVectorOutput(c.GetOutputPort("position_command"), builder, 1e-3)
+    return builder.Build(), log
+
+
+def _bench_controllers(repeats: int, duration: float = 10.0) -> None:
+    """The bare controllers, 10 s at 1 kHz: Python LeafSystem vs compiled (C++)."""
+    import numpy as np
+    from pydrake.systems.analysis import Simulator
+
+    from drake_grind.config import ControllerConfig
+    from drake_grind.systems.force_controller import COMPILED_SYSTEMS, MakeForceController
+
+    print(f"{'us of wall per simulated ms (10 s at 1 kHz)':46s}{'Python':>9s}{'compiled':>10s}"
+          f"{'ratio':>8s}  max |command diff| (m)")
+    for kind in ("paper-adaptive", "fixed", "rls", "variable-impedance", "pi-force"):
+        cfg = ControllerConfig(kind=kind)
+        variants = {"Python": lambda: MakeForceController(cfg, 0.0)}
+        if kind in COMPILED_SYSTEMS:
+            variants["compiled"] = lambda: MakeForceController(
+                cfg, 0.0, connected_inputs=("engaged",))
+        times = {k: [] for k in variants}
+        logs = {}
+        for _ in range(repeats):
+            for name, make in variants.items():
+                diagram, log = _controller_diagram(make())
+                sim = Simulator(diagram)
+                sim.Initialize()
+                t0 = time.perf_counter()
+                sim.AdvanceTo(duration)
+                times[name].append(time.perf_counter() - t0)
+                logs[name] = log.FindLog(sim.get_context()).data()[0]
+        us = {k: 1e3 * statistics.median(v) / duration for k, v in times.items()}
+        comp = us.get("compiled")
+        diff = (float(np.max(np.abs(logs["compiled"] - logs["Python"])))
+                if comp is not None else None)
+        print(f"{kind:46s}{us['Python']:9.1f}{_fmt(comp):>10s}"
+              f"{_fmt(None if comp is None else us['Python'] / comp, '.1f'):>8s}  "
+              f"{_fmt(diff, '.2g')}")
+
+
 def _worker(kind: str, quick: bool) -> None:
     result = {"job": lambda: _measure_job(quick), "cell": _measure_cell,
               "job_reduced": lambda: _measure_job(quick, "reduced"),
@@ -259,7 +318,16 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=3, help="paired runs of each (median)")
     ap.add_argument("--profile", action="store_true", help="this tree's job by system")
     ap.add_argument("--quick", action="store_true", help="a 50 x 50 mm job patch")
+    ap.add_argument("--controllers", action="store_true",
+                    help="only the bare controllers, Python vs compiled (this tree)")
     args = ap.parse_args(argv)
+    if args.controllers:
+        sys.path.insert(0, str(HERE))
+        load = " ".join(f"{x:.2f}" for x in os.getloadavg())
+        print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} "
+              f"cpus, load average {load}; python {platform.python_version()}")
+        _bench_controllers(args.repeats)
+        return 0
     sys.path.insert(0, str(HERE))  # the driver's own figures (the 20 passes) from this tree
     trees = {"this": HERE}
     if args.baseline is not None:

@@ -258,8 +258,8 @@ class CompiledAdaptiveImpedanceController(CompiledLaw):
         exported input the law does not read (``reference_offset`` of the adaptive law)
         may stay unconnected.
 
-    The state is ``discrete_state_value(context)`` (``[x_p(k-1), x_p(k-2), k^_e, x^_e]``);
-    the Context holds its deviation from the initial state. A NaN measurement is not
+    The law's state is ``discrete_state_value(context)`` (``[x_p(k-1), x_p(k-2), k^_e,
+    x^_e]``); the Context holds it and a flag ``started``. A NaN measurement is not
     raised on here (the LeafSystem raises): it reaches the command, which the robot
     interface refuses.
     """
@@ -282,8 +282,9 @@ class CompiledAdaptiveImpedanceController(CompiledLaw):
         return self._config
 
     def discrete_state_names(self) -> list[str]:
-        """Names of the law's state (held as deviations from the initial state)."""
-        return list(self._names)
+        """Names of the Context's state: the law's, then ``started`` (0 until the first
+        event, while the law's default state stands in)."""
+        return list(self._names) + ["started"]
 
     def get_force_measured_input_port(self):
         return self.GetInputPort("force_measured")

@@ -8,28 +8,26 @@ LeafSystem (kept as the plain-Python reference), and the tests compare the two.
 
 The Diagram keeps the LeafSystem's port names and sizes::
 
-    inputs ──▶ step_inputs ──▶ step (SymbolicVectorSystem: x[n+1] = f(x[n], u[n]))
-                    ▲                           │
-                    │ x[n]                      ▼
-                    └────────────────── state (AffineSystem, period T: x[n+1] = v,
-                    │                          default x0)
-    inputs ──▶ output_inputs ──▶ outputs (SymbolicVectorSystem: y = g(x[n], u[n]))
-                                      └──▶ outputs_split (Demultiplexer) ──▶ outputs
+    inputs ──▶ law_inputs ──▶ law (SymbolicVectorSystem, period T) ──▶ outputs_split ──▶ outputs
+               (Multiplexer)   [x; started]                            (Demultiplexer)
 
-- The state is held by a discrete ``AffineSystem`` (``A = 0, B = I, C = I, D = 0``, the
-  LeafSystem's default state ``x0`` as its default, its update at ``t = 0, T, 2T ...``
-  like the LeafSystem's, which must have one periodic discrete update with offset 0 and
-  one discrete-state group): a ``SymbolicVectorSystem`` would start at zero. The two
-  ``SymbolicVectorSystem`` s are stateless and evaluate exactly the LeafSystem's
-  expressions of the same numbers, so that the results agree to the bit where Drake's
-  symbolic canonical form keeps the order of the operations (to an ulp elsewhere).
+- A ``SymbolicVectorSystem`` starts at zero, the LeafSystem at its default state ``x0``:
+  the law holds one more state, ``started`` (0 by default, 1 after the first event), and
+  evaluates ``f(x0, u)``, ``g(x0, u)`` until it is set (``x[n+1] = if started then
+  f(x[n], u) else f(x0, u)``; the outputs alike). The state is thus the LeafSystem's
+  itself, not a deviation from it, and after the first event the expressions evaluate the
+  same numbers as the LeafSystem: the results agree to the bit where Drake's symbolic
+  canonical form keeps the order of the operations (to an ulp elsewhere).
+- The update fires at ``t = 0, T, 2T ...`` like the LeafSystem's (which must have one
+  periodic discrete update with offset 0 and one discrete-state group).
 - An input that the caller will not connect (an optional input) is held at the value the
   LeafSystem assumes while it is unconnected (``held_inputs``): a Diagram's exported port
   that is left unconnected cannot be evaluated. An exported input that no expression reads
   is exported from a ``PassThrough`` whose output nobody evaluates, so it may stay unconnected.
-- The outputs' system reads only the state and the inputs its expressions contain, so the
-  Diagram's direct feedthrough is exactly the expressions' (a ``SymbolicVectorSystem``
-  has one input port, whose feedthrough is all or nothing).
+- A ``SymbolicVectorSystem`` has one input port, whose direct feedthrough is all or
+  nothing: if an output depends directly on an input, the outputs come from a second,
+  stateless ``SymbolicVectorSystem`` (``outputs``) fed with the law's state and those
+  inputs only, so that the Diagram's feedthrough is exactly the expressions'.
 
 What the expressions cannot do is raise: a LeafSystem's checks of its inputs (a NaN
 measurement) do not carry over; the compiled law propagates the NaN to its outputs.
@@ -43,10 +41,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
-from pydrake.symbolic import Expression, Variables, MakeVectorVariable
+from pydrake.symbolic import Expression, MakeVectorVariable, Variable, Variables, if_then_else
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import (
-    AffineSystem,
     Demultiplexer,
     Multiplexer,
     PassThrough,
@@ -133,35 +130,49 @@ class CompiledLaw(Diagram):
         Diagram.__init__(self)
         law = law_expressions(system, held_inputs)
         x0, x, n = law["x0"], law["x"], law["x0"].size
-        update = list(law["update"])
-        outputs = law["outputs"]
+        started = Variable("started")
+        at_x0 = {xi: Expression(float(c)) for xi, c in zip(x, x0)}
+
+        def until_started(expressions):
+            return [if_then_else(started > 0.5, e, e.Substitute(at_x0)) for e in expressions]
+
+        update = until_started(law["update"]) + [Expression(1.0)]
+        outputs = {k: until_started(v) for k, v in law["outputs"].items()}
         y = [e for v in outputs.values() for e in v]
+        state = np.append(x, started)
         step_vars, out_vars = _free(update), _free(y)
-        step_u = [k for k, v in law["u"].items() if any(step_vars.include(vi) for vi in v)]
+        law_u = [k for k, v in law["u"].items() if any(step_vars.include(vi) for vi in v)]
         out_u = [k for k, v in law["u"].items() if any(out_vars.include(vi) for vi in v)]
 
         builder = DiagramBuilder()
-        state = builder.AddNamedSystem("state", AffineSystem(
-            np.zeros((n, n)), np.eye(n), np.zeros(n), np.eye(n), np.zeros((n, n)),
-            np.zeros(n), law["period"]))
-        state.configure_default_state(x0)
         slots = {k: [] for k in law["u"]}  # each exported input's inputs inside
 
-        def stateless(name, used, expressions):
-            """A stateless SymbolicVectorSystem of ``[x; the inputs used]``."""
-            u = np.concatenate([x] + [law["u"][k] for k in used])
-            svs = builder.AddNamedSystem(name, SymbolicVectorSystem(input=u, output=expressions))
-            mux = builder.AddNamedSystem(f"{name}_inputs", Multiplexer(
-                [n] + [law["u"][k].size for k in used]))
-            builder.Connect(state.get_output_port(), mux.get_input_port(0))
-            builder.Connect(mux.get_output_port(), svs.get_input_port())
-            for i, k in enumerate(used, start=1):
-                slots[k].append(mux.get_input_port(i))
-            return svs
+        def vector_system(name, used, prefix=(), **kwargs):
+            """A SymbolicVectorSystem of ``[prefix; the inputs used]``, its inputs muxed."""
+            blocks = [law["u"][k] for k in used]
+            u = np.concatenate([np.asarray(prefix, dtype=object)] + blocks) if \
+                len(prefix) or blocks else np.array([], dtype=object)
+            svs = builder.AddNamedSystem(name, SymbolicVectorSystem(input=u, **kwargs))
+            if u.size:
+                mux = builder.AddNamedSystem(f"{name}_inputs", Multiplexer(
+                    ([len(prefix)] if len(prefix) else []) + [b.size for b in blocks]))
+                builder.Connect(mux.get_output_port(), svs.get_input_port())
+                first = 1 if len(prefix) else 0
+                for i, k in enumerate(used, start=first):
+                    slots[k].append(mux.get_input_port(i))
+                return svs, mux
+            return svs, None
 
-        step = stateless("step", step_u, update)
-        builder.Connect(step.get_output_port(), state.get_input_port())
-        out = stateless("outputs", out_u, y)
+        period = law["period"]
+        if out_u:  # an output with direct feedthrough: the outputs apart
+            core, _ = vector_system("law", law_u, state=state, dynamics=update,
+                                    output=state, time_period=period)
+            out, mux = vector_system("outputs", out_u, prefix=state, output=y)
+            builder.Connect(core.get_output_port(), mux.get_input_port(0))
+        else:
+            core, _ = vector_system("law", law_u, state=state, dynamics=update, output=y,
+                                    time_period=period)
+            out = core
         for k, inside in slots.items():  # exported in the LeafSystem's port order
             if not inside:  # read by no expression: it may stay unconnected
                 inside = [builder.AddNamedSystem(f"{k}_unused", PassThrough(
@@ -176,10 +187,12 @@ class CompiledLaw(Diagram):
             builder.ExportOutput(split.get_output_port(j), k)
         builder.BuildInto(self)
         self.set_name(name or type(system).__name__)
-        self._state = state
+        self._law = core
+        self._x0 = x0
 
     def discrete_state_value(self, root_context) -> np.ndarray:
-        """The law's state (the LeafSystem's), from the root Context of the diagram this
-        one is part of (or of this Diagram alone)."""
-        sub = self._state.GetMyContextFromRoot(root_context)
-        return sub.get_discrete_state_vector().CopyToVector()
+        """The law's state (the LeafSystem's; its default before the first event), from
+        the root Context of the diagram this one is part of (or of this Diagram alone)."""
+        z = self._law.GetMyContextFromRoot(root_context).get_discrete_state_vector()
+        z = z.CopyToVector()
+        return z[:-1] if z[-1] > 0.5 else self._x0.copy()

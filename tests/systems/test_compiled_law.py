@@ -120,7 +120,8 @@ def test_compiled_state_is_the_laws_state():
         ControllerConfig(initialisation="static"), 0.002)
     np.testing.assert_allclose(static.discrete_state_value(static.CreateDefaultContext())[:2],
                                [5.0 / 2e4] * 2, rtol=1e-15)
-    assert compiled.discrete_state_names() == ["x_p1", "x_p2", "k_e_hat", "x_e_hat"]
+    assert compiled.discrete_state_names() == ["x_p1", "x_p2", "k_e_hat", "x_e_hat", "started"]
+    assert ctx.get_discrete_state_vector().size() == 5
 
 
 def test_compiled_events_fire_at_zero_and_every_period():
@@ -189,6 +190,8 @@ def test_compiled_controller_linearises_like_the_python_law():
             ctx = system.CreateDefaultContext()
             system.get_force_measured_input_port().FixValue(ctx, [4.0])
             system.get_position_measured_input_port().FixValue(ctx, [0.0102])
+            if system is compiled:  # past its first event: the law's own state, started
+                ctx.SetDiscreteState(np.append(system.discrete_state_value(ctx), 1.0))
             if system is reference:
                 system.get_engaged_input_port().FixValue(ctx, [1.0])
                 system.get_reference_offset_input_port().FixValue(ctx, [0.0])
@@ -198,9 +201,14 @@ def test_compiled_controller_linearises_like_the_python_law():
                                  output_port_index=system.GetOutputPort("position_command")
                                  .get_index(),
                                  equilibrium_check_tolerance=1e9))
-        for m in ("A", "B", "C", "D"):
-            np.testing.assert_allclose(getattr(lin[0], m)(), getattr(lin[1], m)(),
-                                       rtol=1e-12, atol=1e-15, err_msg=m)
+        # The compiled law's last state is its flag 'started' (1 here): no dynamics.
+        A, B, C = lin[0].A(), lin[0].B(), lin[0].C()
+        np.testing.assert_array_equal(A[4], 0.0)
+        np.testing.assert_array_equal(A[:, 4], 0.0)
+        np.testing.assert_array_equal(C[:, 4], 0.0)
+        for m, got in (("A", A[:4, :4]), ("B", B[:4]), ("C", C[:, :4]), ("D", lin[0].D())):
+            np.testing.assert_allclose(got, getattr(lin[1], m)(), rtol=1e-12, atol=1e-15,
+                                       err_msg=m)
         assert lin[1].A()[0, 0] == pytest.approx(1.8465909090909092, rel=1e-15)
 
 
