@@ -136,7 +136,10 @@ class CompiledLaw(Diagram):
         def until_started(expressions):
             return [if_then_else(started > 0.5, e, e.Substitute(at_x0)) for e in expressions]
 
-        update = until_started(law["update"]) + [Expression(1.0)]
+        # started: 0 -> 1 at the first event, then held (dx/dx = 1: a linearisation sees
+        # a constant state, which drake_grind.analysis drops, not a pole at 0).
+        update = until_started(law["update"]) + [
+            if_then_else(started > 0.5, Expression(started), Expression(1.0))]
         outputs = {k: until_started(v) for k, v in law["outputs"].items()}
         y = [e for v in outputs.values() for e in v]
         state = np.append(x, started)

@@ -203,8 +203,8 @@ def test_compiled_controller_linearises_like_the_python_law():
                                  equilibrium_check_tolerance=1e9))
         # The compiled law's last state is its flag 'started' (1 here): no dynamics.
         A, B, C = lin[0].A(), lin[0].B(), lin[0].C()
-        np.testing.assert_array_equal(A[4], 0.0)
-        np.testing.assert_array_equal(A[:, 4], 0.0)
+        np.testing.assert_array_equal(A[4], [0.0, 0.0, 0.0, 0.0, 1.0])  # held
+        np.testing.assert_array_equal(A[:4, 4], 0.0)
         np.testing.assert_array_equal(C[:, 4], 0.0)
         for m, got in (("A", A[:4, :4]), ("B", B[:4]), ("C", C[:, :4]), ("D", lin[0].D())):
             np.testing.assert_allclose(got, getattr(lin[1], m)(), rtol=1e-12, atol=1e-15,
@@ -224,3 +224,20 @@ def test_law_expressions_reject_what_cannot_compile():
         from drake_grind.config import EnvironmentConfig
 
         CompiledLaw(EnvironmentSpring(EnvironmentConfig()))
+
+
+@pytest.mark.parametrize("kind", ["paper-adaptive", "fixed"])
+def test_the_line_loop_linearised_with_the_compiled_law_is_the_same(kind):
+    from drake_grind.analysis.linear import linearize_line_loop, loop_poles
+    from drake_grind.scenarios import load_scenario
+
+    sc = load_scenario("position-step", [f"controller.kind={kind}"])
+    ours = linearize_line_loop(sc, controller=CompiledAdaptiveImpedanceController(
+        sc.controller, sc.robot.x0, connected_inputs=()))
+    ref = linearize_line_loop(sc)
+    # The flag 'started' is a constant state: dropped like the fixed law's estimates.
+    assert list(ours.sys.state_labels) == list(ref.sys.state_labels)
+    for m in ("A", "B", "C", "D"):
+        np.testing.assert_allclose(getattr(ours.sys, m), getattr(ref.sys, m), rtol=1e-12,
+                                   atol=1e-12, err_msg=m)
+    np.testing.assert_allclose(np.abs(loop_poles(ours)), np.abs(loop_poles(ref)), rtol=1e-9)
