@@ -18,7 +18,7 @@ from drake_grind.config import ControllerConfig
 from drake_grind.models.adaptive import estimator_step, reference_from_estimates
 from drake_grind.models.impedance import discrete_coefficients, printed_eq38_coefficients
 from drake_grind.models.scalar import if_then_else
-from drake_grind.systems.compiled_law import CompiledLaw
+from drake_grind.systems.compiled_law import OPTIONAL_INPUTS, CompiledForceController
 from drake_grind.systems._common import (
     ForceControllerPorts,
     check_measurement,
@@ -27,7 +27,7 @@ from drake_grind.systems._common import (
 )
 
 __all__ = ["AdaptiveImpedanceController", "AdaptiveImpedanceController_",
-           "CompiledAdaptiveImpedanceController", "OPTIONAL_INPUTS"]
+           "CompiledAdaptiveImpedanceController"]
 
 
 @TemplateSystem.define("AdaptiveImpedanceController_")
@@ -219,11 +219,7 @@ def AdaptiveImpedanceController_(T):
 AdaptiveImpedanceController = AdaptiveImpedanceController_[None]
 
 
-#: The optional inputs and the value the law assumes while each is unconnected.
-OPTIONAL_INPUTS = {"reference_offset": 0.0, "engaged": 1.0}
-
-
-class CompiledAdaptiveImpedanceController(CompiledLaw):
+class CompiledAdaptiveImpedanceController(CompiledForceController):
     """:class:`AdaptiveImpedanceController`'s law evaluated in C++ (no Python callback).
 
     A Diagram of a ``SymbolicVectorSystem`` holding the expressions of the LeafSystem's
@@ -252,11 +248,9 @@ class CompiledAdaptiveImpedanceController(CompiledLaw):
     initial_position : float
         The first command, m along the tool axis.
     connected_inputs : collection of str
-        The optional inputs (``reference_offset``, ``engaged``) the caller WILL connect:
-        a Diagram's exported input cannot stay unconnected, so the others are not
-        exported and are held at their unconnected values (offset 0, engaged 1). An
-        exported input the law does not read (``reference_offset`` of the adaptive law)
-        may stay unconnected.
+        The optional inputs the caller will connect (see
+        :class:`~drake_grind.systems.compiled_law.CompiledForceController`; the adaptive
+        law does not read ``reference_offset``, which may then stay unconnected).
 
     The law's state is ``discrete_state_value(context)`` (``[x_p(k-1), x_p(k-2), k^_e,
     x^_e]``); the Context holds it and a flag ``started``. A NaN measurement is not
@@ -266,43 +260,9 @@ class CompiledAdaptiveImpedanceController(CompiledLaw):
 
     def __init__(self, config: ControllerConfig, initial_position: float = 0.0, *,
                  connected_inputs=tuple(OPTIONAL_INPUTS)):
-        unknown = set(connected_inputs) - set(OPTIONAL_INPUTS)
-        if unknown:
-            raise ValueError(f"connected_inputs: {sorted(unknown)} is not an optional "
-                             f"input of the controller (allowed: {sorted(OPTIONAL_INPUTS)})")
-        reference = AdaptiveImpedanceController(config, initial_position)
-        CompiledLaw.__init__(self, reference, held_inputs={
-            k: [v] for k, v in OPTIONAL_INPUTS.items() if k not in connected_inputs},
-            name="AdaptiveImpedanceController")
-        self._config = config
-        self._names = reference.discrete_state_names()
-
-    @property
-    def config(self) -> ControllerConfig:
-        return self._config
-
-    def discrete_state_names(self) -> list[str]:
-        """Names of the Context's state: the law's, then ``started`` (0 until the first
-        event, while the law's default state stands in)."""
-        return list(self._names) + ["started"]
-
-    def get_force_measured_input_port(self):
-        return self.GetInputPort("force_measured")
-
-    def get_position_measured_input_port(self):
-        return self.GetInputPort("position_measured")
-
-    def get_reference_offset_input_port(self):
-        return self.GetInputPort("reference_offset")
-
-    def get_engaged_input_port(self):
-        return self.GetInputPort("engaged")
-
-    def get_position_command_output_port(self):
-        return self.GetOutputPort("position_command")
+        CompiledForceController.__init__(
+            self, AdaptiveImpedanceController(config, initial_position), connected_inputs,
+            "AdaptiveImpedanceController")
 
     def get_estimates_output_port(self):
         return self.GetOutputPort("estimates")
-
-    def get_reference_output_port(self):
-        return self.GetOutputPort("reference")

@@ -50,7 +50,11 @@ from pydrake.systems.primitives import (
     SymbolicVectorSystem,
 )
 
-__all__ = ["CompiledLaw", "law_expressions"]
+__all__ = ["OPTIONAL_INPUTS", "CompiledForceController", "CompiledLaw", "law_expressions"]
+
+#: The force-controller contract's optional inputs and the value a law assumes while
+#: each is unconnected (:mod:`drake_grind.systems.force_controller`).
+OPTIONAL_INPUTS = {"reference_offset": 0.0, "engaged": 1.0}
 
 
 def law_expressions(system, held_inputs: Mapping[str, np.ndarray] | None = None):
@@ -199,3 +203,60 @@ class CompiledLaw(Diagram):
         z = self._law.GetMyContextFromRoot(root_context).get_discrete_state_vector()
         z = z.CopyToVector()
         return z[:-1] if z[-1] > 0.5 else self._x0.copy()
+
+
+class CompiledForceController(CompiledLaw):
+    """A force controller's LeafSystem law compiled (:class:`CompiledLaw`), with the
+    contract's port getters (:mod:`drake_grind.systems.force_controller`).
+
+    Parameters
+    ----------
+    reference : LeafSystem
+        The law, a ``TemplateSystem`` instance with the contract's ports.
+    connected_inputs : collection of str
+        The optional inputs (``reference_offset``, ``engaged``) the caller WILL connect:
+        a Diagram's exported input cannot stay unconnected, so the others are not
+        exported and are held at their unconnected values (offset 0, engaged 1). An
+        exported input the law does not read may stay unconnected.
+    name : str
+        The Diagram's name (the LeafSystem's class name).
+    """
+
+    def __init__(self, reference, connected_inputs, name: str):
+        unknown = set(connected_inputs) - set(OPTIONAL_INPUTS)
+        if unknown:
+            raise ValueError(f"connected_inputs: {sorted(unknown)} is not an optional "
+                             f"input of the controller (allowed: {sorted(OPTIONAL_INPUTS)})")
+        CompiledLaw.__init__(self, reference, held_inputs={
+            k: [v] for k, v in OPTIONAL_INPUTS.items() if k not in connected_inputs},
+            name=name)
+        self._config = reference.config
+        self._names = reference.discrete_state_names()
+
+    @property
+    def config(self):
+        """The ``ControllerConfig`` the law was built from."""
+        return self._config
+
+    def discrete_state_names(self) -> list[str]:
+        """Names of the Context's state: the law's, then ``started`` (0 until the first
+        event, while the law's default state stands in)."""
+        return list(self._names) + ["started"]
+
+    def get_force_measured_input_port(self):
+        return self.GetInputPort("force_measured")
+
+    def get_position_measured_input_port(self):
+        return self.GetInputPort("position_measured")
+
+    def get_reference_offset_input_port(self):
+        return self.GetInputPort("reference_offset")
+
+    def get_engaged_input_port(self):
+        return self.GetInputPort("engaged")
+
+    def get_position_command_output_port(self):
+        return self.GetOutputPort("position_command")
+
+    def get_reference_output_port(self):
+        return self.GetOutputPort("reference")

@@ -62,7 +62,7 @@ from drake_grind.systems.adaptive_impedance import (
     AdaptiveImpedanceController,
     CompiledAdaptiveImpedanceController,
 )
-from drake_grind.systems.pi_force import PiForceController
+from drake_grind.systems.pi_force import CompiledPiForceController, PiForceController
 from drake_grind.systems.rls_impedance import RlsImpedanceController
 from drake_grind.systems.variable_impedance import VariableImpedanceController
 
@@ -91,7 +91,8 @@ CONTROLLER_SYSTEMS = {"fixed": AdaptiveImpedanceController,
 #: The kinds whose law also exists compiled (C++, no Python callback): a Diagram with the
 #: same ports (``MakeForceController(..., connected_inputs=...)``).
 COMPILED_SYSTEMS = {"fixed": CompiledAdaptiveImpedanceController,
-                    "paper-adaptive": CompiledAdaptiveImpedanceController}
+                    "paper-adaptive": CompiledAdaptiveImpedanceController,
+                    "pi-force": CompiledPiForceController}
 
 
 def check_force_controller(system) -> None:
@@ -130,8 +131,8 @@ def MakeForceController(config: ControllerConfig, initial_position: float = 0.0,
 
     With ``connected_inputs`` (the optional inputs, ``reference_offset`` and ``engaged``,
     that the caller will connect), a law that has a compiled form is returned compiled
-    (:class:`CompiledAdaptiveImpedanceController` for 'fixed' and 'paper-adaptive': the
-    same law, ports and numbers, evaluated in C++); the optional inputs not listed are
+    (:data:`COMPILED_SYSTEMS`: the same law, ports and numbers, evaluated in C++); the
+    optional inputs not listed are
     not exported and are held at their unconnected values. Without it (``None``), or for
     the other kinds, the LeafSystem, whose optional inputs may stay unconnected.
     """

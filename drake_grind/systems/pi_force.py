@@ -17,6 +17,8 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 
 from drake_grind.config import ControllerConfig
 from drake_grind.models.force_control import lowpass_alpha
+from drake_grind.models.scalar import if_then_else
+from drake_grind.systems.compiled_law import OPTIONAL_INPUTS, CompiledForceController
 from drake_grind.systems._common import (
     ForceControllerPorts,
     check_measurement,
@@ -24,7 +26,7 @@ from drake_grind.systems._common import (
     vector,
 )
 
-__all__ = ["PiForceController", "PiForceController_"]
+__all__ = ["CompiledPiForceController", "PiForceController", "PiForceController_"]
 
 
 @TemplateSystem.define("PiForceController_")
@@ -71,6 +73,7 @@ def PiForceController_(T):
                        converter=None):
             LeafSystem_[T].__init__(self, converter=converter)
             self._read = state_reader(T)
+            self._float = T is float  # the Python if; otherwise an if_then_else
             config.validate()
             if config.discretisation != "corrected" or config.initialisation != "at_rest":
                 raise ValueError(
@@ -117,20 +120,27 @@ def PiForceController_(T):
             check_measurement(f, "force_measured", context.get_time())
             check_measurement(x, "position_measured", context.get_time())
             out = discrete_state.get_mutable_vector(self._state)
-            if self._engaged_port.HasValue(context) and \
-                    not self._engaged_port.Eval(context)[0] > 0.5:
+            engaged = (self._engaged_port.Eval(context)[0]
+                       if self._engaged_port.HasValue(context) else 1.0)
+            if self._float and not engaged > 0.5:
                 i_new = x - self._reference(context)
                 out.SetFromVector(vector([0.0 * i_new, i_new], i_new))
                 return
             e = self._config.f_d - f
-            e_f = e_f + self._alpha * (e - e_f)
+            e_f_new = e_f + self._alpha * (e - e_f)
             # Anti-windup: the integral is clamped so that the command stays within max_lead
             # of the tool.
-            base = self._reference(context) + self._k_p * e_f
+            base = self._reference(context) + self._k_p * e_f_new
             lead = self._max_lead
-            i_new = drake_min(drake_max(integral + self._k_i_T * e_f, x - lead - base),
+            i_new = drake_min(drake_max(integral + self._k_i_T * e_f_new, x - lead - base),
                               x + lead - base)
-            out.SetFromVector(vector([e_f, i_new], e_f))
+            new = [e_f_new, i_new]
+            if not self._float:
+                # The same branch as a Formula (drake_grind.systems.compiled_law).
+                i_track = x - self._reference(context)
+                new = [if_then_else(engaged > 0.5, a, b)
+                       for a, b in zip(new, [0.0 * i_track, i_track])]
+            out.SetFromVector(vector(new, new[0]))
 
         def _calc_command(self, context, output):
             e_f, integral = self._read(context, self._state)
@@ -143,3 +153,18 @@ def PiForceController_(T):
 
 
 PiForceController = PiForceController_[None]
+
+
+class CompiledPiForceController(CompiledForceController):
+    """:class:`PiForceController`'s law evaluated in C++ (no Python callback): the same
+    ports, numbers and events (see
+    :class:`~drake_grind.systems.compiled_law.CompiledForceController`, whose
+    ``connected_inputs`` it takes); the LeafSystem stays the reference law. Its command
+    depends directly on ``reference_offset`` (when that is connected), as the LeafSystem's.
+    """
+
+    def __init__(self, config: ControllerConfig, initial_position: float = 0.0, *,
+                 connected_inputs=tuple(OPTIONAL_INPUTS)):
+        CompiledForceController.__init__(
+            self, PiForceController(config, initial_position), connected_inputs,
+            "PiForceController")

@@ -14,11 +14,13 @@ from drake_grind.systems.adaptive_impedance import (
 )
 from drake_grind.systems.compiled_law import CompiledLaw, law_expressions
 from drake_grind.systems.force_controller import (
+    COMPILED_SYSTEMS,
     CONTROLLER_SYSTEMS,
     MakeForceController,
     check_force_controller,
 )
-from drake_grind.systems.pi_force import PiForceController
+from drake_grind.systems.pi_force import CompiledPiForceController
+from drake_grind.systems.rls_impedance import RlsImpedanceController
 
 OUTPUTS = ("position_command", "estimates", "reference")
 T = 1e-3
@@ -49,15 +51,16 @@ def _run(system, inputs, connected):
              "engaged": engaged}
     fixed = {k: system.GetInputPort(k) for k in ports
              if k in connected or k in ("force_measured", "position_measured")}
-    out = {k: [] for k in OUTPUTS}
+    names = [k for k in OUTPUTS if system.HasOutputPort(k)]
+    out = {k: [] for k in names}
     for k, port in fixed.items():
         port.FixValue(ctx, [ports[k][0]])
-    first = {k: system.GetOutputPort(k).Eval(ctx).copy() for k in OUTPUTS}
+    first = {k: system.GetOutputPort(k).Eval(ctx).copy() for k in names}
     for i in range(f.size):
         for k, port in fixed.items():
             port.FixValue(ctx, [ports[k][i]])
         sim.AdvanceTo((i + 1) * T)  # handles the event at i T with these inputs
-        for k in OUTPUTS:
+        for k in names:
             out[k].append(system.GetOutputPort(k).Eval(ctx).copy())
     return first, {k: np.array(v) for k, v in out.items()}
 
@@ -71,6 +74,8 @@ CASES = {
     "fixed, offset": (dict(kind="fixed"), ("engaged", "reference_offset")),
     "fixed, static, printed Eq. 38": (dict(kind="fixed", initialisation="static",
                                            discretisation="printed"), ("engaged",)),
+    "pi-force, offset": (dict(kind="pi-force"), ("engaged", "reference_offset")),
+    "pi-force, no supervisor": (dict(kind="pi-force"), ()),
 }
 
 
@@ -80,7 +85,9 @@ def _config(case):
         cfg.adaptation.gate_on_contact = False
         cfg.adaptation.r1, cfg.adaptation.k_e_hat0 = 1e4, 300.0  # k^_e onto its floor
         cfg.adaptation.k_e_min = 250.0
-    elif cfg.kind != "fixed":
+    elif cfg.resolved_kind == "pi-force":
+        cfg.pi_force.max_lead = 2e-4  # the anti-windup clamp acts in the sequence
+    elif cfg.resolved_kind != "fixed":
         cfg.adaptation.r1 = 500.0  # the estimates move by tens of N/m and mm
     return cfg
 
@@ -89,16 +96,23 @@ def _config(case):
 def test_compiled_controller_equals_the_python_law(case):
     cfg, connected = _config(case), CASES[case][1]
     inputs = _inputs(2500)
-    reference = AdaptiveImpedanceController(cfg, 0.004)
-    compiled = CompiledAdaptiveImpedanceController(cfg, 0.004, connected_inputs=connected)
+    reference = MakeForceController(cfg, 0.004)  # the LeafSystem
+    compiled = MakeForceController(cfg, 0.004, connected_inputs=connected)
+    assert isinstance(compiled, COMPILED_SYSTEMS[cfg.resolved_kind])
     first_r, ref = _run(reference, inputs, connected)
     first_c, got = _run(compiled, inputs, connected)
-    for k in OUTPUTS:
+    assert set(got) == set(ref)
+    for k in ref:
         # Same start (t = 0, before the first event) ...
         np.testing.assert_allclose(first_c[k], first_r[k], rtol=1e-12, atol=1e-15, err_msg=k)
         # ... and every sample after.
         scale = np.abs(ref[k]).max()
         np.testing.assert_allclose(got[k], ref[k], rtol=1e-12, atol=1e-12 * scale, err_msg=k)
+    if case.startswith("pi-force"):
+        # The clamp acted: the command sat max_lead from the tool at some samples.
+        lead = np.abs(ref["position_command"][1:, 0] - inputs[1][:-1])
+        assert np.isclose(lead, cfg.pi_force.max_lead, rtol=1e-9).sum() > 10
+        return
     k_e = ref["estimates"][:, 0]
     if case.startswith("adaptive"):
         assert np.ptp(k_e) > 10.0, "the estimator never moved: the sequence tests nothing"
@@ -171,8 +185,11 @@ def test_make_force_controller_compiles_when_told_the_wiring():
     assert isinstance(c, CompiledAdaptiveImpedanceController)
     assert c.HasInputPort("engaged") and not c.HasInputPort("reference_offset")
     # A kind without a compiled form stays the LeafSystem.
-    assert isinstance(MakeForceController(ControllerConfig(kind="pi-force"),
-                                          connected_inputs=()), PiForceController)
+    assert isinstance(MakeForceController(ControllerConfig(kind="rls"),
+                                          connected_inputs=()), RlsImpedanceController)
+    pi = MakeForceController(ControllerConfig(kind="pi-force"), connected_inputs=())
+    assert isinstance(pi, CompiledPiForceController) and pi.get_name() == "PiForceController"
+    check_force_controller(pi)
     with pytest.raises(ValueError, match=r"connected_inputs: \['engagd'\] is not an optional"):
         CompiledAdaptiveImpedanceController(cfg, connected_inputs=("engagd",))
 
