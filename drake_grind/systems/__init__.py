@@ -2,7 +2,9 @@
 
 1-D loop (``TemplateSystem`` s, so they linearise and convert to symbolic):
 
-- :class:`~drake_grind.systems.adaptive_impedance.AdaptiveImpedanceController`
+- :class:`~drake_grind.systems.adaptive_impedance.AdaptiveImpedanceController` (and
+  ``CompiledAdaptiveImpedanceController``, its law in C++: a small Diagram,
+  :mod:`drake_grind.systems.compiled_law`, what the cell and the job run)
 - :class:`~drake_grind.systems.environment_spring.EnvironmentSpring`
 - :class:`~drake_grind.systems.robot_position_loop.RobotPositionLoop`
 
@@ -27,6 +29,7 @@ along the contact normal, positive INTO the workpiece; ``f = k_e max(x - x_e, 0)
 from drake_grind.systems.adaptive_impedance import (
     AdaptiveImpedanceController,
     AdaptiveImpedanceController_,
+    CompiledAdaptiveImpedanceController,
 )
 from drake_grind.systems.environment_spring import EnvironmentSpring, EnvironmentSpring_
 from drake_grind.systems.environment_spring_3d import EnvironmentSpring3D, WorkpieceSpring3D
@@ -42,6 +45,7 @@ from drake_grind.systems.trajectory_manager import PathTiming, TrajectoryManager
 __all__ = [
     "AdaptiveImpedanceController",
     "AdaptiveImpedanceController_",
+    "CompiledAdaptiveImpedanceController",
     "EnvironmentSpring",
     "EnvironmentSpring_",
     "EnvironmentSpring3D",

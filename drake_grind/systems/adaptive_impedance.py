@@ -3,6 +3,8 @@
 Written with ``TemplateSystem`` so that a diagram made of it converts to AutoDiffXd
 (``Linearize``) and to symbolic.Expression (``ToSymbolic``). All state lives in the
 Context, updated by a periodic discrete event at the controller's sample time ``T``.
+:class:`CompiledAdaptiveImpedanceController` is the same law evaluated in C++ (its
+expressions taken from this LeafSystem, which stays the reference).
 
 Sign convention (EQUATIONS.md): ``x`` along the contact normal, positive INTO
 the workpiece; ``f = k_e max(x - x_e, 0)``; ``e = f_d - f``.
