@@ -161,6 +161,18 @@ class CompiledPiForceController(CompiledForceController):
     :class:`~drake_grind.systems.compiled_law.CompiledForceController`, whose
     ``connected_inputs`` it takes); the LeafSystem stays the reference law. Its command
     depends directly on ``reference_offset`` (when that is connected), as the LeafSystem's.
+
+    .. pydrake_system::
+
+        name: PiForceController
+        input_ports:
+        - force_measured
+        - position_measured
+        - reference_offset (if in connected_inputs)
+        - engaged (if in connected_inputs)
+        output_ports:
+        - position_command
+        - reference
     """
 
     def __init__(self, config: ControllerConfig, initial_position: float = 0.0, *,
