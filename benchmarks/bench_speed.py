@@ -241,9 +241,9 @@ def _bench_controllers(repeats: int, duration: float = 10.0) -> None:
           f"{'ratio':>8s}  max |command diff| (m)")
     for kind in ("paper-adaptive", "fixed", "rls", "variable-impedance", "pi-force"):
         cfg = ControllerConfig(kind=kind)
-        variants = {"Python": lambda: MakeForceController(cfg, 0.0)}
+        variants = {"Python": lambda cfg=cfg: MakeForceController(cfg, 0.0)}
         if kind in COMPILED_SYSTEMS:
-            variants["compiled"] = lambda: MakeForceController(
+            variants["compiled"] = lambda cfg=cfg: MakeForceController(
                 cfg, 0.0, connected_inputs=("engaged",))
         times = {k: [] for k in variants}
         logs = {}

@@ -20,13 +20,13 @@ from drake_grind.config import ControllerConfig
 from drake_grind.models.adaptive import estimator_step, reference_from_estimates
 from drake_grind.models.impedance import discrete_coefficients, printed_eq38_coefficients
 from drake_grind.models.scalar import if_then_else
-from drake_grind.systems.compiled_law import OPTIONAL_INPUTS, CompiledForceController
 from drake_grind.systems._common import (
     ForceControllerPorts,
     check_measurement,
     state_reader,
     vector,
 )
+from drake_grind.systems.compiled_law import OPTIONAL_INPUTS, CompiledForceController
 
 __all__ = ["AdaptiveImpedanceController", "AdaptiveImpedanceController_",
            "CompiledAdaptiveImpedanceController"]
@@ -190,7 +190,7 @@ def AdaptiveImpedanceController_(T):
                 # The same branch as a Formula (AutoDiffXd, symbolic.Expression), so that
                 # the law compiles to one expression (drake_grind.systems.compiled_law).
                 track = self._tracking(context, x, f, k_e_hat, x_e_hat)
-                new = [if_then_else(engaged > 0.5, a, b) for a, b in zip(new, track)]
+                new = [if_then_else(engaged > 0.5, a, b) for a, b in zip(new, track, strict=True)]
             discrete_state.get_mutable_vector(self._state).SetFromVector(vector(new, x_p))
 
         def _tracking(self, context, x, f, k_e_hat, x_e_hat):

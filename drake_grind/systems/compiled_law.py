@@ -133,9 +133,9 @@ class CompiledLaw(Diagram):
                  name: str | None = None):
         Diagram.__init__(self)
         law = law_expressions(system, held_inputs)
-        x0, x, n = law["x0"], law["x"], law["x0"].size
+        x0, x = law["x0"], law["x"]
         started = Variable("started")
-        at_x0 = {xi: Expression(float(c)) for xi, c in zip(x, x0)}
+        at_x0 = {xi: Expression(float(c)) for xi, c in zip(x, x0, strict=True)}
 
         def until_started(expressions):
             return [if_then_else(started > 0.5, e, e.Substitute(at_x0)) for e in expressions]

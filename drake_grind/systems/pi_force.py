@@ -18,13 +18,13 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from drake_grind.config import ControllerConfig
 from drake_grind.models.force_control import lowpass_alpha
 from drake_grind.models.scalar import if_then_else
-from drake_grind.systems.compiled_law import OPTIONAL_INPUTS, CompiledForceController
 from drake_grind.systems._common import (
     ForceControllerPorts,
     check_measurement,
     state_reader,
     vector,
 )
+from drake_grind.systems.compiled_law import OPTIONAL_INPUTS, CompiledForceController
 
 __all__ = ["CompiledPiForceController", "PiForceController", "PiForceController_"]
 
@@ -139,7 +139,7 @@ def PiForceController_(T):
                 # The same branch as a Formula (drake_grind.systems.compiled_law).
                 i_track = x - self._reference(context)
                 new = [if_then_else(engaged > 0.5, a, b)
-                       for a, b in zip(new, [0.0 * i_track, i_track])]
+                       for a, b in zip(new, [0.0 * i_track, i_track], strict=True)]
             out.SetFromVector(vector(new, new[0]))
 
         def _calc_command(self, context, output):

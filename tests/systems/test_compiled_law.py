@@ -237,8 +237,8 @@ def test_law_expressions_reject_what_cannot_compile():
     assert set(law["u"]) == {"force_measured", "position_measured", "reference_offset"}
     assert law["period"] == T
     with pytest.raises(ValueError, match="one discrete-state group"):
-        from drake_grind.systems.environment_spring import EnvironmentSpring
         from drake_grind.config import EnvironmentConfig
+        from drake_grind.systems.environment_spring import EnvironmentSpring
 
         CompiledLaw(EnvironmentSpring(EnvironmentConfig()))
 
