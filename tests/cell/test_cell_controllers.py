@@ -74,3 +74,23 @@ def test_an_open_job_exports_the_reference_offset_too():
     assert d.HasOutputPort("controller.reference_offset")
     assert d.HasInputPort("controller.position_command")
     assert not d.HasSubsystemNamed("controller")
+
+
+def test_the_cells_own_controller_is_the_compiled_law_and_runs_the_same(given, scenario):
+    """Without a controller given, the cell builds the compiled law (C++), exporting the
+    optional inputs it connects; through the arm it gives the LeafSystem's forces."""
+    from drake_grind.systems.pi_force import CompiledPiForceController
+
+    own_sc = load_scenario("arm-position-step", OVERRIDES + ["controller.kind=pi-force"])
+    cell = MakeGrindingCell(own_sc)
+    ctrl = cell.diagram.GetSubsystemByName("controller")
+    assert isinstance(ctrl, CompiledPiForceController)
+    assert ctrl.HasInputPort("engaged")  # the supervisor's
+    assert not ctrl.HasInputPort("reference_offset")  # the cell's target has none
+    own = simulate_cell(own_sc, cell=cell)
+    assert own.metrics["status"] == "completed"
+    np.testing.assert_allclose(own.force, given.force, rtol=0, atol=1e-9)
+    unsupervised = MakeGrindingCell(load_scenario(
+        "arm-position-step", OVERRIDES + ["safety.enabled=false", "approach.mode=controller"]),
+        logging=False)
+    assert not unsupervised.diagram.GetSubsystemByName("controller").HasInputPort("engaged")
