@@ -3,6 +3,8 @@
 Written with ``TemplateSystem`` so that a diagram made of it converts to AutoDiffXd
 (``Linearize``) and to symbolic.Expression (``ToSymbolic``). All state lives in the
 Context, updated by a periodic discrete event at the controller's sample time ``T``.
+:class:`CompiledAdaptiveImpedanceController` is the same law evaluated in C++ (its
+expressions taken from this LeafSystem, which stays the reference).
 
 Sign convention (EQUATIONS.md): ``x`` along the contact normal, positive INTO
 the workpiece; ``f = k_e max(x - x_e, 0)``; ``e = f_d - f``.
@@ -17,14 +19,17 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from drake_grind.config import ControllerConfig
 from drake_grind.models.adaptive import estimator_step, reference_from_estimates
 from drake_grind.models.impedance import discrete_coefficients, printed_eq38_coefficients
+from drake_grind.models.scalar import if_then_else
 from drake_grind.systems._common import (
     ForceControllerPorts,
     check_measurement,
     state_reader,
     vector,
 )
+from drake_grind.systems.compiled_law import OPTIONAL_INPUTS, CompiledForceController
 
-__all__ = ["AdaptiveImpedanceController", "AdaptiveImpedanceController_"]
+__all__ = ["AdaptiveImpedanceController", "AdaptiveImpedanceController_",
+           "CompiledAdaptiveImpedanceController"]
 
 
 @TemplateSystem.define("AdaptiveImpedanceController_")
@@ -164,28 +169,38 @@ def AdaptiveImpedanceController_(T):
                 x_p1, x_p2, k_e_hat, x_e_hat = self._read(context, self._state)
             check_measurement(f, "force_measured", context.get_time())
             check_measurement(x, "position_measured", context.get_time())
-            if self._engaged_port.HasValue(context) and \
-                    not self._engaged_port.Eval(context)[0] > 0.5:
-                # Tracking the tool while the supervisor moves it (bumpless transfer):
-                # the surface is where the measured force says it is, and the command is
-                # where the tool is.
-                if self._adaptive:
-                    x_e_hat = x - f / k_e_hat
-                x_p = x - self._reference(context, k_e_hat, x_e_hat)
+            engaged = (self._engaged_port.Eval(context)[0]
+                       if self._engaged_port.HasValue(context) else 1.0)
+            if self._float and not engaged > 0.5:
                 discrete_state.get_mutable_vector(self._state).SetFromVector(
-                    vector([x_p, x_p, k_e_hat, x_e_hat], x_p))
+                    self._tracking(context, x, f, k_e_hat, x_e_hat))
                 return
             cfg = self._config
             ad = cfg.adaptation
+            k_new, x_e_new = k_e_hat, x_e_hat
             if self._adaptive:
-                k_e_hat, x_e_hat = estimator_step(
+                k_new, x_e_new = estimator_step(
                     k_e_hat, x_e_hat, x, f, r1=ad.r1, r2=ad.r2, T=cfg.period,
                     k_e_min=ad.k_e_min, contact_force_threshold=ad.contact_force_threshold,
                     gate_on_contact=ad.gate_on_contact)
             e = cfg.f_d - f
             x_p = self._a1 * x_p1 + self._a2 * x_p2 + self._b0 * e
-            discrete_state.get_mutable_vector(self._state).SetFromVector(
-                vector([x_p, x_p1, k_e_hat, x_e_hat], x_p))
+            new = [x_p, x_p1, k_new, x_e_new]
+            if not self._float:
+                # The same branch as a Formula (AutoDiffXd, symbolic.Expression), so that
+                # the law compiles to one expression (drake_grind.systems.compiled_law).
+                track = self._tracking(context, x, f, k_e_hat, x_e_hat)
+                new = [if_then_else(engaged > 0.5, a, b) for a, b in zip(new, track, strict=True)]
+            discrete_state.get_mutable_vector(self._state).SetFromVector(vector(new, x_p))
+
+        def _tracking(self, context, x, f, k_e_hat, x_e_hat):
+            """The state while ``engaged`` is 0: tracking the tool while the supervisor
+            moves it (bumpless transfer): the surface is where the measured force says it
+            is, and the command is where the tool is."""
+            if self._adaptive:
+                x_e_hat = x - f / k_e_hat
+            x_p = x - self._reference(context, k_e_hat, x_e_hat)
+            return vector([x_p, x_p, k_e_hat, x_e_hat], x_p)
 
         def _calc_command(self, context, output):
             x_p1, _, k_e_hat, x_e_hat = self._read(context, self._state)
@@ -204,3 +219,52 @@ def AdaptiveImpedanceController_(T):
 
 
 AdaptiveImpedanceController = AdaptiveImpedanceController_[None]
+
+
+class CompiledAdaptiveImpedanceController(CompiledForceController):
+    """:class:`AdaptiveImpedanceController`'s law evaluated in C++ (no Python callback).
+
+    A Diagram of a ``SymbolicVectorSystem`` holding the expressions of the LeafSystem's
+    update and outputs (:class:`~drake_grind.systems.compiled_law.CompiledLaw`), with the
+    same port names, sizes, initial command, event times and direct feedthrough; it
+    converts to AutoDiffXd (``Linearize``). The LeafSystem stays the reference law (the
+    tests hold the two to 1e-12).
+
+    .. pydrake_system::
+
+        name: AdaptiveImpedanceController
+        input_ports:
+        - force_measured
+        - position_measured
+        - reference_offset (if in connected_inputs)
+        - engaged (if in connected_inputs)
+        output_ports:
+        - position_command
+        - estimates
+        - reference
+
+    Parameters
+    ----------
+    config : ControllerConfig
+        ``kind`` 'fixed' or 'paper-adaptive' (as the LeafSystem).
+    initial_position : float
+        The first command, m along the tool axis.
+    connected_inputs : collection of str
+        The optional inputs the caller will connect (see
+        :class:`~drake_grind.systems.compiled_law.CompiledForceController`; the adaptive
+        law does not read ``reference_offset``, which may then stay unconnected).
+
+    The law's state is ``discrete_state_value(context)`` (``[x_p(k-1), x_p(k-2), k^_e,
+    x^_e]``); the Context holds it and a flag ``started``. A NaN measurement is not
+    raised on here (the LeafSystem raises): it reaches the command, which the robot
+    interface refuses.
+    """
+
+    def __init__(self, config: ControllerConfig, initial_position: float = 0.0, *,
+                 connected_inputs=tuple(OPTIONAL_INPUTS)):
+        CompiledForceController.__init__(
+            self, AdaptiveImpedanceController(config, initial_position), connected_inputs,
+            "AdaptiveImpedanceController")
+
+    def get_estimates_output_port(self):
+        return self.GetOutputPort("estimates")
