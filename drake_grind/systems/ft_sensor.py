@@ -14,21 +14,26 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
-from pydrake.systems.framework import LeafSystem
+from pydrake.symbolic import Expression, MakeVectorVariable, floor, if_then_else, logical_or
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Demultiplexer, Multiplexer, SymbolicVectorSystem
 
 from drake_grind.config import FTSensorConfig
 from drake_grind.models.faults import sensor_fault_state, sensor_faults
 from drake_grind.systems._common import zero_spatial_acceleration, zero_spatial_velocity
 
-__all__ = ["FTSensor"]
+__all__ = ["FTSensor", "FTSensorPython", "FTSensorReader"]
 
 
-class FTSensor(LeafSystem):
-    """A 6-axis force/torque sensor at the measuring weld.
+class FTSensorPython(LeafSystem):
+    """The F/T sensor's instrument law in plain Python: the reference and the faulted path.
+
+    :class:`FTSensor` builds this system when faults are scheduled (and the tests hold
+    its C++ path to it); the law and the ports are :class:`FTSensor`'s.
 
     .. pydrake_system::
 
-        name: FTSensor
+        name: FTSensorPython
         input_ports:
         - reaction_forces
         - noise
@@ -164,10 +169,7 @@ class FTSensor(LeafSystem):
         return self._config
 
     def _true_wrench(self, context) -> list[float]:
-        # On the tool, at S, in S; get_coeffs() is [torque; force].
-        t0, t1, t2, f0, f1, f2 = \
-            self._reaction_port.Eval(context)[self._joint].get_coeffs().tolist()
-        return [-f0, -f1, -f2, -t0, -t1, -t2]
+        return _true_wrench(self._reaction_port.Eval(context)[self._joint])
 
     def _update(self, context, discrete_state):
         fault = (sensor_fault_state(self._faults, context.get_time()) if self._faults
@@ -227,19 +229,10 @@ class FTSensor(LeafSystem):
             write(self._accel)[:] = self._imu_acceleration_S(context)
 
     def _imu_acceleration_S(self, context) -> np.ndarray:
-        """``a_P`` in S, from one evaluation of each body list. The two 3x3 products stay
-        in numpy (its BLAS rounds them as before); the cross products are plain floats."""
         i = self._imu
-        R = self._poses_port.Eval(context)[i].rotation().matrix()
-        al0, al1, al2, a0, a1, a2 = self._acc_port.Eval(context)[i].get_coeffs().tolist()
-        w0, w1, w2 = self._vel_port.Eval(context)[i].rotational().tolist()
-        r0, r1, r2 = (R @ self._imu_point_S).tolist()
-        # alpha x r
-        c0, c1, c2 = al1 * r2 - al2 * r1, al2 * r0 - al0 * r2, al0 * r1 - al1 * r0
-        # w x (w x r)
-        u0, u1, u2 = w1 * r2 - w2 * r1, w2 * r0 - w0 * r2, w0 * r1 - w1 * r0
-        e0, e1, e2 = w1 * u2 - w2 * u1, w2 * u0 - w0 * u2, w0 * u1 - w1 * u0
-        return R.T @ np.array([a0 + c0 + e0, a1 + c1 + e1, a2 + c2 + e2])
+        return _imu_acceleration_S(self._poses_port.Eval(context)[i],
+                                   self._vel_port.Eval(context)[i],
+                                   self._acc_port.Eval(context)[i], self._imu_point_S)
 
     def _calc_true(self, context, output):
         output.SetFromVector(self._true_wrench(context))
@@ -255,3 +248,353 @@ def _quantise(y: list[float], res: list[float]) -> list[float]:
             # non-finite value passes through as np.round leaves it.
             out[i] = (math.copysign(round(t), t) if t - t == 0.0 else t) * r
     return out
+
+
+def _true_wrench(F) -> list[float]:
+    """``wrench_true`` from the reaction force ``F_CJc_Jc`` at the measuring joint: on the
+    tool, at S, in S (``get_coeffs()`` is ``[torque; force]``)."""
+    t0, t1, t2, f0, f1, f2 = F.get_coeffs().tolist()
+    return [-f0, -f1, -f2, -t0, -t1, -t2]
+
+
+def _imu_acceleration_S(X, V, A, point_S) -> np.ndarray:
+    """``a_P`` in S from the tool body's pose, spatial velocity and acceleration in W. The
+    two 3x3 products stay in numpy (its BLAS rounds them as before); the cross products
+    are plain floats."""
+    R = X.rotation().matrix()
+    al0, al1, al2, a0, a1, a2 = A.get_coeffs().tolist()
+    w0, w1, w2 = V.rotational().tolist()
+    r0, r1, r2 = (R @ point_S).tolist()
+    # alpha x r
+    c0, c1, c2 = al1 * r2 - al2 * r1, al2 * r0 - al0 * r2, al0 * r1 - al1 * r0
+    # w x (w x r)
+    u0, u1, u2 = w1 * r2 - w2 * r1, w2 * r0 - w0 * r2, w0 * r1 - w1 * r0
+    e0, e1, e2 = w1 * u2 - w2 * u1, w2 * u0 - w0 * u2, w0 * u1 - w1 * u0
+    return R.T @ np.array([a0 + c0 + e0, a1 + c1 + e1, a2 + c2 + e2])
+
+
+class FTSensorReader(LeafSystem):
+    """Reads what the instrument needs from the plant's abstract lists, once per step.
+
+    .. pydrake_system::
+
+        name: FTSensorReader
+        input_ports:
+        - reaction_forces
+        - body_poses (with imu)
+        - body_spatial_velocities (with imu)
+        - body_spatial_accelerations (with imu)
+        output_ports:
+        - reading
+
+    ``reading`` is ``wrench_true`` (6: N, N m; :class:`FTSensor`) and, with the IMU,
+    ``a_P`` in S (3, m/s^2): one Python callback, cached by Drake, so the lists are read
+    once per step (at the sensor's samples, when nothing else asks for it).
+    """
+
+    def __init__(self, measuring_joint_index, imu_body_index=None,
+                 imu_point_S=(0.0, 0.0, 0.0)):
+        super().__init__()
+        self._joint = int(measuring_joint_index)
+        self._imu = None if imu_body_index is None else int(imu_body_index)
+        self._imu_point_S = np.asarray(imu_point_S, dtype=float)
+        self._reaction_port = self.DeclareAbstractInputPort(
+            "reaction_forces", AbstractValue.Make([SpatialForce()]))
+        if self._imu is not None:
+            self._poses_port = self.DeclareAbstractInputPort(
+                "body_poses", AbstractValue.Make([RigidTransform()]))
+            self._vel_port = self.DeclareAbstractInputPort(
+                "body_spatial_velocities", AbstractValue.Make([zero_spatial_velocity()]))
+            self._acc_port = self.DeclareAbstractInputPort(
+                "body_spatial_accelerations",
+                AbstractValue.Make([zero_spatial_acceleration()]))
+        self._reading_port = self.DeclareVectorOutputPort(
+            "reading", 6 if self._imu is None else 9, self._calc_reading)
+
+    def get_reaction_forces_input_port(self):
+        return self._reaction_port
+
+    def get_body_poses_input_port(self):
+        return self._poses_port
+
+    def get_body_spatial_velocities_input_port(self):
+        return self._vel_port
+
+    def get_body_spatial_accelerations_input_port(self):
+        return self._acc_port
+
+    def get_reading_output_port(self):
+        return self._reading_port
+
+    def _calc_reading(self, context, output):
+        w = _true_wrench(self._reaction_port.Eval(context)[self._joint])
+        if self._imu is not None:
+            i = self._imu
+            w += _imu_acceleration_S(self._poses_port.Eval(context)[i],
+                                     self._vel_port.Eval(context)[i],
+                                     self._acc_port.Eval(context)[i],
+                                     self._imu_point_S).tolist()
+        output.SetFromVector(w)
+
+
+class FTSensorInitialSample(LeafSystem):
+    """The sensor's sample at initialisation, held as state (one Python callback a run).
+
+    .. pydrake_system::
+
+        name: FTSensorInitialSample
+        input_ports:
+        - u
+        output_ports:
+        - sample
+
+    At initialisation ``sample = f(u(0), 0)``: the instrument law ``f`` (its symbolic
+    expressions, evaluated by a ``SymbolicVectorSystem`` as :class:`FTSensor`'s C++
+    update evaluates them; a NaN passes) from the input ``u = [reading; noise]`` and a
+    zero previous sample. Published without a callback (a state output port); it never
+    changes after.
+    """
+
+    def __init__(self, u_vars, initial_exprs):
+        super().__init__()
+        self._law = SymbolicVectorSystem(input=u_vars, output=initial_exprs)
+        self._law_context = self._law.CreateDefaultContext()
+        n = len(initial_exprs)
+        self._u_port = self.DeclareVectorInputPort("u", len(u_vars))
+        self._sample = self.DeclareDiscreteState(n)
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialise)
+        self._sample_port = self.DeclareStateOutputPort("sample", self._sample)
+
+    def _initialise(self, context, discrete_state):
+        self._law.get_input_port().FixValue(self._law_context, self._u_port.Eval(context))
+        discrete_state.get_mutable_value(self._sample)[:] = \
+            self._law.get_output_port().Eval(self._law_context)
+
+
+def _round_half_even(t):
+    """Symbolic ``round(t)``, ties to even, exact in floating point (as ``np.round``):
+    ``t - floor(t)`` is exact, so ties are found exactly; a non-finite ``t`` passes
+    (``NaN`` fails every comparison)."""
+    fl = floor(t)
+    d = t - fl
+    odd = fl - 2.0 * floor(fl / 2.0)  # 1 for an odd integer, else 0 (exact)
+    r = if_then_else(d > 0.5, fl + 1.0, if_then_else(d < 0.5, fl, fl + odd))
+    return if_then_else(abs(t) < math.inf, r, t)
+
+
+def instrument_law(sensor: FTSensorPython, reading, noise, prev):
+    """The fault-free instrument update as symbolic expressions (the sample's 14 or 17).
+
+    Parameters
+    ----------
+    sensor : FTSensorPython
+        The reference system whose constants (bias, noise std, alpha, resolution, range)
+        the law uses.
+    reading : sequence of Expression
+        ``[wrench_true (6); a_P in S (3, with the IMU)]``.
+    noise : sequence of Expression
+        The standard-normal noise input (6).
+    prev : sequence of Expression or float
+        The previous sample ``[out (6), y (6), saturated, counter, a_S (3)]``.
+
+    Returns
+    -------
+    list of Expression
+        The new sample, in the order of ``prev``: the formulas of :class:`FTSensor` in
+        the order :class:`FTSensorPython` evaluates them.
+    """
+    s = sensor
+    raw = [reading[i] + s._bias[i] for i in range(6)]
+    if s._noisy:
+        raw = [raw[i] + s._std[i] * noise[i] for i in range(6)]
+    if s._alpha < 1.0:
+        y = [prev[6 + i] + s._alpha * (raw[i] - prev[6 + i]) for i in range(6)]
+    else:
+        y = raw
+    q = [_round_half_even(y[i] / s._res[i]) * s._res[i] if s._res[i] > 0.0 else y[i]
+         for i in range(6)]
+    out, saturated = [], Expression(0.0)
+    for i in reversed(range(6)):  # the first clipped channel's code; NaN passes unflagged
+        r = s._range[i]
+        saturated = if_then_else(logical_or(q[i] > r, q[i] < -r), float(i + 1), saturated)
+    for i in range(6):
+        r = s._range[i]
+        out.append(if_then_else(q[i] > r, r, if_then_else(q[i] < -r, -r, q[i])))
+    new = out + y + [saturated, prev[13] + 1.0]
+    if s._imu is not None:
+        new += list(reading[6:9])
+    return [e if isinstance(e, Expression) else Expression(e) for e in new]
+
+
+class FTSensor(Diagram):
+    """A 6-axis force/torque sensor at the measuring weld.
+
+    .. pydrake_system::
+
+        name: FTSensor
+        input_ports:
+        - reaction_forces
+        - noise
+        - body_poses (with imu)
+        - body_spatial_velocities (with imu)
+        - body_spatial_accelerations (with imu)
+        output_ports:
+        - wrench_measured
+        - wrench_true
+        - saturated
+        - sample_counter
+        - acceleration_S (with imu)
+
+    ``wrench_true`` is the wrench the tool exerts on the sensor, ``-F_CJc_Jc``
+    of the plant's reaction force at the measuring joint (child = tool body,
+    ``Jc`` = S), as ``[f_S; tau_S]``, no instrument effects. Every
+    ``1 / rate_hz`` seconds (and at initialisation) the instrument samples it::
+
+        raw  = true + bias + std * noise         (noise: standard normal input)
+        y    = y + alpha (raw - y)                (low-pass, alpha = 1 - exp(-2 pi f_c / rate))
+        y_q  = resolution * round(y / resolution) (quantisation, ties to even)
+        out  = clip(y_q, -range, +range)          (saturation; flagged while clipped)
+
+    The sample is ``[out (6), y (6), saturated, counter, acceleration_S (3, with the
+    IMU)]``: ``saturated`` is 0, or while clipped the first clipped channel of
+    ``[F; tau]``, 1 to 6, as :data:`~drake_grind.systems.safety_supervisor.SATURATED_CHANNELS`
+    names them (a NaN passes the clip unflagged); the counter advances with every new
+    sample, as the sequence number of a real sensor's data stream does.
+    ``wrench_measured``, ``saturated``, ``sample_counter`` and ``acceleration_S`` are
+    held between samples and have no direct feedthrough.
+
+    With no fault scheduled the update runs in C++: a Diagram of an
+    :class:`FTSensorReader` (the one Python callback, reading the plant's lists once a
+    step), a Multiplexer, a discrete ``SymbolicVectorSystem`` ``law`` (the formulas
+    above; its state is the last periodic sample), a ``SymbolicVectorSystem`` ``held``
+    (what is published: the initial sample of an :class:`FTSensorInitialSample` until
+    the first periodic sample, then ``law``'s state) and a Demultiplexer. The rounding
+    is written with ``floor`` and exact comparisons, ties to even like ``np.round``
+    (equal to it everywhere, the sign of a zero apart). With faults scheduled
+    (``faults``) the sensor is an :class:`FTSensorPython` (the same law in Python, with
+    the faults) inside this Diagram, with the same ports.
+
+    Injected faults (``faults``, :class:`~drake_grind.config.FaultConfig`): ``spike``
+    and ``bias_drift`` add to the normal force reading (``f_n = -F_z``, so ``F_z``
+    decreases); ``saturation`` lowers the force range; ``stale`` repeats the last sample
+    (reading and counter frozen); ``dropout`` reads zero with the counter stalled;
+    ``zeros`` / ``nan`` read zero / NaN on every channel with new samples arriving;
+    ``noise`` adds Gaussian noise to the normal force.
+
+    With ``imu_body_index`` (the tool body, whose frame is S) the sensor also
+    samples, at the same instants, the acceleration of the point ``imu_point_S``
+    (the tool's centre of mass) expressed in S, gravity not included
+    (``acceleration_S``, m/s^2): an F/T sensor's built-in IMU, its reading
+    carried to that point by rigid-body kinematics
+    (``a_P = a_So + alpha x r + omega x (omega x r)``). It serves inertia
+    compensation.
+    """
+
+    def __init__(self, config: FTSensorConfig, measuring_joint_index, imu_body_index=None,
+                 imu_point_S=(0.0, 0.0, 0.0), *, faults=()):
+        super().__init__()
+        reference = FTSensorPython(config, measuring_joint_index, imu_body_index,
+                                   imu_point_S, faults=faults)
+        self._config = reference.config
+        imu = imu_body_index is not None
+        outputs = ["wrench_measured", "wrench_true", "saturated", "sample_counter"] + \
+            (["acceleration_S"] if imu else [])
+        lists = ["reaction_forces"] + (["body_poses", "body_spatial_velocities",
+                                        "body_spatial_accelerations"] if imu else [])
+        builder = DiagramBuilder()
+        if reference._faults:
+            self.python_path = True  # the faulted path
+            inner = builder.AddNamedSystem("instrument", reference)
+            for name in lists + ["noise"]:
+                builder.ExportInput(inner.GetInputPort(name), name)
+            for name in outputs:
+                builder.ExportOutput(inner.GetOutputPort(name), name)
+        else:
+            self.python_path = False
+            self._build_law(builder, reference, measuring_joint_index, imu_body_index,
+                            imu_point_S, lists, outputs)
+        builder.BuildInto(self)
+
+    @staticmethod
+    def _build_law(builder, reference, joint, imu_body, point_S, lists, outputs):
+        n_read = 9 if imu_body is not None else 6
+        n = 14 + (n_read - 6)
+        reader = builder.AddNamedSystem("reader", FTSensorReader(joint, imu_body, point_S))
+        mux = builder.AddNamedSystem("inputs", Multiplexer([n_read, 6, n]))
+        u = MakeVectorVariable(n_read + 6, "u")
+        init_vars = MakeVectorVariable(n, "s0")
+        x = MakeVectorVariable(n, "x")
+        first = x[13] == 0.0  # before the first periodic sample: the initial one
+        prev = [if_then_else(first, init_vars[j], x[j]) for j in range(n)]
+        reading, noise = u[:n_read], u[n_read:]
+        initial = builder.AddNamedSystem("initial", FTSensorInitialSample(
+            u, instrument_law(reference, reading, noise, [0.0] * n)))
+        law = builder.AddNamedSystem("law", SymbolicVectorSystem(
+            state=x, input=np.concatenate([u, init_vars]),
+            dynamics=instrument_law(reference, reading, noise, prev), output=x,
+            time_period=1.0 / reference.config.rate_hz))
+        held = builder.AddNamedSystem("held", SymbolicVectorSystem(
+            input=np.concatenate([x, init_vars]), output=prev))
+        sizes = [6, 6, 1, 1] + ([3] if n > 14 else [])
+        split = builder.AddNamedSystem("outputs", Demultiplexer(sizes))
+        builder.ExportInput(reader.get_reaction_forces_input_port(), "reaction_forces")
+        for name in lists[1:]:
+            builder.ExportInput(reader.GetInputPort(name), name)
+        if n_read == 6:
+            builder.ExportOutput(reader.get_reading_output_port(), "wrench_true")
+        else:
+            true = builder.AddNamedSystem("wrench_true", Demultiplexer([6, 3]))
+            builder.Connect(reader.get_reading_output_port(), true.get_input_port())
+            builder.ExportOutput(true.get_output_port(0), "wrench_true")
+        builder.Connect(reader.get_reading_output_port(), mux.get_input_port(0))
+        builder.ExportInput(mux.get_input_port(1), "noise")
+        builder.Connect(initial.GetOutputPort("sample"), mux.get_input_port(2))
+        # the initial sample reads the same reading and noise, once
+        pre = builder.AddNamedSystem("initial_inputs", Multiplexer([n_read, 6]))
+        builder.Connect(reader.get_reading_output_port(), pre.get_input_port(0))
+        builder.ConnectInput("noise", pre.get_input_port(1))
+        builder.Connect(pre.get_output_port(0), initial.GetInputPort("u"))
+        builder.Connect(mux.get_output_port(0), law.get_input_port())
+        held_in = builder.AddNamedSystem("held_inputs", Multiplexer([n, n]))
+        builder.Connect(law.get_output_port(), held_in.get_input_port(0))
+        builder.Connect(initial.GetOutputPort("sample"), held_in.get_input_port(1))
+        builder.Connect(held_in.get_output_port(0), held.get_input_port())
+        builder.Connect(held.get_output_port(), split.get_input_port())
+        for name, k in (("wrench_measured", 0), ("saturated", 2), ("sample_counter", 3),
+                        ("acceleration_S", 4)):
+            if name in outputs:
+                builder.ExportOutput(split.get_output_port(k), name)
+
+    def get_reaction_forces_input_port(self):
+        return self.GetInputPort("reaction_forces")
+
+    def get_noise_input_port(self):
+        return self.GetInputPort("noise")
+
+    def get_body_poses_input_port(self):
+        return self.GetInputPort("body_poses")
+
+    def get_body_spatial_velocities_input_port(self):
+        return self.GetInputPort("body_spatial_velocities")
+
+    def get_body_spatial_accelerations_input_port(self):
+        return self.GetInputPort("body_spatial_accelerations")
+
+    def get_wrench_measured_output_port(self):
+        return self.GetOutputPort("wrench_measured")
+
+    def get_wrench_true_output_port(self):
+        return self.GetOutputPort("wrench_true")
+
+    def get_saturated_output_port(self):
+        return self.GetOutputPort("saturated")
+
+    def get_sample_counter_output_port(self):
+        return self.GetOutputPort("sample_counter")
+
+    def get_acceleration_S_output_port(self):
+        return self.GetOutputPort("acceleration_S")
+
+    @property
+    def config(self) -> FTSensorConfig:
+        return self._config

@@ -8,7 +8,16 @@ from __future__ import annotations
 
 import math
 
-from pydrake.systems.framework import LeafSystem
+from pydrake.symbolic import (
+    Expression,
+    MakeVectorVariable,
+    cos,
+    if_then_else,
+    logical_and,
+    sin,
+)
+from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
+from pydrake.systems.primitives import Demultiplexer, Multiplexer, SymbolicVectorSystem
 
 from drake_grind.models.gravity import (
     STANDARD_GRAVITY,
@@ -16,15 +25,16 @@ from drake_grind.models.gravity import (
     gravity_direction_from_abc,
 )
 
-__all__ = ["GravityCompensator"]
+__all__ = ["GravityCompensator", "GravityCompensatorPython", "compensation_law"]
 
 
-class GravityCompensator(LeafSystem):
-    """Removes the tool's weight and the sensor bias from a raw F/T reading.
+class GravityCompensatorPython(LeafSystem):
+    """:class:`GravityCompensator`'s law in plain Python: the reference its C++ form is
+    tested against. It raises on a non-finite sensor angle or acceleration.
 
     .. pydrake_system::
 
-        name: GravityCompensator
+        name: GravityCompensatorPython
         input_ports:
         - wrench_measured
         - sensor_abc
@@ -34,42 +44,11 @@ class GravityCompensator(LeafSystem):
         - normal_force
         - sensor_zero
 
-    Stateless, direct feedthrough, evaluated whenever an output is asked for
-    (at the sensor's rate when fed by a sampled sensor)::
-
-        g_S   = [sin B, -cos B sin C, -cos B cos C]        (gravity direction in S)
-        W_G   = [G g_S, c x (G g_S)]
-        W_e   = W_m - W_G - [b_F, b_T]                    (wrench_compensated, 6)
-        f_n   = -W_e[2]                                    (normal_force, 1)
-
-    ``wrench_measured`` is ``[Fx, Fy, Fz, Tx, Ty, Tz]`` in the sensor frame S
-    (N, N m; the wrench the tool exerts on the sensor); ``sensor_abc`` is the
-    robot's KUKA ``(A, B, C)``, rad, with ``R_BS = Rz(A) Ry(B) Rx(C)``.
-    ``wrench_compensated`` is the wrench the workpiece exerts on the tool, in S;
-    ``normal_force`` is compression positive (the tool axis +z points into the
-    workpiece). The compensation is the calc of ``wrench_compensated`` (cached by
-    Drake) and ``normal_force`` reads that cached value, so it runs once per input
-    change, in two Python callbacks. Inertia of the tool is neglected (static model,
-    as in the paper). A non-finite wrench sample (a sensor's NaN) passes through as NaN,
-    for the safety supervisor to hold on it; a non-finite sensor angle or acceleration
-    (the robot's own signals) raises ``ValueError`` naming the port and time.
-    With ``model=None`` the reading passes through uncompensated (to show what
-    compensation buys).
-
-    ``sensor_zero`` is 1 while the raw wrench is exactly zero on every channel and the
-    model carries a tool (``G > 0``), else 0: a sensor carrying the tool's weight cannot
-    read that (a dead amplifier or a zeroed data stream can), and after compensation such
-    a reading is minus the tool's weight, which moves with the pose; the safety
-    supervisor holds on it and stops with ``sensor stuck (reads zero)``.
-
-    With ``inertia=True`` (beyond the paper) an input ``tool_acceleration_S``
-    (the tool's acceleration in S, m/s^2, gravity not included, e.g. from the
-    accelerometer of a sensor with a built-in IMU) is declared and the tool's
-    inertial force ``-m a`` and its moment ``c x (-m a)`` are removed too, with
-    ``m = G / g0``: ``g_S`` above becomes ``g_S - a / g0``. Neglected: the
-    difference between the acceleration at the sensor and at the centre of mass
-    (``alpha x c + omega x (omega x c)``) and the rotational inertia
-    (``I alpha + omega x I omega``), both small at grinding speeds.
+    The law, ports and conventions are :class:`GravityCompensator`'s. The compensation
+    is the calc of ``wrench_compensated`` (cached by Drake) and ``normal_force`` reads
+    that cached value: two Python callbacks a sample. A non-finite wrench sample passes
+    through as NaN; a non-finite sensor angle or acceleration raises ``ValueError``
+    naming the port and time.
     """
 
     def __init__(self, model: ToolGravityModel | None, *, inertia: bool = False):
@@ -154,3 +133,147 @@ class GravityCompensator(LeafSystem):
 
     def _calc_normal(self, context, output):
         output.SetAtIndex(0, -self._wrench_out.Eval(context)[2])
+
+
+def compensation_law(model: ToolGravityModel | None, w, abc, accel=None) -> list:
+    """:class:`GravityCompensator`'s outputs as symbolic expressions.
+
+    Parameters
+    ----------
+    model : ToolGravityModel or None
+        What is removed (``None``: the reading passes uncompensated).
+    w : sequence of Expression
+        ``wrench_measured`` (6; N, N m).
+    abc : sequence of Expression
+        ``sensor_abc`` (3; rad).
+    accel : sequence of Expression, optional
+        ``tool_acceleration_S`` (3; m/s^2), with inertia compensation.
+
+    Returns
+    -------
+    list of Expression
+        ``[wrench_compensated (6), normal_force, sensor_zero]``, the formulas of
+        :class:`GravityCompensator` (the model's own :meth:`ToolGravityModel.compensate_direction`
+        applied to expressions).
+    """
+    if model is None:
+        we, zero = list(w), 0.0
+    else:
+        _, b, c = abc
+        cb = cos(b)
+        g = (sin(b), -cb * sin(c), -cb * cos(c))  # gravity_direction_from_abc
+        if accel is not None:
+            g = tuple(g[i] - accel[i] / STANDARD_GRAVITY for i in range(3))
+        we = model.compensate_direction(list(w), g)
+        zero = 0.0
+        if model.weight > 0.0:
+            stuck = w[0] == 0.0
+            for i in range(1, 6):
+                stuck = logical_and(stuck, w[i] == 0.0)
+            zero = if_then_else(stuck, 1.0, 0.0)
+    out = list(we) + [-we[2], zero]
+    return [e if isinstance(e, Expression) else Expression(e) for e in out]
+
+
+class GravityCompensator(Diagram):
+    """Removes the tool's weight and the sensor bias from a raw F/T reading.
+
+    .. pydrake_system::
+
+        name: GravityCompensator
+        input_ports:
+        - wrench_measured
+        - sensor_abc
+        - tool_acceleration_S (with inertia)
+        output_ports:
+        - wrench_compensated
+        - normal_force
+        - sensor_zero
+
+    Stateless, direct feedthrough, evaluated whenever an output is asked for
+    (at the sensor's rate when fed by a sampled sensor)::
+
+        g_S   = [sin B, -cos B sin C, -cos B cos C]        (gravity direction in S)
+        W_G   = [G g_S, c x (G g_S)]
+        W_e   = W_m - W_G - [b_F, b_T]                    (wrench_compensated, 6)
+        f_n   = -W_e[2]                                    (normal_force, 1)
+
+    ``wrench_measured`` is ``[Fx, Fy, Fz, Tx, Ty, Tz]`` in the sensor frame S
+    (N, N m; the wrench the tool exerts on the sensor); ``sensor_abc`` is the
+    robot's KUKA ``(A, B, C)``, rad, with ``R_BS = Rz(A) Ry(B) Rx(C)``.
+    ``wrench_compensated`` is the wrench the workpiece exerts on the tool, in S;
+    ``normal_force`` is compression positive (the tool axis +z points into the
+    workpiece). Inertia of the tool is neglected (static model, as in the paper).
+    With ``model=None`` the reading passes through uncompensated (to show what
+    compensation buys).
+
+    ``sensor_zero`` is 1 while the raw wrench is exactly zero on every channel and the
+    model carries a tool (``G > 0``), else 0: a sensor carrying the tool's weight cannot
+    read that (a dead amplifier or a zeroed data stream can), and after compensation such
+    a reading is minus the tool's weight, which moves with the pose; the safety
+    supervisor holds on it and stops with ``sensor stuck (reads zero)``.
+
+    With ``inertia=True`` (beyond the paper) an input ``tool_acceleration_S``
+    (the tool's acceleration in S, m/s^2, gravity not included, e.g. from the
+    accelerometer of a sensor with a built-in IMU) is declared and the tool's
+    inertial force ``-m a`` and its moment ``c x (-m a)`` are removed too, with
+    ``m = G / g0``: ``g_S`` above becomes ``g_S - a / g0``. Neglected: the
+    difference between the acceleration at the sensor and at the centre of mass
+    (``alpha x c + omega x (omega x c)``) and the rotational inertia
+    (``I alpha + omega x I omega``), both small at grinding speeds.
+
+    No Python callback: a Diagram of a Multiplexer, a ``SymbolicVectorSystem`` ``law``
+    (:func:`compensation_law`; its one output is cached, so the compensation runs once
+    per input change for all three outputs) and a Demultiplexer. A non-finite wrench
+    sample (a sensor's NaN) passes through as NaN, for the safety supervisor to hold on
+    it; so does a non-finite sensor angle or acceleration (the robot's own signals; the
+    Python reference :class:`GravityCompensatorPython` raises on those instead).
+    """
+
+    def __init__(self, model: ToolGravityModel | None, *, inertia: bool = False):
+        super().__init__()
+        GravityCompensatorPython(model, inertia=inertia)  # the same checks of the arguments
+        self._model = model
+        self._inertia = bool(inertia)
+        sizes = [6, 3] + ([3] if self._inertia else [])
+        u = MakeVectorVariable(sum(sizes), "u")
+        builder = DiagramBuilder()
+        mux = builder.AddNamedSystem("inputs", Multiplexer(sizes))
+        law = builder.AddNamedSystem("law", SymbolicVectorSystem(
+            input=u, output=compensation_law(model, u[:6], u[6:9],
+                                             u[9:12] if self._inertia else None)))
+        split = builder.AddNamedSystem("outputs", Demultiplexer([6, 1, 1]))
+        for k, name in enumerate(["wrench_measured", "sensor_abc", "tool_acceleration_S"]
+                                 [:len(sizes)]):
+            builder.ExportInput(mux.get_input_port(k), name)
+        builder.Connect(mux.get_output_port(0), law.get_input_port())
+        builder.Connect(law.get_output_port(), split.get_input_port())
+        for k, name in enumerate(["wrench_compensated", "normal_force", "sensor_zero"]):
+            builder.ExportOutput(split.get_output_port(k), name)
+        builder.BuildInto(self)
+
+    # Port getters (Drake style: never reach a port by index).
+    def get_wrench_measured_input_port(self):
+        return self.GetInputPort("wrench_measured")
+
+    def get_sensor_abc_input_port(self):
+        return self.GetInputPort("sensor_abc")
+
+    def get_tool_acceleration_S_input_port(self):
+        """Only with ``inertia=True``: the tool's centre-of-mass acceleration in S, m/s^2."""
+        return self.GetInputPort("tool_acceleration_S")
+
+    def get_wrench_compensated_output_port(self):
+        return self.GetOutputPort("wrench_compensated")
+
+    def get_normal_force_output_port(self):
+        return self.GetOutputPort("normal_force")
+
+    def get_sensor_zero_output_port(self):
+        """1 while the raw wrench is exactly zero on every channel with a tool on the
+        sensor (``G > 0``), else 0."""
+        return self.GetOutputPort("sensor_zero")
+
+    @property
+    def model(self) -> ToolGravityModel | None:
+        return self._model

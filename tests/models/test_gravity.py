@@ -21,7 +21,7 @@ from drake_grind.models.gravity import (
     rotation_to_kuka_abc,
     simulate_sensor_readings,
 )
-from drake_grind.systems.gravity_compensator import GravityCompensator
+from drake_grind.systems.gravity_compensator import GravityCompensator, GravityCompensatorPython
 
 G = 3.5 * 9.81  # the paper's 3.5 kg tool, N
 COM = (0.012, -0.008, 0.085)  # off-axis centre of mass in S, m
@@ -465,9 +465,9 @@ class _CountingModel(ToolGravityModel):
         return super().compensate_direction(w, g)
 
 
-def test_compensator_computes_once_for_both_outputs():
+def test_python_compensator_computes_once_for_both_outputs():
     model = _CountingModel(weight=G, com_S=COM, force_bias_S=B_F, torque_bias_S=B_T)
-    system = GravityCompensator(model)
+    system = GravityCompensatorPython(model)
     abc = np.radians([0.0, 20.0, 160.0])
     context = _fixed_context(system, np.ones(6), abc)
     _CountingModel.calls.clear()
@@ -480,8 +480,8 @@ def test_compensator_computes_once_for_both_outputs():
     assert len(_CountingModel.calls) == 2
 
 
-def test_compensator_rejects_a_nan_sensor_angle():
-    system = GravityCompensator(MODEL)
+def test_python_compensator_rejects_a_nan_sensor_angle():
+    system = GravityCompensatorPython(MODEL)
     abc = np.zeros(3)
     abc[1] = np.nan
     context = _fixed_context(system, np.zeros(6), abc)
@@ -534,8 +534,8 @@ def _compensated_before(model, reading, abc, accel):
 
 @pytest.mark.parametrize("model, inertia", [(MODEL, False), (MODEL, True), (None, False)],
                          ids=["static", "inertia", "no_model"])
-def test_compensator_outputs_equal_the_previous_computation_bit_for_bit(model, inertia):
-    system = GravityCompensator(model, inertia=inertia)
+def test_python_compensator_outputs_equal_the_previous_computation_bit_for_bit(model, inertia):
+    system = GravityCompensatorPython(model, inertia=inertia)
     rng = np.random.default_rng(3)
     context = system.CreateDefaultContext()
     for k in range(50):
@@ -555,8 +555,8 @@ def test_compensator_outputs_equal_the_previous_computation_bit_for_bit(model, i
             err_msg=f"sample {k}")
 
 
-def test_compensator_rejects_nan_acceleration_and_accepts_huge_finite_readings():
-    system = GravityCompensator(MODEL, inertia=True)
+def test_python_compensator_rejects_nan_acceleration_and_accepts_huge_finite_readings():
+    system = GravityCompensatorPython(MODEL, inertia=True)
     context = _fixed_context(system, np.full(6, 1e308), np.zeros(3))  # the sum overflows
     system.get_tool_acceleration_S_input_port().FixValue(context, [0.0, np.inf, 0.0])
     with pytest.raises(ValueError, match=r"input 'tool_acceleration_S'\[1\] is inf at t = 0"):

@@ -15,7 +15,7 @@ from pydrake.multibody.math import SpatialAcceleration, SpatialForce, SpatialVel
 
 from drake_grind.config import FaultConfig, FTSensorConfig
 from drake_grind.models.faults import sensor_fault_state, sensor_faults
-from drake_grind.systems.ft_sensor import FTSensor
+from drake_grind.systems.ft_sensor import FTSensor, FTSensorPython
 
 JOINT, BODY = 1, 2  # the measuring joint and the IMU body in the constructed lists
 POINT_S = (0.01, -0.02, 0.12)  # the IMU point in S, m
@@ -123,9 +123,9 @@ CASES = {
 
 @pytest.mark.parametrize("imu", [False, True], ids=["no_imu", "imu"])
 @pytest.mark.parametrize("case", list(CASES))
-def test_sensor_samples_equal_the_numpy_update_bit_for_bit(case, imu):
+def test_reference_samples_equal_the_numpy_update_bit_for_bit(case, imu):
     cfg, faults = CASES[case]
-    s = FTSensor(cfg, JOINT, imu_body_index=BODY if imu else None,
+    s = FTSensorPython(cfg, JOINT, imu_body_index=BODY if imu else None,
                  imu_point_S=POINT_S if imu else (0.0, 0.0, 0.0), faults=faults)
     ref = _Reference(cfg, faults, imu)
     ctx = s.CreateDefaultContext()
@@ -188,3 +188,149 @@ def test_sensor_state_outputs_need_no_callback():
     assert [p.size() for p in ports] == [6, 1, 1, 3]
     assert [p.get_name() for p in ports] == ["wrench_measured", "saturated", "sample_counter",
                                              "acceleration_S"]
+
+
+# ---------------------------------------------------------------------------
+# FTSensor (the C++ law) against FTSensorPython (the reference law)
+# ---------------------------------------------------------------------------
+
+ACTIVE = FTSensorConfig(force_noise_std_N=0.5, torque_noise_std_Nm=0.02, lowpass_hz=80.0,
+                        force_resolution_N=0.25, torque_resolution_Nm=0.01,
+                        force_range_N=20.0, torque_range_Nm=2.0)
+
+
+def _fix(s, ctx, t, forces, noise, poses=None, vels=None, accs=None):
+    ctx.SetTime(t)
+    s.get_reaction_forces_input_port().FixValue(ctx, AbstractValue.Make(forces))
+    s.get_noise_input_port().FixValue(ctx, noise)
+    if poses is not None:
+        s.get_body_poses_input_port().FixValue(ctx, AbstractValue.Make(poses))
+        s.get_body_spatial_velocities_input_port().FixValue(ctx, AbstractValue.Make(vels))
+        s.get_body_spatial_accelerations_input_port().FixValue(ctx, AbstractValue.Make(accs))
+
+
+def _outputs(s, ctx):
+    return {s.get_output_port(i).get_name(): s.get_output_port(i).Eval(ctx).copy()
+            for i in range(s.num_output_ports())}
+
+
+@pytest.mark.parametrize("case, imu", [("default", True), ("active", False), ("active", True)],
+                         ids=["default-imu", "active-no_imu", "active-imu"])
+def test_cpp_sensor_equals_the_python_law_on_every_output(case, imu):
+    """1000 samples (and the initial one, and the second sample at t = 0 the simulator
+    takes), low-pass, quantisation and saturation active: every output within 1e-12."""
+    cfg = FTSensorConfig() if case == "default" else ACTIVE
+    args = (cfg, JOINT, BODY if imu else None, POINT_S if imu else (0.0, 0.0, 0.0))
+    cpp, ref = FTSensor(*args), FTSensorPython(*args)
+    assert not cpp.python_path
+    ctxs = {cpp: cpp.CreateDefaultContext(), ref: ref.CreateDefaultContext()}
+    rng = np.random.default_rng(11)
+    clipped, ties = set(), 0
+    for k in range(1000):
+        _, _, _, _, forces, poses, vels, accs = _inputs(rng, k, 15.0)
+        noise = rng.standard_normal(6)
+        if k % 97 == 5:  # an exact tie of the quantisation (0.125 / 0.25 = 0.5), no noise
+            noise = np.zeros(6)
+            forces[JOINT] = SpatialForce([0.0, 0.0, 0.0], [-0.125 - 0.8, 0.375 + 0.5, 0.0])
+            ties += 1
+        for s, ctx in ctxs.items():
+            _fix(s, ctx, k * 1e-3, forces, noise, *((poses, vels, accs) if imu else ()))
+            if k == 0:
+                s.ExecuteInitializationEvents(ctx)
+        if k == 0:
+            got, want = _outputs(cpp, ctxs[cpp]), _outputs(ref, ctxs[ref])
+            for name in want:
+                np.testing.assert_allclose(got[name], want[name], rtol=0, atol=1e-12,
+                                           err_msg=f"{name} at initialisation")
+        for s, ctx in ctxs.items():
+            ctx.SetDiscreteState(s.EvalUniquePeriodicDiscreteUpdate(ctx))
+        got, want = _outputs(cpp, ctxs[cpp]), _outputs(ref, ctxs[ref])
+        assert got.keys() == want.keys()
+        for name in want:
+            np.testing.assert_allclose(got[name], want[name], rtol=0, atol=1e-12,
+                                       err_msg=f"{name} at sample {k}")
+        clipped.add(int(want["saturated"][0]))
+    assert want["sample_counter"][0] == 1001.0  # the initial sample and 1000 periodic
+    if case == "active":  # the sequence did exercise the clip on several channels
+        assert {0, 1, 2, 3} <= clipped, clipped
+
+
+def _one_sample(s, wrench_true):
+    """The initial sample of ``s`` for a true wrench (no noise)."""
+    ctx = s.CreateDefaultContext()
+    forces = [SpatialForce(np.zeros(3), np.zeros(3))] * 3
+    w = np.asarray(wrench_true, dtype=float)
+    forces[JOINT] = SpatialForce(-w[3:], -w[:3])  # wrench_true = -[f; tau]
+    _fix(s, ctx, 0.0, forces, np.zeros(6))
+    s.ExecuteInitializationEvents(ctx)
+    return _outputs(s, ctx)
+
+
+ZERO_BIAS = dict(force_bias_N=[0.0, 0.0, 0.0], torque_bias_Nm=[0.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("cls", [FTSensor, FTSensorPython], ids=["cpp", "python"])
+def test_quantisation_rounds_half_to_even(cls):
+    s = cls(FTSensorConfig(force_resolution_N=0.25, torque_resolution_Nm=0.5, **ZERO_BIAS),
+            JOINT)
+    # y / res = 0.5, 1.5, 2.5 | -0.5, 2.4999999999999996, 3.5 (ties go to the even integer)
+    out = _one_sample(s, [0.125, 0.375, 0.625, -0.25, 1.2499999999999998, 1.75])
+    np.testing.assert_array_equal(out["wrench_measured"], [0.0, 0.5, 0.5, -0.0, 1.0, 2.0])
+
+
+@pytest.mark.parametrize("cls", [FTSensor, FTSensorPython], ids=["cpp", "python"])
+def test_saturation_clips_and_flags_the_first_clipped_channel(cls):
+    s = cls(FTSensorConfig(force_range_N=10.0, torque_range_Nm=1.0, **ZERO_BIAS), JOINT)
+    out = _one_sample(s, [3.0, 9.999, -10.5, 0.5, 1.5, -7.0])
+    np.testing.assert_array_equal(out["wrench_measured"], [3.0, 9.999, -10.0, 0.5, 1.0, -1.0])
+    assert out["saturated"][0] == 3.0  # F_z, below -range, the first of three
+    out = _one_sample(s, [10.0, -10.0, 0.0, 1.0, -1.0, 0.0])  # on the range: not clipped
+    assert out["saturated"][0] == 0.0
+    out = _one_sample(s, [np.nan, 0.0, 0.0, 0.0, 0.0, 1.0 + 1e-12])  # NaN passes, unflagged
+    assert np.isnan(out["wrench_measured"][0]) and out["saturated"][0] == 6.0
+
+
+@pytest.mark.parametrize("faults", [[], [FaultConfig(kind="stale", start=0.0015,
+                                                     duration=0.001)]],
+                         ids=["cpp", "python_with_faults"])
+def test_sensor_samples_at_initialisation_and_every_period_in_a_simulator(faults):
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantValueSource, ConstantVectorSource
+
+    b = DiagramBuilder()
+    s = b.AddNamedSystem("ft_sensor", FTSensor(FTSensorConfig(lowpass_hz=100.0), 0,
+                                               faults=faults))
+    assert s.python_path == bool(faults)
+    F = b.AddSystem(ConstantValueSource(AbstractValue.Make(
+        [SpatialForce([0.0, 0.0, 0.0], [0.0, 0.0, -10.0])])))
+    n = b.AddSystem(ConstantVectorSource(np.zeros(6)))
+    b.Connect(F.get_output_port(), s.get_reaction_forces_input_port())
+    b.Connect(n.get_output_port(), s.get_noise_input_port())
+    sim = Simulator(b.Build())
+    sim.Initialize()
+    ctx = s.GetMyContextFromRoot(sim.get_context())
+    alpha = 1.0 - math.exp(-2.0 * math.pi * 100.0 * 1e-3)
+    y = 0.0
+    expected_counter = {0.0: 2.0, 0.0009: 2.0, 0.0011: 3.0, 0.0031: 5.0}
+    if faults:  # stale from 1.5 to 2.5 ms: the sample at 2 ms is not taken
+        expected_counter[0.0031] = 4.0
+    assert s.get_sample_counter_output_port().Eval(ctx)[0] == 1.0
+    y = alpha * (10.0 + 1.2)  # the initial sample of F_z = 10 N + bias 1.2 N
+    assert s.get_wrench_measured_output_port().Eval(ctx)[2] == pytest.approx(y, abs=1e-12)
+    for t, count in expected_counter.items():
+        sim.AdvanceTo(t)
+        assert s.get_sample_counter_output_port().Eval(ctx)[0] == count, t
+    k = int(expected_counter[0.0031])  # samples so far: y_k = 11.2 (1 - (1 - alpha)^k)
+    np.testing.assert_allclose(s.get_wrench_measured_output_port().Eval(ctx)[2],
+                               11.2 * (1.0 - (1.0 - alpha) ** k), rtol=0, atol=1e-12)
+
+
+def test_cpp_sensor_has_one_python_reader_and_no_other_callback():
+    s = FTSensor(ACTIVE, JOINT, imu_body_index=BODY, imu_point_S=POINT_S)
+    kinds = sorted(type(sub).__name__ for sub in s.GetSystems()
+                   if not type(sub).__module__.startswith("pydrake"))
+    # the reader (every step) and the initial sample (its one initialisation event)
+    assert kinds == ["FTSensorInitialSample", "FTSensorReader"]
+    assert FTSensor(ACTIVE, JOINT, faults=[FaultConfig(kind="nan", start=0.1,
+                                                       duration=0.1)]).python_path
