@@ -214,12 +214,19 @@ def _outputs(s, ctx):
             for i in range(s.num_output_ports())}
 
 
-@pytest.mark.parametrize("case, imu", [("default", True), ("active", False), ("active", True)],
-                         ids=["default-imu", "active-no_imu", "active-imu"])
+QUANTISED = FTSensorConfig(force_noise_std_N=0.5, torque_noise_std_Nm=0.02,
+                           force_resolution_N=0.25, torque_resolution_Nm=0.01,
+                           force_range_N=20.0, torque_range_Nm=2.0, force_bias_N=[0.0, 0.0, 0.0],
+                           torque_bias_Nm=[0.0, 0.0, 0.0])  # no low-pass, no bias: exact ties
+
+
+@pytest.mark.parametrize("case, imu", [("default", True), ("active", False), ("active", True),
+                                       ("quantised", False)],
+                         ids=["default-imu", "active-no_imu", "active-imu", "quantised"])
 def test_cpp_sensor_equals_the_python_law_on_every_output(case, imu):
     """1000 samples (and the initial one, and the second sample at t = 0 the simulator
     takes), low-pass, quantisation and saturation active: every output within 1e-12."""
-    cfg = FTSensorConfig() if case == "default" else ACTIVE
+    cfg = {"default": FTSensorConfig(), "active": ACTIVE, "quantised": QUANTISED}[case]
     args = (cfg, JOINT, BODY if imu else None, POINT_S if imu else (0.0, 0.0, 0.0))
     cpp, ref = FTSensor(*args), FTSensorPython(*args)
     assert not cpp.python_path
@@ -229,9 +236,9 @@ def test_cpp_sensor_equals_the_python_law_on_every_output(case, imu):
     for k in range(1000):
         _, _, _, _, forces, poses, vels, accs = _inputs(rng, k, 15.0)
         noise = rng.standard_normal(6)
-        if k % 97 == 5:  # an exact tie of the quantisation (0.125 / 0.25 = 0.5), no noise
+        if k % 97 == 5:  # true F = [0.125, -0.375, 0.625] N: ties of 0.25 N (with no bias)
             noise = np.zeros(6)
-            forces[JOINT] = SpatialForce([0.0, 0.0, 0.0], [-0.125 - 0.8, 0.375 + 0.5, 0.0])
+            forces[JOINT] = SpatialForce([0.0, 0.0, 0.0], [-0.125, 0.375, -0.625])
             ties += 1
         for s, ctx in ctxs.items():
             _fix(s, ctx, k * 1e-3, forces, noise, *((poses, vels, accs) if imu else ()))
@@ -251,7 +258,7 @@ def test_cpp_sensor_equals_the_python_law_on_every_output(case, imu):
                                        err_msg=f"{name} at sample {k}")
         clipped.add(int(want["saturated"][0]))
     assert want["sample_counter"][0] == 1001.0  # the initial sample and 1000 periodic
-    if case == "active":  # the sequence did exercise the clip on several channels
+    if case != "default":  # the sequence did exercise the clip on several channels
         assert {0, 1, 2, 3} <= clipped, clipped
 
 
