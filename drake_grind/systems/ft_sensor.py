@@ -47,39 +47,11 @@ class FTSensorPython(LeafSystem):
         - sample_counter
         - acceleration_S (with imu)
 
-    ``wrench_true`` is the wrench the tool exerts on the sensor, ``-F_CJc_Jc``
-    of the plant's reaction force at the measuring joint (child = tool body,
-    ``Jc`` = S), as ``[f_S; tau_S]``, no instrument effects. Every
-    ``1 / rate_hz`` seconds (and at initialisation) the instrument samples it::
-
-        raw  = true + bias + std * noise         (noise: standard normal input)
-        y    = y + alpha (raw - y)                (low-pass, alpha = 1 - exp(-2 pi f_c / rate))
-        y_q  = resolution * round(y / resolution) (quantisation)
-        out  = clip(y_q, -range, +range)          (saturation; flagged while clipped)
-
     State, one discrete group each: ``wrench`` (``out``, 6), ``filter`` (``y``, 6),
-    ``saturated`` (1: 0, or while clipped the first clipped channel of ``[F; tau]``, 1 to 6,
-    as :data:`~drake_grind.systems.safety_supervisor.SATURATED_CHANNELS` names them),
-    ``sample_counter`` (1) and, with the IMU, ``acceleration_S`` (3).
-    ``wrench_measured``, ``saturated``, ``sample_counter`` and ``acceleration_S`` are
-    those groups, published without a Python callback (``DeclareStateOutputPort``;
-    held between samples); the counter advances with every new sample, as the
-    sequence number of a real sensor's data stream does.
-
-    Injected faults (``faults``, :class:`~drake_grind.config.FaultConfig`): ``spike``
-    and ``bias_drift`` add to the normal force reading (``f_n = -F_z``, so ``F_z``
-    decreases); ``saturation`` lowers the force range; ``stale`` repeats the last sample
-    (reading and counter frozen); ``dropout`` reads zero with the counter stalled;
-    ``zeros`` / ``nan`` read zero / NaN on every channel with new samples arriving;
-    ``noise`` adds Gaussian noise to the normal force.
-
-    With ``imu_body_index`` (the tool body, whose frame is S) the sensor also
-    samples, at the same instants, the acceleration of the point ``imu_point_S``
-    (the tool's centre of mass) expressed in S, gravity not included
-    (``acceleration_S``, m/s^2): an F/T sensor's built-in IMU, its reading
-    carried to that point by rigid-body kinematics
-    (``a_P = a_So + alpha x r + omega x (omega x r)``). It serves inertia
-    compensation.
+    ``saturated`` (1), ``sample_counter`` (1) and, with the IMU, ``acceleration_S`` (3);
+    the sampled outputs are those groups (``DeclareStateOutputPort``). The update is one
+    Python callback a sample on plain floats (``round`` for the quantisation: half to
+    even), with the injected faults (``faults``) of :class:`FTSensor`.
     """
 
     def __init__(self, config: FTSensorConfig, measuring_joint_index, imu_body_index=None,
@@ -109,13 +81,7 @@ class FTSensorPython(LeafSystem):
         self._imu = None if imu_body_index is None else int(imu_body_index)
         if self._imu is not None:
             self._imu_point_S = np.asarray(imu_point_S, dtype=float)
-            self._poses_port = self.DeclareAbstractInputPort(
-                "body_poses", AbstractValue.Make([RigidTransform()]))
-            self._vel_port = self.DeclareAbstractInputPort(
-                "body_spatial_velocities", AbstractValue.Make([zero_spatial_velocity()]))
-            self._acc_port = self.DeclareAbstractInputPort(
-                "body_spatial_accelerations",
-                AbstractValue.Make([zero_spatial_acceleration()]))
+            self._poses_port, self._vel_port, self._acc_port = _declare_body_list_ports(self)
         # One discrete group per published signal, so that each output is its group.
         self._wrench = self.DeclareDiscreteState(6)
         self._filter = self.DeclareDiscreteState(6)
@@ -250,6 +216,16 @@ def _quantise(y: list[float], res: list[float]) -> list[float]:
     return out
 
 
+def _declare_body_list_ports(system):
+    """The IMU's three abstract inputs (the plant's body lists), declared on ``system``."""
+    return (system.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()])),
+            system.DeclareAbstractInputPort(
+                "body_spatial_velocities", AbstractValue.Make([zero_spatial_velocity()])),
+            system.DeclareAbstractInputPort(
+                "body_spatial_accelerations",
+                AbstractValue.Make([zero_spatial_acceleration()])))
+
+
 def _true_wrench(F) -> list[float]:
     """``wrench_true`` from the reaction force ``F_CJc_Jc`` at the measuring joint: on the
     tool, at S, in S (``get_coeffs()`` is ``[torque; force]``)."""
@@ -301,13 +277,7 @@ class FTSensorReader(LeafSystem):
         self._reaction_port = self.DeclareAbstractInputPort(
             "reaction_forces", AbstractValue.Make([SpatialForce()]))
         if self._imu is not None:
-            self._poses_port = self.DeclareAbstractInputPort(
-                "body_poses", AbstractValue.Make([RigidTransform()]))
-            self._vel_port = self.DeclareAbstractInputPort(
-                "body_spatial_velocities", AbstractValue.Make([zero_spatial_velocity()]))
-            self._acc_port = self.DeclareAbstractInputPort(
-                "body_spatial_accelerations",
-                AbstractValue.Make([zero_spatial_acceleration()]))
+            self._poses_port, self._vel_port, self._acc_port = _declare_body_list_ports(self)
         self._reading_port = self.DeclareVectorOutputPort(
             "reading", 6 if self._imu is None else 9, self._calc_reading)
 

@@ -480,6 +480,23 @@ def test_python_compensator_computes_once_for_both_outputs():
     assert len(_CountingModel.calls) == 2
 
 
+def test_cpp_compensator_has_no_python_callback():
+    model = _CountingModel(weight=G, com_S=COM)
+    _CountingModel.calls.clear()
+    cpp = GravityCompensator(model, inertia=True)
+    assert len(_CountingModel.calls) == 1  # the law, written once as expressions
+    ctx = cpp.CreateDefaultContext()
+    cpp.get_wrench_measured_input_port().FixValue(ctx, np.ones(6))
+    cpp.get_sensor_abc_input_port().FixValue(ctx, [0.1, 0.2, 0.3])
+    cpp.get_tool_acceleration_S_input_port().FixValue(ctx, [0.0, 0.0, 1.0])
+    for name in ("wrench_compensated", "normal_force", "sensor_zero"):
+        cpp.GetOutputPort(name).Eval(ctx)
+    assert len(_CountingModel.calls) == 1
+    assert all(type(s).__module__.startswith("pydrake") for s in cpp.GetSystems())
+    with pytest.raises(ValueError, match="model must be a ToolGravityModel"):
+        GravityCompensator({"weight": G})
+
+
 def test_python_compensator_rejects_a_nan_sensor_angle():
     system = GravityCompensatorPython(MODEL)
     abc = np.zeros(3)

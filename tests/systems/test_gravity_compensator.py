@@ -104,26 +104,3 @@ def test_a_nan_angle_gives_nan_outputs():
     ctx = cpp.CreateDefaultContext()
     _set(cpp, ctx, np.ones(6), [0.0, np.nan, 0.0])
     assert np.isnan(cpp.get_normal_force_output_port().Eval(ctx)[0])
-
-
-class _CountingModel(ToolGravityModel):
-    calls = []
-
-    def compensate_direction(self, w, g):
-        _CountingModel.calls.append(1)
-        return super().compensate_direction(w, g)
-
-
-def test_cpp_compensator_has_no_python_callback():
-    model = _CountingModel(weight=G, com_S=COM)
-    _CountingModel.calls.clear()
-    cpp = GravityCompensator(model, inertia=True)
-    assert len(_CountingModel.calls) == 1  # the law, written once as expressions
-    ctx = cpp.CreateDefaultContext()
-    _set(cpp, ctx, np.ones(6), [0.1, 0.2, 0.3], [0.0, 0.0, 1.0])
-    for name in OUTPUTS:
-        cpp.GetOutputPort(name).Eval(ctx)
-    assert len(_CountingModel.calls) == 1
-    assert all(type(s).__module__.startswith("pydrake") for s in cpp.GetSystems())
-    with pytest.raises(ValueError, match="model must be a ToolGravityModel"):
-        GravityCompensator({"weight": G})
