@@ -68,8 +68,11 @@ from drake_grind.models.gravity import (
     gravity_direction_from_abc,
 )
 from drake_grind.scenarios import load_scenario
-from drake_grind.systems.ft_sensor import FTSensor
-from drake_grind.systems.gravity_compensator import GravityCompensator
+from drake_grind.systems.ft_sensor import FTSensor, FTSensorPython
+from drake_grind.systems.gravity_compensator import (
+    GravityCompensator,
+    GravityCompensatorPython,
+)
 from drake_grind.systems.robot_interface import RobotInterface
 
 SMALL_JOB = ["workpiece.patch_mm=[800, 300, 60, 40]", "compensation.mode=model"]
@@ -483,6 +486,16 @@ def snapshot(at: float):
     return cell, scenario, sim.get_context()
 
 
+def published_sample(sensor, root_context) -> list[np.ndarray]:
+    """The job's FTSensor's last sample: ``[out, y, saturated, counter, a_S]``."""
+    if sensor.python_path:
+        inner = sensor.GetSubsystemByName("instrument")
+        return groups(inner.GetMyContextFromRoot(root_context))
+    held = sensor.GetSubsystemByName("held")
+    p = held.get_output_port().Eval(held.GetMyContextFromRoot(root_context))
+    return [p[:6], p[6:12], p[12:13], p[13:14], p[14:17]]
+
+
 def groups(context) -> list[np.ndarray]:
     ds = context.get_discrete_state()
     return [ds.get_vector(i).CopyToVector() for i in range(ds.num_groups())]
@@ -521,7 +534,8 @@ class Sensor:
                           imu_point_S=cell.gravity_model.com_S, faults=scenario.faults)
         s = self.system
         self.context = s.CreateDefaultContext()
-        self.context.SetTime(job_context.get_time())
+        self.t0 = job_context.get_time()
+        self.context.SetTime(self.t0)
         for name in ("reaction_forces", "body_poses", "body_spatial_velocities",
                      "body_spatial_accelerations"):
             s.GetInputPort(name).FixValue(self.context, AbstractValue.Make(
@@ -529,16 +543,18 @@ class Sensor:
         s.GetInputPort("noise").FixValue(self.context, job.GetInputPort("noise").Eval(jc))
         self.outputs = [s.GetOutputPort(n) for n in ("wrench_measured", "saturated",
                                                      "sample_counter", "acceleration_S")]
-        job_state = groups(jc)
+        w, y, sat, k, a = published_sample(job, job_context)
         if cls is FTSensorBefore:  # [out, y, saturated, a_S, counter] in one group
-            w, y, sat, k, a = job_state
             set_groups(self.context, [np.concatenate([w, y, sat, a, k])])
-        else:
-            set_groups(self.context, job_state)
+        elif cls is FTSensorPython or self.system.python_path:  # one group each
+            set_groups(self.context, [w, y, sat, k, a])
+        else:  # the C++ law: its initial sample and its state, both the published sample
+            set_groups(self.context, [np.concatenate([w, y, sat, k, a])] * 2)
         self.start = self.context.get_discrete_state().Clone()
 
     def call(self, k):
         c = self.context
+        c.SetTime(self.t0 + 1e-3 * (k % 2))  # a new step: the reader's cache is stale
         c.SetDiscreteState(self.system.EvalUniquePeriodicDiscreteUpdate(c))
         for p in self.outputs:
             p.Eval(c)
@@ -649,10 +665,21 @@ def bench(args):
     sa.context.SetDiscreteState(sa.start)
     tb, ta = time_pair(sb.call, sa.call, args.calls, args.repeats)
     report("FTSensor: sample (update + 4 outputs)", tb, ta, diff, "(N, N m, m/s^2)")
+    sb, sa = (Sensor(c, cell, scenario, ctx) for c in (FTSensorPython, FTSensor))
+    diff = float(np.abs(sb.read(50) - sa.read(50)).max())
+    sb.context.SetDiscreteState(sb.start)
+    sa.context.SetDiscreteState(sa.start)
+    tb, ta = time_pair(sb.call, sa.call, args.calls, args.repeats)
+    report("  FTSensorPython (before) / FTSensor (C++ law)", tb, ta, diff, "(N, N m, m/s^2)")
     cb, ca = (Compensator(c, cell, ctx) for c in (GravityCompensatorBefore, GravityCompensator))
     diff = float(np.abs(cb.read(50) - ca.read(50)).max())
     tb, ta = time_pair(cb.call, ca.call, args.calls, args.repeats)
     report("GravityCompensator: sample (2 outputs)", tb, ta, diff, "(N, N m)")
+    cb, ca = (Compensator(c, cell, ctx)
+              for c in (GravityCompensatorPython, GravityCompensator))
+    diff = float(np.abs(cb.read(50) - ca.read(50)).max())
+    tb, ta = time_pair(cb.call, ca.call, args.calls, args.repeats)
+    report("  GravityCompensatorPython / GravityCompensator", tb, ta, diff, "(N, N m)")
     rb, ra = (Interface(c, cell, scenario, ctx) for c in (RobotInterfaceBefore, RobotInterface))
     diff = float(np.abs(rb.read_cycle() - ra.read_cycle()).max())
     tb, ta = time_pair(rb.cycle, ra.cycle, max(args.calls // 4, 50), args.repeats)

@@ -14,9 +14,18 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.math import SpatialForce
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import BodyIndex, SpatialInertia
 from pydrake.symbolic import Expression, MakeVectorVariable, floor, if_then_else, logical_or
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem
-from pydrake.systems.primitives import Demultiplexer, Multiplexer, SymbolicVectorSystem
+from pydrake.systems.primitives import (
+    Adder,
+    Demultiplexer,
+    Multiplexer,
+    SymbolicVectorSystem,
+    ZeroOrderHold,
+)
+from pydrake.systems.sensors import Accelerometer
 
 from drake_grind.config import FTSensorConfig
 from drake_grind.models.faults import sensor_fault_state, sensor_faults
@@ -250,95 +259,91 @@ def _imu_acceleration_S(X, V, A, point_S) -> np.ndarray:
 
 
 class FTSensorReader(LeafSystem):
-    """Reads what the instrument needs from the plant's abstract lists, once per step.
+    """Reads the measuring joint's reaction force from the plant's list, once per step,
+    and takes the sensor's sample at initialisation.
 
     .. pydrake_system::
 
         name: FTSensorReader
         input_ports:
         - reaction_forces
-        - body_poses (with imu)
-        - body_spatial_velocities (with imu)
-        - body_spatial_accelerations (with imu)
+        - noise
+        - acceleration_S (with imu)
         output_ports:
-        - reading
+        - wrench_true
+        - initial_sample
+        - initial_sample_negated
 
-    ``reading`` is ``wrench_true`` (6: N, N m; :class:`FTSensor`) and, with the IMU,
-    ``a_P`` in S (3, m/s^2): one Python callback, cached by Drake, so the lists are read
-    once per step (at the sensor's samples, when nothing else asks for it).
+    ``wrench_true`` (6: N, N m; :class:`FTSensor`) is one Python callback, cached by
+    Drake, so the list is read once per step (at the sensor's samples, when nothing
+    else asks for it).
+
+    The reader also holds the sample at initialisation, ``s0 = f(u(0), 0)``: the
+    instrument law (``initial_law``: its expressions in ``u = [wrench_true;
+    acceleration_S; noise]`` from a zero previous sample, :func:`instrument_law`)
+    evaluated by a ``SymbolicVectorSystem``, as :class:`FTSensor`'s C++ update evaluates
+    it (a NaN passes). Its initialisation event (one Python callback a run, the only
+    time ``noise`` and ``acceleration_S`` are read) sets the state groups
+    ``initial_sample`` (``s0``) and ``initial_sample_negated`` (``-s0``), published
+    without a callback.
     """
 
-    def __init__(self, measuring_joint_index, imu_body_index=None,
-                 imu_point_S=(0.0, 0.0, 0.0)):
+    def __init__(self, measuring_joint_index, initial_law, *, imu: bool = False):
         super().__init__()
         self._joint = int(measuring_joint_index)
-        self._imu = None if imu_body_index is None else int(imu_body_index)
-        self._imu_point_S = np.asarray(imu_point_S, dtype=float)
         self._reaction_port = self.DeclareAbstractInputPort(
             "reaction_forces", AbstractValue.Make([SpatialForce()]))
-        if self._imu is not None:
-            self._poses_port, self._vel_port, self._acc_port = _declare_body_list_ports(self)
-        self._reading_port = self.DeclareVectorOutputPort(
-            "reading", 6 if self._imu is None else 9, self._calc_reading)
+        self._noise_port = self.DeclareVectorInputPort("noise", 6)
+        self._accel_port = self.DeclareVectorInputPort("acceleration_S", 3) if imu else None
+        self._true_port = self.DeclareVectorOutputPort("wrench_true", 6, self._calc_true)
+        u_vars, exprs = initial_law
+        self._law = SymbolicVectorSystem(input=u_vars, output=exprs)
+        self._law_context = self._law.CreateDefaultContext()
+        self._s0 = self.DeclareDiscreteState(len(exprs))
+        self._s0_neg = self.DeclareDiscreteState(len(exprs))
+        self.DeclareInitializationDiscreteUpdateEvent(self._initialise)
+        self._s0_port = self.DeclareStateOutputPort("initial_sample", self._s0)
+        self._s0_neg_port = self.DeclareStateOutputPort("initial_sample_negated", self._s0_neg)
 
     def get_reaction_forces_input_port(self):
         return self._reaction_port
 
-    def get_body_poses_input_port(self):
-        return self._poses_port
+    def get_noise_input_port(self):
+        return self._noise_port
 
-    def get_body_spatial_velocities_input_port(self):
-        return self._vel_port
+    def get_acceleration_S_input_port(self):
+        return self._accel_port
 
-    def get_body_spatial_accelerations_input_port(self):
-        return self._acc_port
+    def get_wrench_true_output_port(self):
+        return self._true_port
 
-    def get_reading_output_port(self):
-        return self._reading_port
+    def get_initial_sample_output_port(self):
+        return self._s0_port
 
-    def _calc_reading(self, context, output):
-        w = _true_wrench(self._reaction_port.Eval(context)[self._joint])
-        if self._imu is not None:
-            i = self._imu
-            w += _imu_acceleration_S(self._poses_port.Eval(context)[i],
-                                     self._vel_port.Eval(context)[i],
-                                     self._acc_port.Eval(context)[i],
-                                     self._imu_point_S).tolist()
-        output.SetFromVector(w)
+    def get_initial_sample_negated_output_port(self):
+        return self._s0_neg_port
 
-
-class FTSensorInitialSample(LeafSystem):
-    """The sensor's sample at initialisation, held as state (one Python callback a run).
-
-    .. pydrake_system::
-
-        name: FTSensorInitialSample
-        input_ports:
-        - u
-        output_ports:
-        - sample
-
-    At initialisation ``sample = f(u(0), 0)``: the instrument law ``f`` (its symbolic
-    expressions, evaluated by a ``SymbolicVectorSystem`` as :class:`FTSensor`'s C++
-    update evaluates them; a NaN passes) from the input ``u = [reading; noise]`` and a
-    zero previous sample. Published without a callback (a state output port); it never
-    changes after.
-    """
-
-    def __init__(self, u_vars, initial_exprs):
-        super().__init__()
-        self._law = SymbolicVectorSystem(input=u_vars, output=initial_exprs)
-        self._law_context = self._law.CreateDefaultContext()
-        n = len(initial_exprs)
-        self._u_port = self.DeclareVectorInputPort("u", len(u_vars))
-        self._sample = self.DeclareDiscreteState(n)
-        self.DeclareInitializationDiscreteUpdateEvent(self._initialise)
-        self._sample_port = self.DeclareStateOutputPort("sample", self._sample)
+    def _calc_true(self, context, output):
+        output.SetFromVector(_true_wrench(self._reaction_port.Eval(context)[self._joint]))
 
     def _initialise(self, context, discrete_state):
-        self._law.get_input_port().FixValue(self._law_context, self._u_port.Eval(context))
-        discrete_state.get_mutable_value(self._sample)[:] = \
-            self._law.get_output_port().Eval(self._law_context)
+        u = [self._true_port.Eval(context)]
+        if self._accel_port is not None:
+            u.append(self._accel_port.Eval(context))
+        u.append(self._noise_port.Eval(context))
+        self._law.get_input_port().FixValue(self._law_context, np.concatenate(u))
+        s0 = self._law.get_output_port().Eval(self._law_context)
+        discrete_state.get_mutable_value(self._s0)[:] = s0
+        discrete_state.get_mutable_value(self._s0_neg)[:] = -s0
+
+
+def _body_with_index(index) -> tuple:
+    """A placeholder ``RigidBody`` whose index is ``index`` (and the plant that owns it):
+    Drake's ``Accelerometer`` takes a body only to read the body lists at its index."""
+    plant = MultibodyPlant(0.0)
+    for k in range(int(index)):
+        plant.AddRigidBody(f"placeholder_{k}", SpatialInertia.SolidSphereWithMass(1.0, 0.1))
+    return plant, plant.get_body(BodyIndex(int(index)))
 
 
 def _round_half_even(t):
@@ -485,51 +490,54 @@ class FTSensor(Diagram):
                             imu_point_S, lists, outputs)
         builder.BuildInto(self)
 
-    @staticmethod
-    def _build_law(builder, reference, joint, imu_body, point_S, lists, outputs):
-        n_read = 9 if imu_body is not None else 6
+    def _build_law(self, builder, reference, joint, imu_body, point_S, lists, outputs):
+        imu = imu_body is not None
+        n_read = 9 if imu else 6  # [wrench_true; acceleration_S]
         n = 14 + (n_read - 6)
-        reader = builder.AddNamedSystem("reader", FTSensorReader(joint, imu_body, point_S))
-        mux = builder.AddNamedSystem("inputs", Multiplexer([n_read, 6, n]))
+        T = 1.0 / reference.config.rate_hz
         u = MakeVectorVariable(n_read + 6, "u")
-        init_vars = MakeVectorVariable(n, "s0")
+        d = MakeVectorVariable(n, "d")
         x = MakeVectorVariable(n, "x")
-        first = x[13] == 0.0  # before the first periodic sample: the initial one
-        prev = [if_then_else(first, init_vars[j], x[j]) for j in range(n)]
         reading, noise = u[:n_read], u[n_read:]
-        initial = builder.AddNamedSystem("initial", FTSensorInitialSample(
-            u, instrument_law(reference, reading, noise, [0.0] * n)))
+        reader = builder.AddNamedSystem("reader", FTSensorReader(
+            joint, (u, instrument_law(reference, reading, noise, [0.0] * n)), imu=imu))
+        # The published sample is p = x + d: d = s0 + (-s0 latched at the first periodic
+        # sample) is s0 until then (x = 0) and exactly 0 after it (p = x).
+        latch = builder.AddNamedSystem("latch", ZeroOrderHold(T, n))
+        d_sum = builder.AddNamedSystem("initial_until_sampled", Adder(2, n))
+        p_sum = builder.AddNamedSystem("published", Adder(2, n))
+        mux = builder.AddNamedSystem("inputs", Multiplexer([6] + [3] * imu + [6, n]))
         law = builder.AddNamedSystem("law", SymbolicVectorSystem(
-            state=x, input=np.concatenate([u, init_vars]),
-            dynamics=instrument_law(reference, reading, noise, prev), output=x,
-            time_period=1.0 / reference.config.rate_hz))
-        held = builder.AddNamedSystem("held", SymbolicVectorSystem(
-            input=np.concatenate([x, init_vars]), output=prev))
-        sizes = [6, 6, 1, 1] + ([3] if n > 14 else [])
-        split = builder.AddNamedSystem("outputs", Demultiplexer(sizes))
+            state=x, input=np.concatenate([u, d]),
+            dynamics=instrument_law(reference, reading, noise,
+                                    [x[j] + d[j] for j in range(n)]),
+            output=x, time_period=T))
+        split = builder.AddNamedSystem("outputs", Demultiplexer([6, 6, 1, 1] + [3] * imu))
         builder.ExportInput(reader.get_reaction_forces_input_port(), "reaction_forces")
-        for name in lists[1:]:
-            builder.ExportInput(reader.GetInputPort(name), name)
-        if n_read == 6:
-            builder.ExportOutput(reader.get_reading_output_port(), "wrench_true")
-        else:
-            true = builder.AddNamedSystem("wrench_true", Demultiplexer([6, 3]))
-            builder.Connect(reader.get_reading_output_port(), true.get_input_port())
-            builder.ExportOutput(true.get_output_port(0), "wrench_true")
-        builder.Connect(reader.get_reading_output_port(), mux.get_input_port(0))
-        builder.ExportInput(mux.get_input_port(1), "noise")
-        builder.Connect(initial.GetOutputPort("sample"), mux.get_input_port(2))
-        # the initial sample reads the same reading and noise, once
-        pre = builder.AddNamedSystem("initial_inputs", Multiplexer([n_read, 6]))
-        builder.Connect(reader.get_reading_output_port(), pre.get_input_port(0))
-        builder.ConnectInput("noise", pre.get_input_port(1))
-        builder.Connect(pre.get_output_port(0), initial.GetInputPort("u"))
+        builder.ExportInput(mux.get_input_port(1 + imu), "noise")
+        builder.ConnectInput("noise", reader.get_noise_input_port())
+        builder.ExportOutput(reader.get_wrench_true_output_port(), "wrench_true")
+        builder.Connect(reader.get_wrench_true_output_port(), mux.get_input_port(0))
+        if imu:  # Drake's accelerometer (C++) reads the body lists: a_P in S, no gravity
+            self._placeholder_plant, body = _body_with_index(imu_body)
+            accel = builder.AddNamedSystem("imu", Accelerometer(
+                body, RigidTransform(np.asarray(point_S, dtype=float))))
+            for name, port in (("body_poses", accel.get_body_poses_input_port()),
+                               ("body_spatial_velocities", accel.get_body_velocities_input_port()),
+                               ("body_spatial_accelerations",
+                                accel.get_body_accelerations_input_port())):
+                builder.ExportInput(port, name)
+            builder.Connect(accel.get_measurement_output_port(), mux.get_input_port(1))
+            builder.Connect(accel.get_measurement_output_port(),
+                            reader.get_acceleration_S_input_port())
+        builder.Connect(reader.get_initial_sample_negated_output_port(), latch.get_input_port())
+        builder.Connect(reader.get_initial_sample_output_port(), d_sum.get_input_port(0))
+        builder.Connect(latch.get_output_port(), d_sum.get_input_port(1))
+        builder.Connect(d_sum.get_output_port(), mux.get_input_port(2 + imu))
         builder.Connect(mux.get_output_port(0), law.get_input_port())
-        held_in = builder.AddNamedSystem("held_inputs", Multiplexer([n, n]))
-        builder.Connect(law.get_output_port(), held_in.get_input_port(0))
-        builder.Connect(initial.GetOutputPort("sample"), held_in.get_input_port(1))
-        builder.Connect(held_in.get_output_port(0), held.get_input_port())
-        builder.Connect(held.get_output_port(), split.get_input_port())
+        builder.Connect(law.get_output_port(), p_sum.get_input_port(0))
+        builder.Connect(d_sum.get_output_port(), p_sum.get_input_port(1))
+        builder.Connect(p_sum.get_output_port(), split.get_input_port())
         for name, k in (("wrench_measured", 0), ("saturated", 2), ("sample_counter", 3),
                         ("acceleration_S", 4)):
             if name in outputs:

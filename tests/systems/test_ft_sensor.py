@@ -337,7 +337,7 @@ def test_cpp_sensor_has_one_python_reader_and_no_other_callback():
     s = FTSensor(ACTIVE, JOINT, imu_body_index=BODY, imu_point_S=POINT_S)
     kinds = sorted(type(sub).__name__ for sub in s.GetSystems()
                    if not type(sub).__module__.startswith("pydrake"))
-    # the reader (every step) and the initial sample (its one initialisation event)
-    assert kinds == ["FTSensorInitialSample", "FTSensorReader"]
+    # the reader: a callback every step, its initialisation event once a run
+    assert kinds == ["FTSensorReader"]
     assert FTSensor(ACTIVE, JOINT, faults=[FaultConfig(kind="nan", start=0.1,
                                                        duration=0.1)]).python_path
