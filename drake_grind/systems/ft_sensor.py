@@ -438,16 +438,19 @@ class FTSensor(Diagram):
     ``wrench_measured``, ``saturated``, ``sample_counter`` and ``acceleration_S`` are
     held between samples and have no direct feedthrough.
 
-    With no fault scheduled the update runs in C++: a Diagram of an
-    :class:`FTSensorReader` (the one Python callback, reading the plant's lists once a
-    step), a Multiplexer, a discrete ``SymbolicVectorSystem`` ``law`` (the formulas
-    above; its state is the last periodic sample), a ``SymbolicVectorSystem`` ``held``
-    (what is published: the initial sample of an :class:`FTSensorInitialSample` until
-    the first periodic sample, then ``law``'s state) and a Demultiplexer. The rounding
-    is written with ``floor`` and exact comparisons, ties to even like ``np.round``
-    (equal to it everywhere, the sign of a zero apart). With faults scheduled
-    (``faults``) the sensor is an :class:`FTSensorPython` (the same law in Python, with
-    the faults) inside this Diagram, with the same ports.
+    With no fault scheduled the update runs in C++, one Python callback a step: a
+    Diagram of an :class:`FTSensorReader` (reads the reaction force from the plant's list,
+    once a step; takes the sample at initialisation ``s0``), Drake's ``Accelerometer``
+    (the IMU, reading the body lists in C++; placed on a placeholder body that carries
+    ``imu_body_index``), a Multiplexer, a discrete ``SymbolicVectorSystem`` ``law`` (the
+    formulas above, :func:`instrument_law`; its state ``x`` is the last periodic sample),
+    and what is published, ``p = x + (s0 + z)`` (two Adders; ``z``, a ZeroOrderHold,
+    latches ``-s0`` at the first periodic sample: ``p = s0`` until then, ``p = x``
+    exactly after), split by a Demultiplexer. The rounding is written with ``floor`` and
+    exact comparisons, ties to even like ``np.round`` (equal to it everywhere, the sign of
+    a zero apart). With faults scheduled (``faults``) the sensor is an
+    :class:`FTSensorPython` (the same law in Python, with the faults, one callback a
+    sample that reads all four lists) inside this Diagram, with the same ports.
 
     Injected faults (``faults``, :class:`~drake_grind.config.FaultConfig`): ``spike``
     and ``bias_drift`` add to the normal force reading (``f_n = -F_z``, so ``F_z``
