@@ -491,8 +491,8 @@ def published_sample(sensor, root_context) -> list[np.ndarray]:
     if sensor.python_path:
         inner = sensor.GetSubsystemByName("instrument")
         return groups(inner.GetMyContextFromRoot(root_context))
-    held = sensor.GetSubsystemByName("held")
-    p = held.get_output_port().Eval(held.GetMyContextFromRoot(root_context))
+    published = sensor.GetSubsystemByName("published")
+    p = published.get_output_port().Eval(published.GetMyContextFromRoot(root_context))
     return [p[:6], p[6:12], p[12:13], p[13:14], p[14:17]]
 
 
@@ -548,8 +548,11 @@ class Sensor:
             set_groups(self.context, [np.concatenate([w, y, sat, a, k])])
         elif cls is FTSensorPython or self.system.python_path:  # one group each
             set_groups(self.context, [w, y, sat, k, a])
-        else:  # the C++ law: its initial sample and its state, both the published sample
-            set_groups(self.context, [np.concatenate([w, y, sat, k, a])] * 2)
+        else:  # the C++ law after its first sample: s0 latched, x the published sample
+            p = np.concatenate([w, y, sat, k, a])
+            for name, values in (("reader", [p, -p]), ("latch", [-p]), ("law", [p])):
+                sub = s.GetSubsystemByName(name)
+                set_groups(sub.GetMyMutableContextFromRoot(self.context), values)
         self.start = self.context.get_discrete_state().Clone()
 
     def call(self, k):
