@@ -105,6 +105,39 @@ def _bezier(ctrl, u, der=0):
     return out
 
 
+def _slerp(q0, q1, frac) -> np.ndarray:
+    """Eigen's ``Quaternion::slerp`` of two Drake quaternions at the fractions ``frac``
+    (N,): quaternions as rows ``[w, x, y, z]`` (N, 4)."""
+    a = np.array([q0.w(), q0.x(), q0.y(), q0.z()])
+    b = np.array([q1.w(), q1.x(), q1.y(), q1.z()])
+    d = float(a @ b)
+    t = np.asarray(frac, dtype=float)
+    if abs(d) >= 1.0 - np.finfo(float).eps:
+        scale0, scale1 = 1.0 - t, t
+    else:
+        theta = math.acos(abs(d))
+        sin_theta = math.sin(theta)
+        scale0 = np.sin((1.0 - t) * theta) / sin_theta
+        scale1 = np.sin(t * theta) / sin_theta
+    if d < 0.0:
+        scale1 = -scale1
+    return scale0[:, None] * a + scale1[:, None] * b
+
+
+def _quaternion_matrices(q) -> np.ndarray:
+    """Drake's ``RotationMatrix(quaternion)`` of quaternion rows ``[w, x, y, z]`` (N, 4):
+    (N, 3, 3), the quaternion normalised by ``2 / |q|^2``."""
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    k = 2.0 / ((x * x + z * z) + (y * y + w * w))  # as Eigen's squaredNorm adds them
+    sx, sy, sz = k * x, k * y, k * z
+    swx, swy, swz = sx * w, sy * w, sz * w
+    sxx, sxy, sxz = sx * x, sy * x, sz * x
+    syy, syz, szz = sy * y, sz * y, sz * z
+    return np.stack([1.0 - syy - szz, sxy - swz, sxz + swy,
+                     sxy + swz, 1.0 - sxx - szz, syz - swx,
+                     sxz - swy, syz + swx, 1.0 - sxx - syy], axis=-1).reshape(-1, 3, 3)
+
+
 def _hermite_u(pc, s_local):
     """The Bezier parameter at arc lengths ``s_local`` into a blend: the cubic Hermite
     interpolation of its table of ``u(s)`` and ``du/ds``."""
@@ -337,6 +370,31 @@ class BlendedPath:
             p = np.array([b[0] * c[0][j] + b[1] * c[1][j] + b[2] * c[2][j] + b[3] * c[3][j]
                           + b[4] * c[4][j] + b[5] * c[5][j] for j in range(3)])
         return RigidTransform(RotationMatrix(pc.q0.slerp(frac, pc.q1)), p)
+
+    def pose_rows(self, s) -> np.ndarray:
+        """:meth:`pose` at an array of arc lengths, as 3 x 4 matrices ``[R_WT | p_WT]``
+        (N, 3, 4): the same pieces, Hermite table and Bezier in numpy; the orientation's
+        slerp as Eigen's ``Quaternion::slerp`` and its matrix as Drake's
+        ``RotationMatrix(quaternion)`` compute them (to a few ulp of :meth:`pose`)."""
+        s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.length)
+        idx = np.maximum(np.searchsorted(self._starts, s, side="right") - 1, 0)
+        out = np.empty((s.size, 3, 4))
+        for k in np.unique(idx):
+            pc = self.pieces[int(k)]
+            sel = idx == k
+            loc = s[sel] - pc.s0
+            frac = loc / (pc.s1 - pc.s0)
+            if pc.kind == "line":
+                out[sel, :, 3] = pc.p0 + frac[:, None] * (pc.p1 - pc.p0)
+            else:
+                u = _hermite_u(pc, loc)[:, None]
+                w = 1.0 - u
+                c = pc.ctrl
+                out[sel, :, 3] = (w**5 * c[0] + 5 * u * w**4 * c[1] + 10 * u**2 * w**3 * c[2]
+                                  + 10 * u**3 * w**2 * c[3] + 5 * u**4 * w * c[4]
+                                  + u**5 * c[5])
+            out[sel, :, :3] = _quaternion_matrices(_slerp(pc.q0, pc.q1, frac))
+        return out
 
     def blend_derivative_bounds(self, pc: _Piece, samples: int = 400) -> tuple[float, float]:
         """``(max |d^2 p / ds^2|, max |d^3 p / ds^3|)`` over a blend, 1/m and 1/m^2: the

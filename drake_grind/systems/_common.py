@@ -71,13 +71,19 @@ def measure_tool(X_WS: RigidTransform, X_ST: RigidTransform, X_WTn: RigidTransfo
     from the nominal pose ``X_WTn`` (m), the sensor frame's KUKA angles (rad)
     and the TCP position (m).
     """
-    # Plain floats (a 1 kHz path): p_WT = R_WS p_ST + p_WS, x = (p_WT - p_n) . z_n.
-    rows = X_WS.GetAsMatrix34().tolist()
-    s0, s1, s2 = X_ST.translation().tolist()
-    p = [r[0] * s0 + r[1] * s1 + r[2] * s2 + r[3] for r in rows]
-    (_, _, z0, n0), (_, _, z1, n1), (_, _, z2, n2) = X_WTn.GetAsMatrix34().tolist()
+    return measure_tool_rows(X_WS.GetAsMatrix34().tolist(), X_ST.translation().tolist(),
+                             X_WTn.GetAsMatrix34().tolist())
+
+
+def measure_tool_rows(rows_WS, p_ST, rows_WTn):
+    """:func:`measure_tool` of poses given as the three rows of their 3 x 4 matrices
+    (lists of floats) and ``p_ST`` as a list (the 1 kHz path)."""
+    # Plain floats: p_WT = R_WS p_ST + p_WS, x = (p_WT - p_n) . z_n.
+    s0, s1, s2 = p_ST
+    p = [r[0] * s0 + r[1] * s1 + r[2] * s2 + r[3] for r in rows_WS]
+    (_, _, z0, n0), (_, _, z1, n1), (_, _, z2, n2) = rows_WTn
     x = (p[0] - n0) * z0 + (p[1] - n1) * z1 + (p[2] - n2) * z2
-    return x, kuka_abc_of_rows(rows), np.array(p)
+    return x, kuka_abc_of_rows(rows_WS), np.array(p)
 
 
 class ForceControllerPorts:

@@ -95,6 +95,8 @@ class ToolPoseServo(LeafSystem):
         self._vels = [zero_spatial_velocity()] * self._n_bodies
         self._accs = [zero_spatial_acceleration()] * self._n_bodies
         self._reactions = [SpatialForce(np.zeros(3), np.zeros(3))] * self._n_joints
+        self._last = None  # the last step's _Motion
+        self._R_last = (None, None)  # the last R_WS (row-major) and its RotationMatrix
         self._state = self.DeclareDiscreteState(np.array(
             p0 + p0 + list(X0.rotation().matrix().ravel()) + [0.0, 0.0, 1.0, 0.0]
             + [-self._period] + list(d0) + [0.0] * 3 + [0.0]))
@@ -174,13 +176,15 @@ class ToolPoseServo(LeafSystem):
                                f"t = {t:.3f} s ({request.tolist()} m)")
         d, u, limited = limit_correction_step(request, s[20:23], s[23:26], self._period,
                                               self._max_step, self._a_max)
-        X_k = self._nominal_port.Eval(context) @ RigidTransform(p=d)
+        # X_k = X_WT_nominal * translation(d): its position and the nominal's orientation
+        # (RigidTransform(p=d) would cost 9 us of overload resolution).
+        X_n = self._nominal_port.Eval(context)
         R_a = np.array(_ramp_rotation(s.tolist(), 1.0)).reshape(3, 3)  # the last ramp's end
-        R_b = X_k.rotation().matrix()
+        R_b = X_n.rotation().matrix()
         aa = RotationMatrix(R_b @ R_a.T).ToAngleAxis()
         new = s.copy()
         new[0:3] = s[3:6]
-        new[3:6] = X_k.translation()
+        new[3:6] = X_n.multiply(d)
         new[6:15] = R_a.ravel()
         new[15:18] = aa.axis()
         new[18] = aa.angle()
@@ -190,13 +194,29 @@ class ToolPoseServo(LeafSystem):
         new[26] = s[26] + limited
         discrete_state.get_mutable_vector(self._state).SetFromVector(new)
 
-    def _motion(self, context):
-        """``(s, frac, p_WT, R_WT)`` at the context's time (plain floats; R row-major)."""
+    def _motion(self, context) -> _Motion:
+        """The tool body's motion at the context's time, computed once a step: every output
+        of the step reads this (a pure function of the state and the time, kept while both
+        are the same; a cache entry would cost a callback more)."""
+        t = context.get_time()
         s = context.get_discrete_state(self._state).value().tolist()
-        frac = (context.get_time() - s[19]) / self._period
+        m = self._last
+        if m is not None and m.t == t and m.state == s:
+            return m
+        frac = (t - s[19]) / self._period
         frac = 0.0 if frac < 0.0 else 1.0 if frac > 1.0 else frac
         p = [s[i] + frac * (s[3 + i] - s[i]) for i in range(3)]
-        return s, frac, p, _ramp_rotation(s, frac)
+        R = _ramp_rotation(s, frac)  # R_WT, row-major
+        q0, q1, q2 = self._p_TS
+        # r = R_WT p_TS: S's origin from the TCP, in W.
+        r0 = R[0] * q0 + R[1] * q1 + R[2] * q2
+        r1 = R[3] * q0 + R[4] * q1 + R[5] * q2
+        r2 = R[6] * q0 + R[7] * q1 + R[8] * q2
+        p_WS = np.array([p[0] + R[0] * q0 + R[1] * q1 + R[2] * q2,
+                         p[1] + R[3] * q0 + R[4] * q1 + R[5] * q2,
+                         p[2] + R[6] * q0 + R[7] * q1 + R[8] * q2])
+        m = self._last = _Motion(t, s, self._R_WS(R), p_WS, (r0, r1, r2))
+        return m
 
     def _R_WS(self, R: list) -> list:
         if self._R_TS is None:
@@ -204,28 +224,26 @@ class ToolPoseServo(LeafSystem):
         return (np.array(R).reshape(3, 3) @ self._R_TS).ravel().tolist()
 
     def _calc_poses(self, context, output):
-        _, _, p, R = self._motion(context)
-        q0, q1, q2 = self._p_TS
-        p_WS = np.array([p[0] + R[0] * q0 + R[1] * q1 + R[2] * q2,
-                         p[1] + R[3] * q0 + R[4] * q1 + R[5] * q2,
-                         p[2] + R[6] * q0 + R[7] * q1 + R[8] * q2])
-        R_WS = np.array(self._R_WS(R)).reshape(3, 3)
-        self._poses[self._body] = RigidTransform(RotationMatrix(R_WS), p_WS)
+        m = self._motion(context)
+        if m.X_WS is None:
+            # The orientation holds over a cycle without rotation: its RotationMatrix
+            # (5 us to make) is made once.
+            if self._R_last[0] != m.R_WS:
+                self._R_last = (m.R_WS, RotationMatrix(np.array(m.R_WS).reshape(3, 3)))
+            m.X_WS = RigidTransform(self._R_last[1], m.p_WS)
+        self._poses[self._body] = m.X_WS
         output.set_value(self._poses)
 
     def _calc_velocities(self, context, output):
-        s, _, _, R = self._motion(context)
-        T = self._period
+        m = self._motion(context)
+        s, T = m.state, self._period
         # The ramp's rate holds until the next update (at its end too, as the arm's
         # set-point velocity does): events at t_k read it before the update.
         v0, v1, v2 = [(s[3 + i] - s[i]) / T for i in range(3)]
         g = s[18] / T
         w0, w1, w2 = s[15] * g, s[16] * g, s[17] * g
         # The tool body's origin S moves with v_T + w x r, r = R_WT p_TS (rigid body).
-        q0, q1, q2 = self._p_TS
-        r0 = R[0] * q0 + R[1] * q1 + R[2] * q2
-        r1 = R[3] * q0 + R[4] * q1 + R[5] * q2
-        r2 = R[6] * q0 + R[7] * q1 + R[8] * q2
+        r0, r1, r2 = m.r
         self._vels[self._body] = SpatialVelocity(
             np.array([w0, w1, w2]),
             np.array([v0 + w1 * r2 - w2 * r1, v1 + w2 * r0 - w0 * r2, v2 + w0 * r1 - w1 * r0]))
@@ -235,7 +253,7 @@ class ToolPoseServo(LeafSystem):
         output.set_value(self._accs)
 
     def _calc_reaction(self, context, output):
-        R = self._R_WS(self._motion(context)[3])  # R_WS, row-major
+        R = self._motion(context).R_WS  # row-major
         w = self._gravity.gravity_wrench_S([R[0:3], R[3:6], R[6:9]]).tolist()
         for f in self._applied_port.Eval(context):
             if int(f.body_index) != self._body:
@@ -255,6 +273,17 @@ class ToolPoseServo(LeafSystem):
         self._reactions[self._joint] = SpatialForce(np.array([-w[3], -w[4], -w[5]]),
                                                     np.array([-w[0], -w[1], -w[2]]))
         output.set_value(self._reactions)
+
+
+class _Motion:
+    """The tool's motion at one time and state: R_WS (row-major list), p_WS, r = R_WT p_TS,
+    and the pose built from them when first asked for."""
+
+    __slots__ = ("t", "state", "R_WS", "p_WS", "r", "X_WS")
+
+    def __init__(self, t, state, R_WS, p_WS, r):
+        self.t, self.state, self.R_WS, self.p_WS, self.r = t, state, R_WS, p_WS, r
+        self.X_WS = None
 
 
 def _ramp_rotation(s: list, frac: float) -> list:

@@ -32,14 +32,14 @@ import bisect
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.math import RigidTransform
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from drake_grind.models.blending import BlendedPath
 from drake_grind.models.path_timing import SpeedProfile
-from drake_grind.systems._common import measure_tool
+from drake_grind.systems._common import measure_tool_rows
 
-__all__ = ["TrajectoryManager", "PathTiming"]
+__all__ = ["TrajectoryManager", "PathTiming", "SampledNominal"]
 
 
 class PathTiming:
@@ -114,6 +114,11 @@ class PathTiming:
             self._last_t, self._last_X = t, self.path.pose(self.profile.s_at(t))
         return self._last_X
 
+    def pose_rows_at(self, times) -> np.ndarray:
+        """:meth:`pose` at an array of times as 3 x 4 matrices ``[R_WT | p_WT]`` (N, 3, 4),
+        to a few ulp of :meth:`pose` (:meth:`BlendedPath.pose_rows`)."""
+        return self.path.pose_rows(self.profile.s(times))
+
     def locate(self, t: float) -> tuple[int, float]:
         """Segment index ``i`` (from point i to i+1) and the fraction along it at time t."""
         s = self.profile.s_at(t)
@@ -124,6 +129,53 @@ class PathTiming:
     def progress(self, t: float) -> float:
         """Fraction of the path length travelled at time t (0 to 1)."""
         return min(max(self.profile.s_at(t) / self.length, 0.0), 1.0)
+
+
+class SampledNominal:
+    """The nominal pose of a :class:`PathTiming` on the controller's clock, computed ahead.
+
+    On the grid ``t_k = k h`` (``h`` the manager's period; the times of the 1 kHz events,
+    which Drake computes as ``k h``) the pose is read from a table of ``block`` samples
+    made at once with :meth:`PathTiming.pose_rows_at` (numpy: a few microseconds a
+    sample less than :meth:`PathTiming.pose`, within 1e-15 m of it); any other time is
+    computed by :meth:`PathTiming.pose`. The table is a cache of a pure function of time:
+    one block is kept (a long job's memory does not grow with its length).
+
+    Parameters
+    ----------
+    timing : PathTiming
+        The timed path.
+    period : float
+        The grid's step ``h``, s.
+    block : int
+        Samples computed at once.
+    """
+
+    def __init__(self, timing: PathTiming, period: float, block: int = 1000):
+        self._timing = timing
+        self._h = float(period)
+        self._block = int(block)
+        self._k0 = None  # the block's first sample
+        self._rows = []  # its poses, each three rows [r0, r1, r2, p] of floats
+        self.misses = 0  # times off the grid (computed exactly)
+
+    def rows(self, t: float) -> list:
+        """``X_WT(t)`` as three rows ``[R_i0, R_i1, R_i2, p_i]`` of floats."""
+        k = round(t / self._h)
+        if k * self._h != t:
+            self.misses += 1
+            return self._timing.pose(t).GetAsMatrix34().tolist()
+        i = k - self._k0 if self._k0 is not None else -1
+        if not 0 <= i < len(self._rows):
+            self._k0, i = k, 0
+            times = np.arange(k, k + self._block) * self._h
+            self._rows = self._timing.pose_rows_at(times).tolist()
+        return self._rows[i]
+
+    def pose(self, t: float) -> RigidTransform:
+        """``X_WT(t)`` as a RigidTransform."""
+        M = np.array(self.rows(t))
+        return RigidTransform(RotationMatrix(M[:, :3]), M[:, 3])
 
 
 class TrajectoryManager(LeafSystem):
@@ -169,8 +221,10 @@ class TrajectoryManager(LeafSystem):
         super().__init__()
         self._X = list(timing.path.poses)
         self._X_ST = X_ST
+        self._p_ST = X_ST.translation().tolist()
         self._body = int(tool_body_index)
         self._timing = timing
+        self._nominal_samples = SampledNominal(timing, period)
         # Segment i ends at breaks[i + 1]; a little before it, the exact test runs (the
         # profile's inverse, time_at, is a bisection with a rounding error).
         self._last_segment = len(self._X) - 2
@@ -279,17 +333,14 @@ class TrajectoryManager(LeafSystem):
             return c_next
         return c_i + frac * (c_next - c_i)
 
-    def _nominal(self, t: float) -> RigidTransform:
-        """The taught path interpolated at time t (position linear, orientation slerp)."""
-        return self._timing.pose(t)
-
     def _calc_nominal(self, context, output):
-        output.set_value(self._nominal(context.get_time()))
+        output.set_value(self._nominal_samples.pose(context.get_time()))
 
     def _calc_measured(self, context, abstract_value):
         X_WS = self._poses_port.Eval(context)[self._body]
-        abstract_value.set_value(measure_tool(X_WS, self._X_ST,
-                                              self._nominal(context.get_time())))
+        abstract_value.set_value(measure_tool_rows(
+            X_WS.GetAsMatrix34().tolist(), self._p_ST,
+            self._nominal_samples.rows(context.get_time())))
 
     def _update(self, context, discrete_state):
         t = context.get_time()
