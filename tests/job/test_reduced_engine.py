@@ -126,6 +126,37 @@ def test_reaction_holds_the_weight_and_the_contact_force():
                                [0.0, 0.0, 10.0, 0.0, 0.1, 0.0], rtol=0, atol=1e-12)
 
 
+def test_servo_outputs_follow_the_state_at_the_same_time():
+    # The motion is computed once a step and kept while the time and the state stay: a
+    # new state at the same time (another context, a reset) gives the new pose, velocity
+    # and reaction.
+    servo = _servo()
+    ctx = _context(servo, D0)
+    ports = (servo.get_body_poses_output_port(), servo.get_body_spatial_velocities_output_port(),
+             servo.get_reaction_forces_output_port())
+    before = [p.Eval(ctx) for p in ports]
+    np.testing.assert_allclose(before[0][2].translation(), [0.5, 0.0, 0.501], atol=1e-15)
+    x = ctx.get_discrete_state(0).CopyToVector()
+    x[3:6] += [0.0, 0.004, 0.0]  # the target 4 mm along y; the ramp at its start (t = t_k)
+    x[6:15] = RotationMatrix.MakeZRotation(0.5).matrix().ravel()  # R_{k-1}: 0.5 rad about z
+    x[19] = -0.5 * T
+    ctx.SetDiscreteState(x)
+    X_WS = ports[0].Eval(ctx)[2]
+    R = RotationMatrix.MakeZRotation(0.5).matrix()
+    # half-way along the ramp (t - t_k = T / 2), S 0.2 m up the tool's z from the TCP
+    np.testing.assert_allclose(X_WS.translation(),
+                               [0.5, 0.002, 0.301] - R @ [0.0, 0.0, 0.2], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(X_WS.rotation().matrix(), R, atol=0)
+    np.testing.assert_allclose(ports[1].Eval(ctx)[2].translational(), [0.0, 1.0, 0.0],
+                               rtol=0, atol=1e-13)  # 4 mm over T = 4 ms
+    # the weight in the turned sensor frame: still along its z (a turn about z)
+    np.testing.assert_allclose(ports[2].Eval(ctx)[1].translational(), [0.0, 0.0, 20.0],
+                               rtol=0, atol=1e-12)
+    ctx.SetDiscreteState(servo.CreateDefaultContext().get_discrete_state(0).CopyToVector())
+    np.testing.assert_allclose(ports[0].Eval(ctx)[2].translation(), [0.5, 0.0, 0.501],
+                               atol=1e-15)
+
+
 def test_engine_names_are_checked():
     from drake_grind.job.grinding_job import MakeGrindingJob
     from drake_grind.scenarios import load_scenario

@@ -114,3 +114,30 @@ def test_bad_paths_are_refused_with_one_line():
         BlendedPath(_corner(90.0), -0.001)
     with pytest.raises(ValueError, match=r"exact stops must be interior taught points \(1 to 1\)"):
         BlendedPath(_corner(90.0), 0.01, exact=[2])
+
+
+def test_pose_rows_are_pose_along_lines_and_blends_and_at_the_ends():
+    # A turning path: orientation slerped along each segment and through each blend; from
+    # 2.9 to -2.9 rad about x the quaternions' dot is negative (the slerp goes the short
+    # way, through pi).
+    R = RotationMatrix.MakeXRotation
+    poses = [RigidTransform(R(0.0), [0, 0, 0]), RigidTransform(R(2.9), [0.1, 0, 0]),
+             RigidTransform(R(-2.9), [0.1, 0.1, 0]), RigidTransform(R(-2.5), [0.2, 0.12, 0.01])]
+    path = BlendedPath(poses, 0.01)
+    assert {pc.kind for pc in path.pieces} == {"line", "blend"}
+    assert min(float(pc.q0.wxyz() @ pc.q1.wxyz()) for pc in path.pieces) < 0.0
+    s = np.concatenate([[-0.05, 0.0], np.linspace(0.0, path.length, 3001),
+                        [path.length, path.length + 0.05]])
+    M = path.pose_rows(s)
+    ref = np.array([path.pose(x).GetAsMatrix34() for x in s])
+    np.testing.assert_allclose(M, ref, rtol=0, atol=2e-15)
+    # the ends are the taught poses, clamped beyond them
+    np.testing.assert_allclose(M[0], poses[0].GetAsMatrix34(), atol=1e-15)
+    np.testing.assert_allclose(M[-1], poses[-1].GetAsMatrix34(), atol=1e-15)
+    # the middle of the first blend: the closed-form deviation from the corner
+    mid = path.pose_rows([path.s_taught[1]])[0, :, 3]
+    np.testing.assert_allclose(np.linalg.norm(mid - [0.1, 0, 0]),
+                               blend_deviation(0.01, math.pi / 2), rtol=1e-6)
+    # rotation matrices (orthonormal to rounding)
+    np.testing.assert_allclose(M[:, :, :3] @ M[:, :, :3].transpose(0, 2, 1),
+                               np.broadcast_to(np.eye(3), (len(s), 3, 3)), atol=1e-15)
