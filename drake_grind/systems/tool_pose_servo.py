@@ -13,7 +13,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.math import SpatialForce, SpatialVelocity
 from pydrake.multibody.plant import ExternallyAppliedSpatialForce
-from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.systems.framework import LeafSystem
 
 from drake_grind.models.gravity import ToolGravityModel
 from drake_grind.systems._common import zero_spatial_acceleration, zero_spatial_velocity
@@ -65,9 +65,14 @@ class ToolPoseServo(LeafSystem):
     (``W_G`` the tool's weight, :meth:`ToolGravityModel.gravity_wrench_S`, no bias).
 
     State, one discrete group: ``[p_{k-1} (3), p_k (3), R_{k-1} (9, row-major), the axis (3)
-    and angle (1) of R_k R_{k-1}^T, t_k, d (3), u (3), limited_cycles]``; ``correction_applied`` is ``d`` and
-    ``limited_cycles`` counts the cycles a limit bound. At t = 0 both targets are
-    ``X_WT0 * translation(initial_correction)`` and the TCP is at rest there.
+    and angle (1) of R_k R_{k-1}^T, t_k, d (3), u (3), limited_cycles]``;
+    ``correction_applied`` is ``d`` and ``limited_cycles`` counts the cycles a limit bound.
+    At t = 0 both targets are ``X_WT0 * translation(initial_correction)`` and the TCP is at
+    rest there.
+
+    The outputs of a step share one computation of the motion (kept while the time and the
+    state are those it was made for) and publish the same list objects, only the tool's
+    entry replaced.
     """
 
     def __init__(self, X_WT0: RigidTransform, X_ST: RigidTransform, *, tool_body_index,
