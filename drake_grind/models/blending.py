@@ -105,25 +105,6 @@ def _bezier(ctrl, u, der=0):
     return out
 
 
-def _slerp(q0, q1, frac) -> np.ndarray:
-    """Eigen's ``Quaternion::slerp`` of two Drake quaternions at the fractions ``frac``
-    (N,): quaternions as rows ``[w, x, y, z]`` (N, 4)."""
-    a = np.array([q0.w(), q0.x(), q0.y(), q0.z()])
-    b = np.array([q1.w(), q1.x(), q1.y(), q1.z()])
-    d = float(a @ b)
-    t = np.asarray(frac, dtype=float)
-    if abs(d) >= 1.0 - np.finfo(float).eps:
-        scale0, scale1 = 1.0 - t, t
-    else:
-        theta = math.acos(abs(d))
-        sin_theta = math.sin(theta)
-        scale0 = np.sin((1.0 - t) * theta) / sin_theta
-        scale1 = np.sin(t * theta) / sin_theta
-    if d < 0.0:
-        scale1 = -scale1
-    return scale0[:, None] * a + scale1[:, None] * b
-
-
 def _quaternion_matrices(q) -> np.ndarray:
     """Drake's ``RotationMatrix(quaternion)`` of quaternion rows ``[w, x, y, z]`` (N, 4):
     (N, 3, 3), the quaternion normalised by ``2 / |q|^2``."""
@@ -373,9 +354,10 @@ class BlendedPath:
 
     def pose_rows(self, s) -> np.ndarray:
         """:meth:`pose` at an array of arc lengths, as 3 x 4 matrices ``[R_WT | p_WT]``
-        (N, 3, 4): the same pieces, Hermite table and Bezier in numpy; the orientation's
-        slerp as Eigen's ``Quaternion::slerp`` and its matrix as Drake's
-        ``RotationMatrix(quaternion)`` compute them (to a few ulp of :meth:`pose`)."""
+        (N, 3, 4), equal to it: the same pieces, Hermite table and Bezier in numpy, in the
+        same order of operations; the slerp by Eigen's ``Quaternion::slerp`` (one call a
+        sample: written out in numpy it differs by an ulp, which the arm's contact turns
+        into 1e-9 N) and its matrix as Drake's ``RotationMatrix(quaternion)`` computes it."""
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.length)
         idx = np.maximum(np.searchsorted(self._starts, s, side="right") - 1, 0)
         out = np.empty((s.size, 3, 4))
@@ -386,14 +368,27 @@ class BlendedPath:
             frac = loc / (pc.s1 - pc.s0)
             if pc.kind == "line":
                 out[sel, :, 3] = pc.p0 + frac[:, None] * (pc.p1 - pc.p0)
-            else:
-                u = _hermite_u(pc, loc)[:, None]
+            else:  # pose()'s floats, term by term
+                h = (pc.s1 - pc.s0) / _TABLE
+                x = np.minimum(np.maximum(loc / h, 0.0), float(_TABLE))
+                i = np.minimum(x.astype(int), _TABLE - 1)
+                t = x - i
+                ut, dt = pc.u_tab, pc.du_tab
+                t2, t3 = t * t, t * t * t
+                u = ((2 * t3 - 3 * t2 + 1) * ut[i] + (t3 - 2 * t2 + t) * dt[i] * h
+                     + (-2 * t3 + 3 * t2) * ut[i + 1] + (t3 - t2) * dt[i + 1] * h)
                 w = 1.0 - u
+                # numpy squares by a product, Python's ** by pow(): u**2 and w**2 as pose's
+                u2 = np.array([v**2 for v in u.tolist()])
+                w2 = np.array([v**2 for v in w.tolist()])
+                b = (w**5, 5 * u * w**4, 10 * u2 * w**3, 10 * u**3 * w2, 5 * u**4 * w, u**5)
                 c = pc.ctrl
-                out[sel, :, 3] = (w**5 * c[0] + 5 * u * w**4 * c[1] + 10 * u**2 * w**3 * c[2]
-                                  + 10 * u**3 * w**2 * c[3] + 5 * u**4 * w * c[4]
-                                  + u**5 * c[5])
-            out[sel, :, :3] = _quaternion_matrices(_slerp(pc.q0, pc.q1, frac))
+                for j in range(3):
+                    out[sel, j, 3] = (b[0] * c[0, j] + b[1] * c[1, j] + b[2] * c[2, j]
+                                      + b[3] * c[3, j] + b[4] * c[4, j] + b[5] * c[5, j])
+            q0, q1 = pc.q0, pc.q1
+            q = np.array([q0.slerp(f, q1).wxyz() for f in frac.tolist()]).reshape(-1, 4)
+            out[sel, :, :3] = _quaternion_matrices(q)
         return out
 
     def blend_derivative_bounds(self, pc: _Piece, samples: int = 400) -> tuple[float, float]:

@@ -234,6 +234,18 @@ class SpeedProfile:
         tau = t - t0
         return min(s0 + tau * (v + tau * (0.5 * acc + tau * jerk / 6.0)), self.path.length)
 
+    def s_at_times(self, times) -> np.ndarray:
+        """:meth:`s_at` of an array of times, m: the same knots and the same operations
+        (equal to it bit for bit; :meth:`s` sums the cubic otherwise)."""
+        t = np.asarray(times, dtype=float)
+        i = np.clip(np.searchsorted(self._t, t, side="right") - 1, 0, len(self._t) - 1)
+        tau = t - self._t[i]
+        out = np.minimum(self._s[i] + tau * (self._v[i] + tau * (0.5 * self._a[i]
+                                                               + tau * self._j[i] / 6.0)),
+                         self.path.length)
+        return np.where(t <= self.start_time, 0.0,
+                        np.where(t >= self.end_time, self.path.length, out))
+
     def peak_acceleration(self) -> float:
         """The largest acceleration of the TCP along the profile, m/s^2: the ramps'
         (tangential; the acceleration is piecewise linear in time, so its extremes are at

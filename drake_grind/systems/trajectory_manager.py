@@ -116,8 +116,8 @@ class PathTiming:
 
     def pose_rows_at(self, times) -> np.ndarray:
         """:meth:`pose` at an array of times as 3 x 4 matrices ``[R_WT | p_WT]`` (N, 3, 4),
-        to a few ulp of :meth:`pose` (:meth:`BlendedPath.pose_rows`)."""
-        return self.path.pose_rows(self.profile.s(times))
+        equal to it (:meth:`SpeedProfile.s_at_times`, :meth:`BlendedPath.pose_rows`)."""
+        return self.path.pose_rows(self.profile.s_at_times(times))
 
     def locate(self, t: float) -> tuple[int, float]:
         """Segment index ``i`` (from point i to i+1) and the fraction along it at time t."""
@@ -136,8 +136,8 @@ class SampledNominal:
 
     On the grid ``t_k = k h`` (``h`` the manager's period; the times of the 1 kHz events,
     which Drake computes as ``k h``) the pose is read from a table of ``block`` samples
-    made at once with :meth:`PathTiming.pose_rows_at` (numpy: a few microseconds a
-    sample less than :meth:`PathTiming.pose`, within 1e-15 m of it); any other time is
+    made at once with :meth:`PathTiming.pose_rows_at` (numpy, the same operations as
+    :meth:`PathTiming.pose`: equal to it, at half its cost a sample); any other time is
     computed by :meth:`PathTiming.pose`. The table is a cache of a pure function of time:
     one block is kept (a long job's memory does not grow with its length).
 

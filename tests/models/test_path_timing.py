@@ -125,3 +125,20 @@ def test_a_cap_per_piece_lowers_that_piece_only():
         SpeedProfile(path, 0.09, A, J, caps=[1.0])
     with pytest.raises(ValueError, match="max_jerk must be > 0"):
         SpeedProfile(path, 0.09, A, 0.0)
+
+
+def test_s_at_times_is_s_at_on_an_array():
+    # A corner path with a ramp, a cruise and a blend: the array clock equals the scalar
+    # one sample by sample (the sampled nominal pose depends on it), before the start,
+    # at the knots and after the end.
+    path = BlendedPath(_poses([(0, 0, 0), (0.1, 0, 0), (0.1, 0.1, 0)]), 0.01)
+    profile = SpeedProfile(path, 0.05, A, J, start_time=0.5)
+    knots = np.array([k[0] for k in profile._knot_list])
+    ts = np.concatenate([[0.0, 0.5], np.arange(0, 5000) * 1e-3, knots, [profile.end_time + 1]])
+    got = profile.s_at_times(ts)
+    np.testing.assert_array_equal(got, [profile.s_at(t) for t in ts])
+    assert got[0] == 0.0 and got[-1] == path.length
+    # half-way along the cruise of the first straight: s = v (t - t_knot) from its knot
+    i = next(k for k, row in enumerate(profile._knot_list) if row[3] == 0.0 and row[2] > 0)
+    t0, s0, v = profile._knot_list[i][:3]
+    np.testing.assert_allclose(profile.s_at_times([t0 + 0.01]), [s0 + 0.01 * v], rtol=1e-14)
