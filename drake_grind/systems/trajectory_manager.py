@@ -212,7 +212,8 @@ class TrajectoryManager(LeafSystem):
     (``[c_i, c_{i+1}]``, m) and fed to the controller as ``reference_offset``.
 
     ``timing`` is the :class:`PathTiming` of the taught poses: the blended, time-parameterised
-    path the nominal pose follows.
+    path the nominal pose follows, read at the controller's steps from a
+    :class:`SampledNominal` of it (computed a block of steps ahead, equal to ``timing.pose``).
     """
 
     def __init__(self, timing: PathTiming, X_ST: RigidTransform, tool_body_index, *,
