@@ -119,28 +119,6 @@ def _quaternion_matrices(q) -> np.ndarray:
                      sxz - swy, syz + swx, 1.0 - sxx - syy], axis=-1).reshape(-1, 3, 3)
 
 
-def _blend_points(pc, loc) -> np.ndarray:
-    """Points (N, 3) of a blend at arc lengths ``loc`` (N,) into it: the cubic Hermite
-    interpolation of its table of ``u(s)``, then the quintic Bezier in Bernstein form (the
-    order of operations :meth:`BlendedPath.pose` has always had, kept to the bit)."""
-    h = (pc.s1 - pc.s0) / _TABLE
-    x = np.minimum(np.maximum(loc / h, 0.0), float(_TABLE))
-    i = np.minimum(x.astype(int), _TABLE - 1)
-    t = x - i
-    ut, dt = pc.u_tab, pc.du_tab
-    t2, t3 = t * t, t * t * t
-    u = ((2 * t3 - 3 * t2 + 1) * ut[i] + (t3 - 2 * t2 + t) * dt[i] * h
-         + (-2 * t3 + 3 * t2) * ut[i + 1] + (t3 - t2) * dt[i + 1] * h)
-    w = 1.0 - u
-    # numpy squares by a product, Python's ** by pow() (as pose's floats did): u**2, w**2
-    u2 = np.array([v**2 for v in u.tolist()])
-    w2 = np.array([v**2 for v in w.tolist()])
-    b = (w**5, 5 * u * w**4, 10 * u2 * w**3, 10 * u**3 * w2, 5 * u**4 * w, u**5)
-    c = pc.ctrl
-    return np.stack([b[0] * c[0, j] + b[1] * c[1, j] + b[2] * c[2, j] + b[3] * c[3, j]
-                     + b[4] * c[4, j] + b[5] * c[5, j] for j in range(3)], axis=-1)
-
-
 def _hermite_u(pc, s_local):
     """The Bezier parameter at arc lengths ``s_local`` into a blend: the cubic Hermite
     interpolation of its table of ``u(s)`` and ``du/ds``."""
@@ -171,6 +149,9 @@ class _Piece:
     q1: object = None
     u_tab: np.ndarray | None = None  # blend: u at equally spaced arc lengths ...
     du_tab: np.ndarray | None = None  # ... and du/ds there (1 / |p'(u)|), 1/m
+    u_list: list | None = None  # the tables and the control points as lists (for pose())
+    du_list: list | None = None
+    ctrl_list: list | None = None
     cache: dict = dc.field(default_factory=dict)
 
 
@@ -279,6 +260,8 @@ class BlendedPath:
                 s_loc = np.linspace(0.0, pc.s1 - pc.s0, _TABLE + 1)
                 pc.u_tab = self._blend_u(pc, s_loc)
                 pc.du_tab = 1.0 / np.linalg.norm(_bezier(pc.ctrl, pc.u_tab, 1), axis=-1)
+                pc.u_list, pc.du_list = pc.u_tab.tolist(), pc.du_tab.tolist()
+                pc.ctrl_list = pc.ctrl.tolist()
         self.pieces = pieces
         self._starts_list = [pc.s0 for pc in pieces]
         self.length = float(s)
@@ -346,23 +329,35 @@ class BlendedPath:
         return RotationMatrix(pc.q0.slerp((s - pc.s0) / (pc.s1 - pc.s0), pc.q1))
 
     def pose(self, s: float) -> RigidTransform:
-        """TCP pose ``X_WT`` at arc length ``s`` (a scalar; :meth:`pose_rows` for arrays)."""
+        """TCP pose ``X_WT`` at arc length ``s`` (a scalar; the 1 kHz path)."""
         s = min(max(float(s), 0.0), self.length)
         pc = self._piece(s)
         loc = s - pc.s0
         frac = loc / (pc.s1 - pc.s0)
         if pc.kind == "line":
             p = pc.p0 + frac * (pc.p1 - pc.p0)
-        else:
-            p = _blend_points(pc, np.array([loc]))[0]
+        else:  # the same Hermite interpolation and Bezier as position(), in floats
+            h = (pc.s1 - pc.s0) / _TABLE
+            x = min(max(loc / h, 0.0), float(_TABLE))
+            i = min(int(x), _TABLE - 1)
+            t = x - i
+            ut, dt = pc.u_list, pc.du_list
+            t2, t3 = t * t, t * t * t
+            u = ((2 * t3 - 3 * t2 + 1) * ut[i] + (t3 - 2 * t2 + t) * dt[i] * h
+                 + (-2 * t3 + 3 * t2) * ut[i + 1] + (t3 - t2) * dt[i + 1] * h)
+            w = 1.0 - u
+            b = (w**5, 5 * u * w**4, 10 * u**2 * w**3, 10 * u**3 * w**2, 5 * u**4 * w, u**5)
+            c = pc.ctrl_list
+            p = np.array([b[0] * c[0][j] + b[1] * c[1][j] + b[2] * c[2][j] + b[3] * c[3][j]
+                          + b[4] * c[4][j] + b[5] * c[5][j] for j in range(3)])
         return RigidTransform(RotationMatrix(pc.q0.slerp(frac, pc.q1)), p)
 
     def pose_rows(self, s) -> np.ndarray:
         """:meth:`pose` at an array of arc lengths, as 3 x 4 matrices ``[R_WT | p_WT]``
-        (N, 3, 4), equal to it: the same pieces and blend points (:func:`_blend_points`);
-        the slerp by Eigen's ``Quaternion::slerp`` (one call a sample: written out in numpy
-        it differs by an ulp, which the arm's contact turns into 1e-9 N) and its matrix as
-        Drake's ``RotationMatrix(quaternion)`` computes it."""
+        (N, 3, 4), equal to it: the same pieces, Hermite table and Bezier in numpy, in the
+        same order of operations; the slerp by Eigen's ``Quaternion::slerp`` (one call a
+        sample: written out in numpy it differs by an ulp, which the arm's contact turns
+        into 1e-9 N) and its matrix as Drake's ``RotationMatrix(quaternion)`` computes it."""
         s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.length)
         idx = np.maximum(np.searchsorted(self._starts, s, side="right") - 1, 0)
         out = np.empty((s.size, 3, 4))
@@ -373,8 +368,24 @@ class BlendedPath:
             frac = loc / (pc.s1 - pc.s0)
             if pc.kind == "line":
                 out[sel, :, 3] = pc.p0 + frac[:, None] * (pc.p1 - pc.p0)
-            else:
-                out[sel, :, 3] = _blend_points(pc, loc)
+            else:  # pose()'s floats, term by term
+                h = (pc.s1 - pc.s0) / _TABLE
+                x = np.minimum(np.maximum(loc / h, 0.0), float(_TABLE))
+                i = np.minimum(x.astype(int), _TABLE - 1)
+                t = x - i
+                ut, dt = pc.u_tab, pc.du_tab
+                t2, t3 = t * t, t * t * t
+                u = ((2 * t3 - 3 * t2 + 1) * ut[i] + (t3 - 2 * t2 + t) * dt[i] * h
+                     + (-2 * t3 + 3 * t2) * ut[i + 1] + (t3 - t2) * dt[i + 1] * h)
+                w = 1.0 - u
+                # numpy squares by a product, Python's ** by pow(): u**2 and w**2 as pose's
+                u2 = np.array([v**2 for v in u.tolist()])
+                w2 = np.array([v**2 for v in w.tolist()])
+                b = (w**5, 5 * u * w**4, 10 * u2 * w**3, 10 * u**3 * w2, 5 * u**4 * w, u**5)
+                c = pc.ctrl
+                for j in range(3):
+                    out[sel, j, 3] = (b[0] * c[0, j] + b[1] * c[1, j] + b[2] * c[2, j]
+                                      + b[3] * c[3, j] + b[4] * c[4, j] + b[5] * c[5, j])
             q0, q1 = pc.q0, pc.q1
             q = np.array([q0.slerp(f, q1).wxyz() for f in frac.tolist()]).reshape(-1, 4)
             out[sel, :, :3] = _quaternion_matrices(q)
