@@ -105,6 +105,20 @@ def _bezier(ctrl, u, der=0):
     return out
 
 
+def _quaternion_matrices(q) -> np.ndarray:
+    """Drake's ``RotationMatrix(quaternion)`` of quaternion rows ``[w, x, y, z]`` (N, 4):
+    (N, 3, 3), the quaternion normalised by ``2 / |q|^2``."""
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    k = 2.0 / ((x * x + z * z) + (y * y + w * w))  # as Eigen's squaredNorm adds them
+    sx, sy, sz = k * x, k * y, k * z
+    swx, swy, swz = sx * w, sy * w, sz * w
+    sxx, sxy, sxz = sx * x, sy * x, sz * x
+    syy, syz, szz = sy * y, sz * y, sz * z
+    return np.stack([1.0 - syy - szz, sxy - swz, sxz + swy,
+                     sxy + swz, 1.0 - sxx - szz, syz - swx,
+                     sxz - swy, syz + swx, 1.0 - sxx - syy], axis=-1).reshape(-1, 3, 3)
+
+
 def _hermite_u(pc, s_local):
     """The Bezier parameter at arc lengths ``s_local`` into a blend: the cubic Hermite
     interpolation of its table of ``u(s)`` and ``du/ds``."""
@@ -337,6 +351,45 @@ class BlendedPath:
             p = np.array([b[0] * c[0][j] + b[1] * c[1][j] + b[2] * c[2][j] + b[3] * c[3][j]
                           + b[4] * c[4][j] + b[5] * c[5][j] for j in range(3)])
         return RigidTransform(RotationMatrix(pc.q0.slerp(frac, pc.q1)), p)
+
+    def pose_rows(self, s) -> np.ndarray:
+        """:meth:`pose` at an array of arc lengths, as 3 x 4 matrices ``[R_WT | p_WT]``
+        (N, 3, 4), equal to it: the same pieces, Hermite table and Bezier in numpy, in the
+        same order of operations; the slerp by Eigen's ``Quaternion::slerp`` (one call a
+        sample: written out in numpy it differs by an ulp, which the arm's contact turns
+        into 1e-9 N) and its matrix as Drake's ``RotationMatrix(quaternion)`` computes it."""
+        s = np.clip(np.atleast_1d(np.asarray(s, dtype=float)), 0.0, self.length)
+        idx = np.maximum(np.searchsorted(self._starts, s, side="right") - 1, 0)
+        out = np.empty((s.size, 3, 4))
+        for k in np.unique(idx):
+            pc = self.pieces[int(k)]
+            sel = idx == k
+            loc = s[sel] - pc.s0
+            frac = loc / (pc.s1 - pc.s0)
+            if pc.kind == "line":
+                out[sel, :, 3] = pc.p0 + frac[:, None] * (pc.p1 - pc.p0)
+            else:  # pose()'s floats, term by term
+                h = (pc.s1 - pc.s0) / _TABLE
+                x = np.minimum(np.maximum(loc / h, 0.0), float(_TABLE))
+                i = np.minimum(x.astype(int), _TABLE - 1)
+                t = x - i
+                ut, dt = pc.u_tab, pc.du_tab
+                t2, t3 = t * t, t * t * t
+                u = ((2 * t3 - 3 * t2 + 1) * ut[i] + (t3 - 2 * t2 + t) * dt[i] * h
+                     + (-2 * t3 + 3 * t2) * ut[i + 1] + (t3 - t2) * dt[i + 1] * h)
+                w = 1.0 - u
+                # numpy squares by a product, Python's ** by pow(): u**2 and w**2 as pose's
+                u2 = np.array([v**2 for v in u.tolist()])
+                w2 = np.array([v**2 for v in w.tolist()])
+                b = (w**5, 5 * u * w**4, 10 * u2 * w**3, 10 * u**3 * w2, 5 * u**4 * w, u**5)
+                c = pc.ctrl
+                for j in range(3):
+                    out[sel, j, 3] = (b[0] * c[0, j] + b[1] * c[1, j] + b[2] * c[2, j]
+                                      + b[3] * c[3, j] + b[4] * c[4, j] + b[5] * c[5, j])
+            q0, q1 = pc.q0, pc.q1
+            q = np.array([q0.slerp(f, q1).wxyz() for f in frac.tolist()]).reshape(-1, 4)
+            out[sel, :, :3] = _quaternion_matrices(q)
+        return out
 
     def blend_derivative_bounds(self, pc: _Piece, samples: int = 400) -> tuple[float, float]:
         """``(max |d^2 p / ds^2|, max |d^3 p / ds^3|)`` over a blend, 1/m and 1/m^2: the
