@@ -69,6 +69,8 @@ _EXAMPLES = {
   drake-grind sweep arm-position-step --set duration=2 --vary controller.f_d=4,8
   drake-grind sweep blade-patch --vary controller.f_d=8,16 \\
       --vary path.feed_speed=0.05,0.09 --scheduler tcp://head:8786
+  drake-grind sweep blade-patch --engine reduced --set passes=2 \\
+      --vary controller.f_d=8,12,16 --vary path.feed_speed=0.03,0.05,0.07
   drake-grind sweep position-step --vary environment.k_e=5e3:4e4:8 --resume""",
     "pressure": """examples:
   drake-grind pressure                              # 200 mm to a plane, 0 to 4 theta_min
@@ -214,9 +216,11 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--sampling", choices=("lhs", "random"), default="lhs",
                     help="with --samples: Latin hypercube (default) or independent uniform")
     sw.add_argument("--seed", type=int, default=0, help="seed of the sampling (default 0)")
-    sw.add_argument("--engine", choices=("batch", "drake"),
+    sw.add_argument("--engine", choices=("batch", "drake", "reduced"),
                     help="batch: the vectorised 1-D loop, all sets at once (default for 1-D "
-                         "scenarios); drake: one Drake run per set (cell and job scenarios)")
+                         "scenarios); drake: one Drake run per set (cell and job scenarios; "
+                         "a job through the arm); reduced: one job a set on the reduced job "
+                         "engine (run --engine reduced: no arm dynamics), job scenarios only")
     sw.add_argument("--scheduler", metavar="ADDRESS",
                     help="run the Drake sets on this Dask cluster (tcp://host:8786); "
                          "default: a local cluster of this machine's cores")
@@ -224,8 +228,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="run a large sweep (over 1,000,000 sets, 4 h estimated or 2 GB of "
                          "rows) without being asked; above 10,000,000 sets it is refused")
     sw.add_argument("--executor", choices=("auto", "dask", "processes"), default="auto",
-                    help="local workers for --engine drake: Dask if installed (auto), or "
-                         "plain local processes")
+                    help="local workers for the Drake engines (drake, reduced): Dask if "
+                         "installed (auto), or plain local processes")
     sw.add_argument("--workers", type=int, metavar="N",
                     help="local workers (default: the machine's cores)")
     sw.add_argument("--resume", action="store_true",

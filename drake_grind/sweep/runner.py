@@ -55,7 +55,11 @@ __all__ = ["SweepSpec", "SweepPlan", "SweepOutcome", "plan_sweep", "prepare_swee
 
 log = logging.getLogger("drake_grind")
 
-ENGINES = ("batch", "drake")
+#: ``batch``: the vectorised 1-D loop in this process; ``drake``: one Drake run per set (a
+#: job through the arm); ``reduced``: one job a set on the reduced job engine (the TCP on
+#: its corrected path, no arm dynamics: :func:`drake_grind.job.run.run_job`'s
+#: ``engine="reduced"``), job scenarios only.
+ENGINES = ("batch", "drake", "reduced")
 EXECUTORS = ("auto", "dask", "processes")
 #: Sets the batch engine runs between two rows-to-the-table (and interrupt checks).
 BATCH_STEP = 2048
@@ -96,7 +100,8 @@ class SweepSpec:
     seed : int
         Seed of the sampling.
     engine : str, optional
-        ``batch`` or ``drake`` (default: ``batch`` for 1-D scenarios, else ``drake``).
+        ``batch``, ``drake`` or ``reduced`` (:data:`ENGINES`; default: ``batch`` for 1-D
+        scenarios, else ``drake``).
     """
 
     scenario: str
@@ -185,6 +190,11 @@ def plan_sweep(spec: SweepSpec, *, yes: bool = False, workers: int | None = None
     if engine == "batch" and kind != "line":
         raise ValueError(f"--engine batch runs 1-D scenarios only; '{spec.scenario}' is an "
                          f"{kind} scenario: use --engine drake")
+    if engine == "reduced" and kind != "job":
+        article = "an" if kind[:1] in "aeiou" else "a"
+        raise ValueError(f"--engine reduced runs job scenarios only (the grinding job without "
+                         f"the arm's dynamics); '{spec.scenario}' is {article} {kind} scenario: "
+                         "use --engine drake")
     check_placement(engine, scheduler=scheduler, executor=executor)
     if workers is not None and workers < 1:
         raise ValueError(f"--workers must be >= 1, got {workers}")
@@ -343,7 +353,8 @@ class _Stream:
 def _write_spec(out: Path, plan: SweepPlan, fmt: str) -> None:
     from drake_grind.results import provenance
 
-    info = {"fingerprint": plan.fingerprint(), "kind": plan.kind, "keys": plan.keys,
+    info = {"fingerprint": plan.fingerprint(), "kind": plan.kind, "engine": plan.engine,
+            "keys": plan.keys,
             "table": f"sweep.{fmt}", "provenance": provenance(plan.base),
             "created_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")}
     (out / SPEC).write_text(json.dumps(info, indent=2) + "\n")
@@ -374,7 +385,7 @@ def batch_rows(result) -> list[dict]:
 
 
 def _lost_row(plan: SweepPlan, i: int, error: str) -> dict:
-    return flat_row(i, plan.values(i), None, error=error, engine="drake")
+    return flat_row(i, plan.values(i), None, error=error, engine=plan.engine)
 
 
 def _run_dask(plan, todo, stream, *, scheduler, workers) -> None:
@@ -397,7 +408,8 @@ def _run_dask(plan, todo, stream, *, scheduler, workers) -> None:
     token = uuid.uuid4().hex[:12]  # two sweeps on one scheduler never share a key
     try:
         for i in todo:
-            fut = client.submit(run_set, plan.base, plan.values(i), i, pure=False,
+            fut = client.submit(run_set, plan.base, plan.values(i), i, plan.engine,
+                                pure=False,
                                 key=f"drake-grind-set-{token}-{i}")
             futures[fut] = i
         for fut in as_completed(futures):
@@ -432,8 +444,8 @@ def _run_processes(plan, todo, stream, *, workers) -> None:
         if row is not None and not _is_interrupted(row):
             stream.add([row])
 
-    _, interrupted = run_tasks(run_set_task, [(plan.base, plan.values(i), i) for i in todo],
-                               jobs=workers, on_done=done)
+    tasks = [(plan.base, plan.values(i), i, plan.engine) for i in todo]
+    _, interrupted = run_tasks(run_set_task, tasks, jobs=workers, on_done=done)
     if interrupted:
         raise KeyboardInterrupt
 
@@ -454,7 +466,7 @@ def run_sweep(plan: SweepPlan, out, *, executor: str = "auto", scheduler: str | 
         ``sweep.json``, ``heatmap.png``, ``failure_map.png``.
     executor : str
         ``auto`` (Dask if installed, else local processes), ``dask`` or ``processes``;
-        for the ``drake`` engine only.
+        for the Drake engines (``drake``, ``reduced``) only.
     scheduler : str, optional
         Address of a running Dask scheduler (``tcp://host:8786``).
     workers : int, optional
@@ -491,7 +503,7 @@ def run_sweep(plan: SweepPlan, out, *, executor: str = "auto", scheduler: str | 
     if executor not in EXECUTORS:
         raise ValueError(f"--executor must be one of {EXECUTORS}, got {executor!r}")
     check_placement(plan.engine, scheduler=scheduler, executor=executor)
-    if plan.engine == "drake":
+    if plan.engine != "batch":
         if scheduler or executor == "dask":
             if not dask_available():
                 raise ValueError("--scheduler and --executor dask need Dask: pip install -e "

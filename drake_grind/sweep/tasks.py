@@ -24,7 +24,7 @@ import yaml
 from drake_grind.sweep.design import set_scenario
 from drake_grind.sweep.table import flat_row
 
-__all__ = ["run_set", "run_set_task", "identification_key"]
+__all__ = ["run_set", "run_set_task", "identification_key", "JOB_ENGINES"]
 
 #: Scenario keys that cannot change a tool identification (the static poses, the sensor
 #: model and the start configuration depend on the rest).
@@ -48,16 +48,27 @@ def _worker() -> str:
     return f"{socket.gethostname()}:{os.getpid()}"
 
 
-def _run(scenario):
-    """Run one scenario of any kind; returns its metrics dict."""
+#: The job engine (:func:`drake_grind.job.run.run_job`'s ``engine``) of a sweep engine.
+JOB_ENGINES = {"drake": "arm", "reduced": "reduced"}
+
+
+def _run(scenario, engine: str = "drake"):
+    """Run one scenario of any kind on a sweep ``engine`` (``drake``; ``reduced`` for a
+    job); returns its metrics dict."""
     from drake_grind.config import ArmScenario, JobScenario
+
+    if engine not in JOB_ENGINES or (engine == "reduced"
+                                     and not isinstance(scenario, JobScenario)):
+        raise ValueError(f"engine {engine!r}: a Drake set runs on 'drake' (any scenario) or "
+                         "'reduced' (a job scenario)")
 
     identified = getattr(getattr(scenario, "compensation", None), "mode", None) == "identified"
     key = identification_key(scenario) if identified else None
     if isinstance(scenario, JobScenario):
         from drake_grind.job.run import run_job
 
-        result = run_job(scenario, identification=_IDENTIFICATIONS.get(key))
+        result = run_job(scenario, identification=_IDENTIFICATIONS.get(key),
+                         engine=JOB_ENGINES[engine])
         ident = result.identification
     elif isinstance(scenario, ArmScenario):
         from drake_grind.cell.grinding_cell import MakeGrindingCell
@@ -79,14 +90,16 @@ def _run(scenario):
 
 
 def run_set(base, values: dict, index: int, engine: str = "drake") -> dict:
-    """Run set ``index`` (the ``base`` scenario with ``values``) through Drake; its row.
+    """Run set ``index`` (the ``base`` scenario with ``values``) through Drake on
+    ``engine`` (``drake``, or ``reduced`` for a job scenario); its row, which records the
+    engine.
 
     Never raises for a set's own failure: an invalid value, a build error (an
     unreachable pose, ...) or a crash is a row whose ``error`` says what happened.
     """
     t0 = time.perf_counter()
     try:
-        metrics = _run(set_scenario(base, values))
+        metrics = _run(set_scenario(base, values), engine)
         error = None
     except (Exception, SystemExit) as e:  # the set fails, the sweep goes on (pydrake
         # raises SystemExit on some internal assertions)
@@ -98,12 +111,12 @@ def run_set(base, values: dict, index: int, engine: str = "drake") -> dict:
 
 
 def run_set_task(task: tuple) -> dict:
-    """:func:`run_set` of one ``(base, values, index)`` tuple (for
+    """:func:`run_set` of one ``(base, values, index, engine)`` tuple (for
     :func:`drake_grind.parallel.run_tasks`)."""
     from drake_grind.parallel import task_was_interrupted
 
-    base, values, index = task
-    row = run_set(base, values, index)
+    base, values, index, engine = task
+    row = run_set(base, values, index, engine)
     if task_was_interrupted():  # cut short (perhaps reported as another error): no row
         row["status"] = f"interrupted: {row.get('status')}"
     return row
