@@ -284,4 +284,5 @@ def cmd_sweep(args) -> int:
                   "same command with --resume runs the rest", result.message, result.done,
                   result.total)
         return EXIT_INCOMPLETE
-    return EXIT_COMPLETED
+    return _campaign_exit([r.get("status") for r in result.rows],
+                          complete=result.done == result.total, strict=args.strict)

@@ -240,6 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="a metric of the heat maps (repeatable; default by scenario kind)")
     add_out(sw, None, "output folder (default: grind_out/sweep-<scenario name>)")
     add_set(sw)
+    add_strict(sw)
     sw.set_defaults(func=cmd_sweep)
     from drake_grind.config import CONTROLLER_KINDS
     from drake_grind.controller_comparison import COMPARE_SCENARIOS

@@ -16,7 +16,7 @@ from drake_grind.sweep.stability import STIFFNESS_KEYS, limit_along
 from drake_grind.sweep.table import OUTCOMES
 
 __all__ = ["as_columns", "default_metrics", "plot_metric_map", "plot_failure_map",
-           "plot_sweep_heatmaps", "write_sweep_plots", "OUTCOME_COLOURS"]
+           "plot_sweep_heatmaps", "write_sweep_plots", "OUTCOME_COLOURS", "axis_label"]
 
 #: One colour per outcome: greens done, amber not settled, purples contact, blues and
 #: browns the supervisor's stops by reason, red only a divergence, black a set that failed.
@@ -137,6 +137,28 @@ def _draw_limit(ax, base, kind, x, y, xs, ys, log_x, log_y):
         ax.plot(dense, limit, "w-", lw=2.5, zorder=5)
         ax.plot(dense, limit, "k--", lw=1.3, zorder=6, label=label)
     return True
+#: A metric's unit from the end of its name (the longest match first).
+_METRIC_UNITS = (("_cm2_per_s", "cm²/s"), ("_mm_per_s", "mm/s"), ("_N_per_m", "N/m"),
+                 ("_mm3", "mm³"), ("_cm2", "cm²"), ("_Nm", "N m"), ("_um", "µm"),
+                 ("_mm", "mm"), ("_pct", "%"), ("_N", "N"), ("_s", "s"), ("_m", "m"))
+#: The units of the scenario keys sweeps vary most (SI, as a scenario holds them).
+_KEY_UNITS = {"controller.f_d": "N", "path.feed_speed": "m/s", "environment.k_e": "N/m",
+              "controller.impedance.b_d": "N s/m", "controller.impedance.m_d": "kg",
+              "controller.impedance.k_d": "N/m", "duration": "s",
+              "safety.force_limit": "N", "environment.x_e": "m"}
+
+
+def axis_label(name: str) -> str:
+    """The label of a varied key or a metric, with its unit: ``controller.f_d (N)``,
+    ``force fluctuation max (N)``; a name with no known unit as it is."""
+    if name in _KEY_UNITS:
+        return f"{name} ({_KEY_UNITS[name]})"
+    if "." not in name:
+        for suffix, unit in _METRIC_UNITS:
+            if name.endswith(suffix) and len(name) > len(suffix):
+                words = ["RMS" if w == "rms" else w for w in name[:-len(suffix)].split("_")]
+                return f"{' '.join(words)} ({unit})"
+    return name
 
 
 def _setup_axes(ax, x, y, log_x, log_y, xs, ys):
@@ -147,8 +169,8 @@ def _setup_axes(ax, x, y, log_x, log_y, xs, ys):
     ex, ey = _edges(xs, log_x), _edges(ys, log_y)
     ax.set_xlim(ex[0], ex[-1])
     ax.set_ylim(ey[0], ey[-1])
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
+    ax.set_xlabel(axis_label(x))
+    ax.set_ylabel(axis_label(y))
 
 
 def plot_metric_map(table, x: str, y: str, metric: str, *, ax=None, base=None,
@@ -180,11 +202,12 @@ def plot_metric_map(table, x: str, y: str, metric: str, *, ax=None, base=None,
         ok = np.isfinite(vals)
         mesh = ax.scatter(np.asarray(cols[x], float)[ok], np.asarray(cols[y], float)[ok],
                           c=vals[ok], cmap="viridis", s=22)
-    (fig or ax.figure).colorbar(mesh, ax=ax, label=metric)
+    (fig or ax.figure).colorbar(mesh, ax=ax, label=axis_label(metric))
     _setup_axes(ax, x, y, log_x, log_y, xs, ys)
     if _draw_limit(ax, base, kind, x, y, xs, ys, log_x, log_y):
         ax.legend(loc="best", fontsize=8)
-    ax.set_title(title if title is not None else f"{metric} (grey: stopped, failed or none)")
+    ax.set_title(title if title is not None else
+                 f"{axis_label(metric)} (grey: stopped, failed or none)")
     return fig if fig is not None else ax.figure
 
 
@@ -212,7 +235,7 @@ def plot_failure_map(table, x: str, y: str | None = None, *, ax=None, base=None,
         if log_x:
             ax.set_xscale("log")
         ax.set_yticks([])
-        ax.set_xlabel(x)
+        ax.set_xlabel(axis_label(x))
     else:
         xs, ys = _axis_values(cols[x]), _axis_values(cols[y])
         log_x, log_y = _is_log(xs), _is_log(ys)
@@ -267,8 +290,8 @@ def plot_sweep_heatmaps(table, plan, metrics: list[str] | None = None) -> Figure
             if "status" in cols:
                 yv = np.where(np.asarray(cols["status"]) == "completed", yv, np.nan)
             ax.plot(xv[order], yv[order], "o-")
-            ax.set_xlabel(x)
-            ax.set_ylabel(m)
+            ax.set_xlabel(axis_label(x))
+            ax.set_ylabel(axis_label(m))
             if _is_log(_axis_values(xv)):
                 ax.set_xscale("log")
             ax.grid(True, alpha=0.3)
@@ -277,7 +300,7 @@ def plot_sweep_heatmaps(table, plan, metrics: list[str] | None = None) -> Figure
     for ax in axes[n:]:
         ax.set_visible(False)
     others = [k for k in plan.keys if k not in (x, y)]
-    fig.suptitle(f"{plan.spec.scenario}: {plan.size} sets" +
+    fig.suptitle(f"{plan.spec.scenario}: {plan.size} sets, {plan.engine} engine" +
                  (f" (mean over {', '.join(others)})" if others else ""))
     return fig
 

@@ -1,8 +1,6 @@
 """A sweep through Drake on a 2-worker local Dask cluster gives the metrics of the same
 runs made directly (each task builds its own diagram; nothing is shared)."""
 
-import math
-
 import numpy as np
 import pytest
 
@@ -19,7 +17,8 @@ NOT_COMPARED = {"wall_time_s", "real_time_factor", "task_wall_time_s", "worker",
                 "engine", "error", "outcome", "status", "controller.f_d"}
 
 
-def test_two_arm_runs_on_a_2_worker_dask_cluster_equal_direct_runs(tmp_path):
+def test_two_arm_runs_on_a_2_worker_dask_cluster_equal_direct_runs(tmp_path,
+                                                                   row_holds_metrics):
     plan = plan_sweep(SweepSpec("arm-position-step", ARM, ["controller.f_d=4,6"]))
     out = prepare_sweep_dir(tmp_path / "dask", plan)
     seen = []
@@ -34,17 +33,6 @@ def test_two_arm_runs_on_a_2_worker_dask_cluster_equal_direct_runs(tmp_path):
         direct = simulate_cell(load_scenario("arm-position-step",
                                              [*ARM, f"controller.f_d={f_d}"])).metrics
         assert row["status"] == direct["status"] == "completed"
-        compared = 0
-        for key, value in direct.items():
-            if key in NOT_COMPARED:
-                continue
-            got = row[key]
-            if isinstance(value, float) and math.isfinite(value):
-                np.testing.assert_allclose(got, value, rtol=1e-12, atol=0, err_msg=key)
-                compared += 1
-            elif key == "safety_event_log":
-                assert [e["message"] for e in got] == [e["message"] for e in value]
-            else:
-                assert got == value, key
+        compared = row_holds_metrics(row, direct, NOT_COMPARED, rtol=1e-12)
         assert compared >= 12  # every float metric of the run
         np.testing.assert_allclose(row["impact_peak_N"], direct["impact_peak_N"], rtol=1e-12)

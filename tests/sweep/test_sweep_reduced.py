@@ -7,7 +7,6 @@ engine is refused, and so is the engine for a scenario that is not a job.
 A 20 x 10 mm patch, one track pair, 0.2 s dwell: about 3.5 s a job."""
 
 import json
-import math
 import re
 
 import pytest
@@ -35,27 +34,15 @@ def direct():
             for f_d in (8.0, 16.0)}
 
 
-def _assert_rows_equal_direct(rows, direct):
+def _assert_rows_equal_direct(rows, direct, row_holds_metrics):
     assert sorted(r["controller.f_d"] for r in rows) == [8.0, 16.0]
     for row in rows:
         want = direct[row["controller.f_d"]]
         assert row["error"] is None and row["engine"] == "reduced"
         assert row["status"] == want["status"] == "completed"
         assert want["engine"] == "reduced"
-        compared = 0
-        for key, value in want.items():
-            if key in NOT_COMPARED:
-                continue
-            got = row[key]
-            if isinstance(value, float) and math.isfinite(value):
-                assert got == value, (key, got, value)  # exact: the same seed, the same law
-                compared += 1
-            elif key == "safety_event_log":
-                assert [e["message"] for e in got] == [e["message"] for e in value]
-            elif value is None:  # None in the table's float columns is NaN
-                assert got is None or (isinstance(got, float) and math.isnan(got)), key
-            elif isinstance(value, (bool, int, str)):
-                assert got == value, key
+        # exact: the same seed, the same law, each task its own diagram
+        compared = row_holds_metrics(row, want, NOT_COMPARED, rtol=0.0)
         assert compared >= 30, compared  # every float metric of the job
     # the two forces are two different jobs (the comparison could tell them apart)
     a, b = (direct[f]["force_mean_N"] for f in (8.0, 16.0))
@@ -63,7 +50,7 @@ def _assert_rows_equal_direct(rows, direct):
 
 
 def test_the_local_processes_runner_gives_the_direct_rows_and_records_the_engine(
-        tmp_path, direct, capsys):
+        tmp_path, direct, capsys, row_holds_metrics):
     out = tmp_path / "proc"
     argv = ["sweep", "blade-patch", "--engine", "reduced", "--executor", "processes",
             "--workers", "2", *sum((["--set", s] for s in TINY), []),
@@ -73,7 +60,7 @@ def test_the_local_processes_runner_gives_the_direct_rows_and_records_the_engine
     rows = [{k: t[k][i] for k in t} for i in range(len(t["set"]))]
     for r in rows:
         r["safety_event_log"] = json.loads(r["safety_event_log"])
-    _assert_rows_equal_direct(rows, direct)
+    _assert_rows_equal_direct(rows, direct, row_holds_metrics)
     spec = json.loads((out / "sweep.json").read_text())
     assert spec["engine"] == "reduced" and spec["fingerprint"]["engine"] == "reduced"
     assert spec["kind"] == "job"
@@ -87,7 +74,7 @@ def test_the_local_processes_runner_gives_the_direct_rows_and_records_the_engine
     assert read_table(out)["set"].tolist() == [0, 1]
 
 
-def test_dask_gives_the_direct_rows(tmp_path, direct):
+def test_dask_gives_the_direct_rows(tmp_path, direct, row_holds_metrics):
     pytest.importorskip("dask.distributed", reason="dask is not installed: the Dask "
                                                    "sweep is not tested")
     plan = plan_sweep(SweepSpec("blade-patch", TINY, VARY, engine="reduced"))
@@ -96,7 +83,7 @@ def test_dask_gives_the_direct_rows(tmp_path, direct):
     result = run_sweep(plan, out, executor="dask", workers=2, plots=False)
     assert not result.interrupted and result.executor.startswith("dask LocalCluster, 2")
     assert result.done == 2 and result.failed == 0
-    _assert_rows_equal_direct(result.rows, direct)
+    _assert_rows_equal_direct(result.rows, direct, row_holds_metrics)
 
 
 @pytest.mark.parametrize("scenario, kind", [("arm-position-step", "arm"),

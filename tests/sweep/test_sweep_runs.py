@@ -143,3 +143,22 @@ def test_the_command_line_refuses_a_billion_sets_at_once_and_writes_nothing(tmp_
                  "tcp://head:8786", "--out", str(out), "-q"]) == 2
     assert "the batch engine runs every set in this process" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_strict_exits_3_for_a_stopped_row_1_for_a_failed_one_0_when_all_completed(tmp_path):
+    """Without --strict a complete table exits 0 whatever its rows found; with it, the
+    exit-code contract of the other campaigns: 1 if a row failed, else 3 if the supervisor
+    stopped one, else 0."""
+    stopped = ["sweep", "position-step", "--set", "duration=0.7", "--set",
+               "environment.k_e=2e4", "--vary", "controller.impedance.b_d=300,800", "-q"]
+    assert main([*stopped, "--out", str(tmp_path / "a")]) == 0
+    t = read_table(tmp_path / "a")
+    assert t["status"][0].startswith("stopped: force limit") and t["status"][1] == "completed"
+    assert main([*stopped, "--out", str(tmp_path / "b"), "--strict"]) == 3
+    calm = [a.replace("300,800", "800,1200") for a in stopped]
+    assert main([*calm, "--out", str(tmp_path / "c"), "--strict"]) == 0
+    failed = ["sweep", "position-step", "--engine", "drake", "--executor", "processes",
+              "--workers", "1", "--set", "duration=0.3", "--set", "approach.mode=guarded",
+              "--vary", "safety.enabled=true,false", "-q"]
+    assert main([*failed, "--out", str(tmp_path / "d")]) == 0
+    assert main([*failed, "--out", str(tmp_path / "e"), "--strict"]) == 1
