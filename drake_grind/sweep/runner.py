@@ -423,6 +423,8 @@ def _run_dask(plan, todo, stream, *, scheduler, workers) -> None:
             stream.add([row])
     finally:
         client.cancel(list(futures))
+        if not log.isEnabledFor(logging.DEBUG):  # every row is in: a worker too slow to stop
+            quiet.setLevel(logging.ERROR)       # (a loaded machine) is killed, not news
         client.close()
         if cluster is not None:
             cluster.close()

@@ -58,8 +58,9 @@ def test_the_local_processes_runner_gives_the_direct_rows_and_records_the_engine
     assert main(argv) == 0
     t = read_table(out)
     rows = [{k: t[k][i] for k in t} for i in range(len(t["set"]))]
-    for r in rows:
-        r["safety_event_log"] = json.loads(r["safety_event_log"])
+    for r in rows:  # the table holds lists and mappings as JSON text
+        r.update({k: json.loads(v) for k, v in r.items()
+                  if isinstance(v, str) and v[:1] in "[{"})
     _assert_rows_equal_direct(rows, direct, row_holds_metrics)
     spec = json.loads((out / "sweep.json").read_text())
     assert spec["engine"] == "reduced" and spec["fingerprint"]["engine"] == "reduced"
