@@ -70,7 +70,7 @@ _EXAMPLES = {
   drake-grind sweep blade-patch --vary controller.f_d=8,16 \\
       --vary path.feed_speed=0.05,0.09 --scheduler tcp://head:8786
   drake-grind sweep blade-patch --engine reduced --set passes=2 \\
-      --vary controller.f_d=8,12,16 --vary path.feed_speed=0.03,0.05,0.07
+      --vary controller.f_d=8,12,16 --vary path.feed_speed=0.05,0.07,0.09
   drake-grind sweep position-step --vary environment.k_e=5e3:4e4:8 --resume""",
     "pressure": """examples:
   drake-grind pressure                              # 200 mm to a plane, 0 to 4 theta_min
