@@ -402,7 +402,9 @@ def _run_dask(plan, todo, stream, *, scheduler, workers) -> None:
         client = Client(scheduler, timeout="30s")
     else:
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+                               dashboard_address=":0",  # any free port: None still binds
+                               # 8787 and warns when another cluster has it
+                               silence_logs=logging.ERROR)
         client = Client(cluster)
     futures = {}
     token = uuid.uuid4().hex[:12]  # two sweeps on one scheduler never share a key

@@ -1,6 +1,10 @@
 """A sweep through Drake on a 2-worker local Dask cluster gives the metrics of the same
 runs made directly (each task builds its own diagram; nothing is shared)."""
 
+import contextlib
+import socket
+import warnings
+
 import numpy as np
 import pytest
 
@@ -22,8 +26,15 @@ def test_two_arm_runs_on_a_2_worker_dask_cluster_equal_direct_runs(tmp_path,
     plan = plan_sweep(SweepSpec("arm-position-step", ARM, ["controller.f_d=4,6"]))
     out = prepare_sweep_dir(tmp_path / "dask", plan)
     seen = []
-    result = run_sweep(plan, out, executor="dask", workers=2,
-                       progress=lambda done, failed, total: seen.append((done, failed)))
+    # another cluster's dashboard on Dask's default port must not make this one warn
+    with socket.socket() as held, warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        with contextlib.suppress(OSError):  # already held by someone else: the same case
+            held.bind(("127.0.0.1", 8787))
+            held.listen()
+        result = run_sweep(plan, out, executor="dask", workers=2,
+                           progress=lambda done, failed, total: seen.append((done, failed)))
+    assert not [w for w in caught if "8787" in str(w.message)]
     assert not result.interrupted and result.executor.startswith("dask LocalCluster, 2")
     assert seen[-1] == (2, 0) and [d for d, _ in seen] == [0, 1, 2]  # streamed one by one
     rows = {r["controller.f_d"]: r for r in result.rows}
