@@ -4,6 +4,8 @@
 from __future__ import annotations
 
 import json
+import os
+import shutil
 from pathlib import Path
 
 from drake_grind.cli.common import (
@@ -248,9 +250,8 @@ def cmd_pressure(args) -> int:
 
 def cmd_sweep(args) -> int:
     """A parameter sweep: one table row per set, heat maps and a failure map."""
-    from collections import Counter
-
-    from drake_grind.sweep import SweepSpec, plan_sweep, prepare_sweep_dir, run_sweep
+    from drake_grind.outputs import OutputDirError, folder_lock
+    from drake_grind.sweep import SweepSpec, plan_sweep, prepare_sweep_dir
 
     if not args.vary:
         raise ValueError("--vary: give at least one key=start:stop:num or key=v1,v2,...")
@@ -259,7 +260,32 @@ def cmd_sweep(args) -> int:
     plan = plan_sweep(spec, yes=args.yes, workers=args.workers, scheduler=args.scheduler,
                       executor=args.executor)  # sized, then every set checked, first
     out = Path(args.out) if args.out else Path("grind_out") / f"sweep-{plan.base.name}"
-    out = prepare_sweep_dir(out, plan, resume=args.resume, overwrite=args.overwrite)
+    # An interrupted sweep is kept as <out>.incomplete (its rows and journal: --resume runs
+    # the rest there, and the folder becomes <out> when every set has its row), so that a
+    # folder named <out> is always a complete sweep.
+    incomplete = out.with_name(out.name + ".incomplete")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with folder_lock(out):
+        if args.resume and not out.exists() and incomplete.exists():
+            work = prepare_sweep_dir(incomplete, plan, resume=True)
+        else:
+            if not args.resume and incomplete.exists():
+                if not args.overwrite:
+                    raise OutputDirError(
+                        f"--out {out}: an interrupted sweep is in {incomplete}; the same "
+                        "command with --resume runs the rest, --overwrite starts anew")
+                shutil.rmtree(incomplete)
+            work = prepare_sweep_dir(out, plan, resume=args.resume, overwrite=args.overwrite)
+        return _sweep_into(args, plan, work, out, incomplete)
+
+
+def _sweep_into(args, plan, work: Path, out: Path, incomplete: Path) -> int:
+    """Run the sweep in ``work`` and name its folder by its word: ``out`` when complete,
+    ``out.incomplete`` when interrupted."""
+    from collections import Counter
+
+    from drake_grind.sweep import run_sweep
+
     name = plan.base.name
     log.info("%s: %d sets over %s, %s engine", name, plan.size, ", ".join(plan.keys),
              plan.engine)
@@ -269,7 +295,7 @@ def cmd_sweep(args) -> int:
         bar.label = f"sweep {name}: {done}/{total} sets, {failed} failed"
         bar(done / total if total else 1.0)
 
-    result = run_sweep(plan, out, executor=args.executor, scheduler=args.scheduler,
+    result = run_sweep(plan, work, executor=args.executor, scheduler=args.scheduler,
                        workers=args.workers, resume=args.resume, fmt=args.format,
                        progress=progress, metrics=args.metric or None)
     bar.close()
@@ -277,12 +303,16 @@ def cmd_sweep(args) -> int:
     print(f"{name}: {result.done} of {result.total} sets ({result.resumed} resumed), "
           f"{result.failed} failed, on {result.executor} in {_hms(result.wall_time_s)}")
     print("  outcomes: " + ", ".join(f"{k} {v}" for k, v in counts.most_common()))
+    complete = not result.interrupted and result.done == result.total
+    final = out if complete else incomplete
+    if work != final:
+        os.replace(work, final)
     written = ([result.table] if result.table else []) + list(result.plots)
-    print(f"  wrote {', '.join(str(p) for p in written)}")
+    print(f"  wrote {', '.join(str(final / Path(p).name) for p in written)}")
     if result.interrupted:
-        log.error("drake-grind: sweep %s after %d of %d sets; the table keeps them, the "
+        log.error("drake-grind: sweep %s after %d of %d sets; %s keeps them, the "
                   "same command with --resume runs the rest", result.message, result.done,
-                  result.total)
+                  result.total, final)
         return EXIT_INCOMPLETE
     return _campaign_exit([r.get("status") for r in result.rows],
                           complete=result.done == result.total, strict=args.strict)

@@ -29,6 +29,7 @@ import uuid
 from collections.abc import Callable
 from pathlib import Path
 
+from drake_grind.outputs import atomic_write_text
 from drake_grind.sweep.budget import (
     CHECK_SECONDS_PER_SET,
     SweepBudget,
@@ -356,8 +357,20 @@ def _write_spec(out: Path, plan: SweepPlan, fmt: str) -> None:
     info = {"fingerprint": plan.fingerprint(), "kind": plan.kind, "engine": plan.engine,
             "keys": plan.keys,
             "table": f"sweep.{fmt}", "provenance": provenance(plan.base),
-            "created_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")}
-    (out / SPEC).write_text(json.dumps(info, indent=2) + "\n")
+            "created_utc": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+            "completed": False, "status": "running"}
+    atomic_write_text(out / SPEC, json.dumps(info, indent=2) + "\n", fsync=True)
+
+
+def _mark_spec(out: Path, completed: bool, status: str) -> None:
+    """Say in ``sweep.json`` whether every set has its row (``completed``) and why not: a
+    sweep killed before this line still reads ``"completed": false``."""
+    try:
+        info = json.loads((out / SPEC).read_text())
+    except (OSError, ValueError):
+        return  # no description to update (a damaged folder): the table says the rest
+    info.update(completed=completed, status=status)
+    atomic_write_text(out / SPEC, json.dumps(info, indent=2) + "\n", fsync=True)
 
 
 def _run_batch(plan: SweepPlan, todo: list[int], stream: _Stream) -> None:
@@ -558,6 +571,9 @@ def run_sweep(plan: SweepPlan, out, *, executor: str = "auto", scheduler: str | 
     finally:
         stream.close()
     table = stream.write()
+    complete = not interrupted and stream.done == plan.size
+    _mark_spec(out, complete, "completed" if complete else
+               f"incomplete: {stream.done} of {plan.size} sets ({message or 'not run'})")
     files = []
     if plots and stream.rows:
         from drake_grind.sweep.plots import write_sweep_plots

@@ -75,7 +75,8 @@ def test_a_failing_set_is_a_row_and_the_sweep_goes_on(tmp_path):
 
 
 def test_an_interrupted_sweep_keeps_its_rows_and_resume_runs_only_the_rest(tmp_path,
-                                                                           monkeypatch):
+                                                                           monkeypatch,
+                                                                           capsys):
     out = tmp_path / "resume"
     monkeypatch.setattr(runner, "BATCH_STEP", 5)
     calls = []
@@ -90,13 +91,23 @@ def test_an_interrupted_sweep_keeps_its_rows_and_resume_runs_only_the_rest(tmp_p
 
     monkeypatch.setattr(batch_module, "simulate_line_batch", flaky)
     assert main(["sweep", *GRID, "--out", str(out)]) == 1
-    first = read_table(out)
+    # no folder named --out until every set has its row: the rows are in out.incomplete
+    incomplete = tmp_path / "resume.incomplete"
+    assert not out.exists() and incomplete.is_dir()
+    first = read_table(incomplete)
     assert first["set"].tolist() == [0, 1, 2, 3, 4]
+    spec = json.loads((incomplete / "sweep.json").read_text())
+    assert spec["completed"] is False
+    assert spec["status"] == "incomplete: 5 of 12 sets (interrupted)"
     # the same command without --resume must not mix two sweeps
     assert main(["sweep", *GRID, "--out", str(out)]) == 2
+    assert "an interrupted sweep is in" in capsys.readouterr().err
     calls.clear()
     assert main(["sweep", *GRID, "--out", str(out), "--resume"]) == 0
     assert calls == [5, 2]  # only the 7 sets without a row ran
+    assert out.is_dir() and not incomplete.exists()
+    spec = json.loads((out / "sweep.json").read_text())
+    assert spec["completed"] is True and spec["status"] == "completed"
     full = read_table(out)
     assert full["set"].tolist() == list(range(12))
     np.testing.assert_array_equal(full["task_wall_time_s"][:5], first["task_wall_time_s"])
