@@ -282,9 +282,12 @@ def _mark_incomplete(folder: Path, why: str) -> None:
     atomic_write_text(metrics_file, json.dumps(metrics, indent=2) + "\n", fsync=True)
 
 
-def _replace(src: Path, dest: Path, output_names) -> None:
+def replace_folder(src, dest, output_names=OUTPUT_NAMES) -> None:
     """Rename the folder ``src`` onto ``dest``; an existing ``dest`` is renamed aside
-    first, its entries that are no run output carried into ``src``, then deleted."""
+    first, its entries that are no run output (``output_names``: a user's own files)
+    carried into ``src``, then deleted. ``dest`` is the old folder or the new one at
+    every instant, never a mix."""
+    src, dest = Path(src), Path(dest)
     if not dest.exists():
         os.replace(src, dest)
         return
@@ -380,7 +383,7 @@ def _settle(folder: RunFolder, why: str, output_names) -> None:
         tmp.rmdir()
         return
     if folder.finished:
-        _replace(tmp, folder.out, output_names)
+        replace_folder(tmp, folder.out, output_names)
         return
     _mark_incomplete(tmp, why)
     dest = folder.incomplete_path

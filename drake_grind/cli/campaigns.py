@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import json
-import os
 import shutil
 from pathlib import Path
 
@@ -251,6 +250,7 @@ def cmd_pressure(args) -> int:
 def cmd_sweep(args) -> int:
     """A parameter sweep: one table row per set, heat maps and a failure map."""
     from drake_grind.outputs import OutputDirError, folder_lock
+    from drake_grind.results import prepare_output_dir
     from drake_grind.sweep import SweepSpec, plan_sweep, prepare_sweep_dir
 
     if not args.vary:
@@ -260,22 +260,26 @@ def cmd_sweep(args) -> int:
     plan = plan_sweep(spec, yes=args.yes, workers=args.workers, scheduler=args.scheduler,
                       executor=args.executor)  # sized, then every set checked, first
     out = Path(args.out) if args.out else Path("grind_out") / f"sweep-{plan.base.name}"
-    # An interrupted sweep is kept as <out>.incomplete (its rows and journal: --resume runs
-    # the rest there, and the folder becomes <out> when every set has its row), so that a
-    # folder named <out> is always a complete sweep.
+    # A sweep runs in <out>.incomplete (its rows and journal: Ctrl-C or a kill leaves it
+    # there, --resume runs the rest there) and becomes <out> when every set has its row
+    # (an old <out> of --overwrite stays until then), so a folder named <out> is always a
+    # complete sweep.
     incomplete = out.with_name(out.name + ".incomplete")
     out.parent.mkdir(parents=True, exist_ok=True)
     with folder_lock(out):
-        if args.resume and not out.exists() and incomplete.exists():
-            work = prepare_sweep_dir(incomplete, plan, resume=True)
+        if args.resume:
+            work = prepare_sweep_dir(incomplete if incomplete.exists() else out, plan,
+                                     resume=True)
         else:
-            if not args.resume and incomplete.exists():
+            if out.exists() and not args.overwrite:
+                prepare_output_dir(out)  # refuses a folder that holds a run
+            if incomplete.exists():
                 if not args.overwrite:
                     raise OutputDirError(
                         f"--out {out}: an interrupted sweep is in {incomplete}; the same "
                         "command with --resume runs the rest, --overwrite starts anew")
                 shutil.rmtree(incomplete)
-            work = prepare_sweep_dir(out, plan, resume=args.resume, overwrite=args.overwrite)
+            work = prepare_sweep_dir(incomplete, plan)
         return _sweep_into(args, plan, work, out, incomplete)
 
 
@@ -284,6 +288,7 @@ def _sweep_into(args, plan, work: Path, out: Path, incomplete: Path) -> int:
     ``out.incomplete`` when interrupted."""
     from collections import Counter
 
+    from drake_grind.outputs import replace_folder
     from drake_grind.sweep import run_sweep
 
     name = plan.base.name
@@ -306,7 +311,7 @@ def _sweep_into(args, plan, work: Path, out: Path, incomplete: Path) -> int:
     complete = not result.interrupted and result.done == result.total
     final = out if complete else incomplete
     if work != final:
-        os.replace(work, final)
+        replace_folder(work, final)
     written = ([result.table] if result.table else []) + list(result.plots)
     print(f"  wrote {', '.join(str(final / Path(p).name) for p in written)}")
     if result.interrupted:

@@ -114,7 +114,16 @@ def test_an_interrupted_sweep_keeps_its_rows_and_resume_runs_only_the_rest(tmp_p
     # a different sweep cannot resume this one
     other = [a.replace("1e4:3e4:3", "1e4:3e4:4") for a in GRID]
     assert main(["sweep", *other, "--out", str(out), "--resume"]) == 2
+    # --overwrite keeps the old sweep until the new one has every row, and a user's own
+    # file in the folder
+    (out / "notes.txt").write_text("mine")
+    calls.clear()
+    ctrl_c.append(True)
+    assert main(["sweep", *GRID, "--out", str(out), "--overwrite"]) == 1
+    assert read_table(out)["set"].tolist() == list(range(12)) and incomplete.is_dir()
     assert main(["sweep", *GRID, "--out", str(out), "--overwrite"]) == 0
+    assert not incomplete.exists() and (out / "notes.txt").read_text() == "mine"
+    assert json.loads((out / "sweep.json").read_text())["completed"] is True
 
 
 @pytest.mark.parametrize("args, match", [
