@@ -384,22 +384,8 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
                         compensator.get_tool_acceleration_S_input_port())
     if open_loop and controller is not None:
         raise ValueError("give a controller or open_loop=True, not both")
-    if open_loop:
-        pass
-    elif controller is None:
-        from drake_grind.models.faults import apply_estimator_faults
-
-        # Compiled (C++): the builder says which optional inputs it will connect.
-        connected = {"engaged"} if scenario.safety.enabled else set()
-        if target.HasOutputPort("reference_offset"):
-            connected.add("reference_offset")
-        controller = MakeForceController(
-            apply_estimator_faults(scenario.controller, scenario.faults), initial_position,
-            connected_inputs=connected)
-    else:
-        check_force_controller(controller)
     if controller is not None:
-        controller = builder.AddNamedSystem("controller", controller)
+        check_force_controller(controller)
     target = builder.AddNamedSystem("target", target)
     if robot is None:
         robot = builder.AddNamedSystem("robot_interface", make_robot_interface(
@@ -451,7 +437,7 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
         builder.Connect(force, target.GetInputPort("force_measured"))
     offset = (target.GetOutputPort("reference_offset")
               if target.HasOutputPort("reference_offset") else None)
-    if controller is None:  # open: the controller's place is exported
+    if open_loop:  # the controller's place is exported
         builder.ExportInput(command_in, OPEN_PREFIX + "position_command")
         builder.ExportOutput(force, OPEN_PREFIX + "force_measured")
         builder.ExportOutput(target.get_normal_position_output_port(),
@@ -463,6 +449,17 @@ def WireCell(builder, plant, scene_graph, arm_model, scenario, *, q0, X_WT0, env
         if offset is not None:
             builder.ExportOutput(offset, OPEN_PREFIX + "reference_offset")
     else:
+        if controller is None:
+            from drake_grind.models.faults import apply_estimator_faults
+
+            # Compiled (C++), told which optional inputs this wiring connects.
+            connected = {name for name, port in (("engaged", engaged),
+                                                 ("reference_offset", offset))
+                         if port is not None}
+            controller = MakeForceController(
+                apply_estimator_faults(scenario.controller, scenario.faults),
+                initial_position, connected_inputs=connected)
+        controller = builder.AddNamedSystem("controller", controller)
         builder.Connect(force, controller.GetInputPort("force_measured"))
         builder.Connect(target.get_normal_position_output_port(),
                         controller.GetInputPort("position_measured"))

@@ -90,7 +90,13 @@ class FTSensorPython(LeafSystem):
         self._imu = None if imu_body_index is None else int(imu_body_index)
         if self._imu is not None:
             self._imu_point_S = np.asarray(imu_point_S, dtype=float)
-            self._poses_port, self._vel_port, self._acc_port = _declare_body_list_ports(self)
+            self._poses_port = self.DeclareAbstractInputPort(
+                "body_poses", AbstractValue.Make([RigidTransform()]))
+            self._vel_port = self.DeclareAbstractInputPort(
+                "body_spatial_velocities", AbstractValue.Make([zero_spatial_velocity()]))
+            self._acc_port = self.DeclareAbstractInputPort(
+                "body_spatial_accelerations",
+                AbstractValue.Make([zero_spatial_acceleration()]))
         # One discrete group per published signal, so that each output is its group.
         self._wrench = self.DeclareDiscreteState(6)
         self._filter = self.DeclareDiscreteState(6)
@@ -223,16 +229,6 @@ def _quantise(y: list[float], res: list[float]) -> list[float]:
             # non-finite value passes through as np.round leaves it.
             out[i] = (math.copysign(round(t), t) if t - t == 0.0 else t) * r
     return out
-
-
-def _declare_body_list_ports(system):
-    """The IMU's three abstract inputs (the plant's body lists), declared on ``system``."""
-    return (system.DeclareAbstractInputPort("body_poses", AbstractValue.Make([RigidTransform()])),
-            system.DeclareAbstractInputPort(
-                "body_spatial_velocities", AbstractValue.Make([zero_spatial_velocity()])),
-            system.DeclareAbstractInputPort(
-                "body_spatial_accelerations",
-                AbstractValue.Make([zero_spatial_acceleration()])))
 
 
 def _true_wrench(F) -> list[float]:
